@@ -1,0 +1,90 @@
+# Top-level build. `make` builds the host artefacts under build/host/; `make test` runs every
+# test; `make bench` prints the benchmark figures; `make paper` reproduces the paper into out/.
+# See README.md.
+
+CC        ?= gcc
+ARM_CC    ?= arm-none-eabi-gcc
+BUILD     := build/host
+VENV_PY   := .venv/bin/python
+PY        ?= $(if $(wildcard $(VENV_PY)),$(VENV_PY),python3)
+
+# Strict C99 warnings, errors on every compiler (style note). -ffp-contract=off keeps gcc from
+# fusing a*b+c into FMA, so the host and the Cortex-M4 round the same way.
+WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion \
+        -Wsign-conversion -Wfloat-equal -Wundef -Wcast-align -Wswitch-enum \
+        -Wmissing-declarations -Wmissing-prototypes -Wstrict-prototypes -Wshadow \
+        -Wpointer-arith -Wcast-qual -Wwrite-strings -Wnull-dereference
+OPT    := -O2 -g -ffp-contract=off
+CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -Itools/c
+LDLIBS := -lm
+
+FW_SRC   := $(sort $(wildcard firmware/*.c))
+FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC))
+HOST_SRC := tools/c/params_json.c tools/c/ctl_record.c
+HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
+TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
+TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
+
+.PHONY: all test test-c test-py cppcheck target-check bench paper clean help
+all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench $(TEST_BIN)
+
+help:
+	@echo "make            build host artefacts into $(BUILD)/"
+	@echo "make test       C unit tests (cmocka), cppcheck, firmware cross-compile check, pytest"
+	@echo "make bench      benchmarks: controller step, SIL run, numpy comparison"
+	@echo "make paper      reproduce the paper's Section 4 into out/paper/"
+	@echo "make clean      remove build/ and out/"
+
+$(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) | $(BUILD)/fw
+	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) | $(BUILD)/tools
+	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/libctl.a: $(FW_OBJ)
+	$(AR) rcs $@ $^
+$(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(HOST_OBJ) $(BUILD)/libctl.a
+	$(CC) $^ -lcjson $(LDLIBS) -o $@
+$(BUILD)/libctl_sil.so: $(BUILD)/tools/ctl_sil.o $(HOST_OBJ) $(FW_OBJ)
+	$(CC) -shared $^ -lcjson $(LDLIBS) -o $@
+$(BUILD)/ctl_bench: $(BUILD)/tools/ctl_bench.o $(HOST_OBJ) $(BUILD)/libctl.a
+	$(CC) $^ -lcjson $(LDLIBS) -o $@
+$(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(BUILD)/libctl.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) $^ -lcmocka -lcjson $(LDLIBS) -o $@
+$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests:
+	mkdir -p $@
+
+test: all cppcheck target-check test-c test-py
+
+test-c: $(TEST_BIN)
+	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
+
+# cppcheck over the firmware and the host C, warnings as errors.
+cppcheck:
+	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
+	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -Itools/c firmware tools/c
+
+# The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
+target-check:
+	@if command -v $(ARM_CC) >/dev/null 2>&1; then \
+	  for f in $(FW_SRC); do \
+	    $(ARM_CC) $(WARN) -O2 -ffp-contract=off -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 \
+	      -mfloat-abi=hard -Ifirmware -c $$f -o /dev/null || exit 1; \
+	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
+	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
+
+test-py: all
+	$(PY) -m pytest -q tests/py
+
+bench: all
+	$(BUILD)/ctl_bench host_sim/scenarios/paper_params.json
+	@if command -v valgrind >/dev/null 2>&1; then \
+	  valgrind --tool=callgrind --toggle-collect=ctl_step --callgrind-out-file=$(BUILD)/callgrind.out \
+	    $(BUILD)/ctl_bench --steps 20000 host_sim/scenarios/paper_params.json >/dev/null 2>&1 && \
+	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
+	else echo "bench: valgrind not installed, no instruction counts"; fi
+	$(PY) -m host_sim bench
+
+paper: all
+	$(PY) -m host_sim paper --out out/paper
+
+clean:
+	rm -rf build out

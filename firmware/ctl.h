@@ -1,0 +1,184 @@
+/**
+ * @file ctl.h
+ * @brief Switching robust adaptive RBF controller (Theorem 1): parameters, validation,
+ *        one step per control period.
+ *
+ * Usage: fill a ctl_params_t, call ctl_init() once (it validates every field and returns a
+ * named error code), then call ctl_step() once per period Ts with the sample time, the
+ * measured state and the reference with its n derivatives.
+ *
+ * All state lives in the caller-owned ctl_t; nothing is allocated, no globals hold state.
+ * ctl_init() and ctl_step() are reentrant for distinct ctl_t objects. ctl_step() is meant to
+ * run from the control interrupt: its loops run at most CTL_MAX_ORDER * CTL_MAX_NEURONS times
+ * and never blocks. A ctl_t must not be stepped from two contexts at once.
+ *
+ * Anti-windup policy (CTL_ANTIWINDUP_FREEZE, the default): in a period where the magnitude or
+ * slew limit changes the law's command, the estimates are not updated (conditional
+ * integration). The paper's law assumes no actuator limits; with CTL_ANTIWINDUP_NONE the
+ * estimates keep adapting to the unapplied command, as in the paper.
+ *
+ * Time is an unsigned count of microseconds (a float clock in seconds would lose millisecond
+ * resolution after about 4.5 hours). Bad input: a sample with a NaN or infinite state or
+ * reference value, or a time not after the previous accepted sample, is rejected: the step returns a CTL_REJECT_* code,
+ * outputs u_safe, leaves the estimates untouched and counts it. A step whose law evaluates
+ * to a non-finite number (overflow from huge inputs) is treated the same way.
+ */
+#ifndef CTL_H
+#define CTL_H
+
+#include <stdbool.h>
+#include <stdint.h>
+
+#include "actuator.h"
+#include "ctl_config.h"
+#include "metric.h"
+#include "rbf.h"
+
+/** Result codes: 0 is success, negative values name what was wrong. */
+typedef enum {
+    CTL_OK = 0,
+    CTL_ERR_NULL = -1,         /**< a pointer argument was NULL */
+    CTL_ERR_NONFINITE = -2,    /**< a parameter is NaN or infinite */
+    CTL_ERR_ORDER = -3,        /**< order outside 1..CTL_MAX_ORDER */
+    CTL_ERR_PERIOD = -4,       /**< ts_s <= 0 */
+    CTL_ERR_GAIN = -5,         /**< lambda < 0 or k_s <= 0 */
+    CTL_ERR_PHI = -6,          /**< phi <= 0 */
+    CTL_ERR_S_LIM = -7,        /**< s_lim <= phi (Theorem 1 needs S_LIM > Phi) */
+    CTL_ERR_G_MIN = -8,        /**< g_m <= 0 (A1) */
+    CTL_ERR_BOUND = -9,        /**< d, d_f or d_g negative */
+    CTL_ERR_NEURONS = -10,     /**< a network has more than CTL_MAX_NEURONS neurons */
+    CTL_ERR_WIDTH = -11,       /**< a width sigma is <= 0 or its reciprocal overflows */
+    CTL_ERR_BOX = -12,         /**< lower > upper, or theta0 outside [lower, upper] (A4) */
+    CTL_ERR_DELTA = -13,       /**< projection band delta <= 0 */
+    CTL_ERR_GAMMA = -14,       /**< an adaptation gain <= 0 */
+    CTL_ERR_G_BOX_ZERO = -15,  /**< a g-box whose Omega_delta contains zero (A7) */
+    CTL_ERR_ACTUATOR = -16,    /**< u_max <= 0, slew_per_s <= 0 or unknown anti-windup */
+    CTL_ERR_SAFE_OUTPUT = -17, /**< |u_safe| > u_max */
+    CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
+    CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
+    CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
+} ctl_status_t;
+
+/** What the adaptation does while an actuator limit is active. */
+typedef enum {
+    CTL_ANTIWINDUP_FREEZE = 0, /**< hold the estimates (default) */
+    CTL_ANTIWINDUP_NONE = 1    /**< adapt as the paper does, ignoring the limits */
+} ctl_antiwindup_t;
+
+/** One RBF network's shape, initial estimates, box and adaptation gains. */
+typedef struct {
+    uint8_t n_neurons;                           /**< H, 0..CTL_MAX_NEURONS (0: bias only) */
+    float centre[CTL_MAX_NEURONS][CTL_MAX_ORDER]; /**< c_ij, units of x_j */
+    float sigma[CTL_MAX_NEURONS][CTL_MAX_ORDER];  /**< widths sigma_ij > 0, units of x_j */
+    float theta0[CTL_MAX_THETA]; /**< initial estimates (H weights, then the bias), in the box */
+    float lower[CTL_MAX_THETA];  /**< box lower bounds a_i (A4) */
+    float upper[CTL_MAX_THETA];  /**< box upper bounds b_i >= a_i */
+    float gamma[CTL_MAX_THETA];  /**< adaptation gains gamma_i > 0, 1/s per unit of regressor */
+    float delta;                 /**< projection band, > 0 */
+} ctl_net_params_t;
+
+/** Complete controller configuration. Entries past the used sizes are ignored. */
+typedef struct {
+    uint8_t order;     /**< plant order n, 1..CTL_MAX_ORDER */
+    float ts_s;        /**< control period Ts, s, > 0 */
+    float lambda;      /**< error filter pole, 1/s, >= 0 */
+    float k_s;         /**< K_S, 1/s, > 0 */
+    float phi;         /**< boundary layer Phi, units of S, > 0 */
+    float s_lim;       /**< switching threshold S_LIM > Phi */
+    float g_m;         /**< lower bound of g(x), > 0 (A1) */
+    float d;           /**< D, disturbance bound used in u_c, >= 0 */
+    float d_f;         /**< D_f, regressor error bound for f (A5), >= 0 */
+    float d_g;         /**< D_g, regressor error bound for g (A6), >= 0 */
+    bool adapt;        /**< run the adaptation (17); false keeps theta0 */
+    bool switching;    /**< apply u_sw above S_LIM (16); false gives u = u_c */
+    float u_max;       /**< actuator magnitude limit, > 0 */
+    float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
+    ctl_antiwindup_t antiwindup; /**< adaptation policy while limited */
+    float u_safe;      /**< command output on rejected input, |u_safe| <= u_max */
+    ctl_net_params_t f; /**< network for f(x) */
+    ctl_net_params_t g; /**< network for g(x) */
+} ctl_params_t;
+
+/** Event counters. They only ever increase (and wrap at 2^32). */
+typedef struct {
+    uint32_t steps;              /**< accepted steps */
+    uint32_t rejected_nonfinite; /**< CTL_REJECT_NONFINITE */
+    uint32_t rejected_time;      /**< CTL_REJECT_TIME */
+    uint32_t numeric_faults;     /**< CTL_REJECT_NUMERIC */
+    uint32_t clamps_f;           /**< Omega_delta safety clamps of theta_f entries */
+    uint32_t clamps_g;           /**< Omega_delta safety clamps of theta_g entries */
+    uint32_t switching_steps;    /**< steps with u_sw applied */
+    uint32_t mag_limited_steps;  /**< steps where the magnitude limit was active */
+    uint32_t slew_limited_steps; /**< steps where the slew limit was active */
+    uint32_t frozen_steps;       /**< steps where anti-windup held the estimates */
+} ctl_counters_t;
+
+/** Output flags (ctl_output_t.flags). */
+#define CTL_FLAG_SWITCHING 0x01U   /**< u_sw applied, |S| > S_LIM */
+#define CTL_FLAG_MAG_LIMIT 0x02U   /**< magnitude limit active */
+#define CTL_FLAG_SLEW_LIMIT 0x04U  /**< slew-rate limit active */
+#define CTL_FLAG_FROZEN 0x08U      /**< adaptation held by the anti-windup policy */
+#define CTL_FLAG_SAFE 0x10U        /**< input rejected, u = u_safe */
+#define CTL_FLAG_CLAMPED 0x20U     /**< the Omega_delta safety clamp acted this step */
+
+/** Everything one step computed. On a rejected step only u, flags and status are set. */
+typedef struct {
+    float u;        /**< command to apply, after the actuator limits */
+    float u_law;    /**< command of the law (16) before the limits */
+    float u_c;      /**< adaptive term (18) */
+    float u_sw;     /**< switching term (19) as applied (0 when off) */
+    float s;        /**< tracking error metric S */
+    float s_delta;  /**< boundary-layer metric S_Delta */
+    float f_hat;    /**< theta_f^T xi_f */
+    float den;      /**< theta_g^T (xi_g + C), >= g_m */
+    uint32_t flags; /**< CTL_FLAG_* */
+    ctl_status_t status; /**< CTL_OK or a CTL_REJECT_* code */
+} ctl_output_t;
+
+/** Controller state. Treat as opaque except for reading theta_* and count. */
+typedef struct {
+    ctl_params_t p;            /**< validated copy of the parameters */
+    metric_coeffs_t metric;    /**< coefficients of S */
+    rbf_net_t net_f;           /**< f network shape */
+    rbf_net_t net_g;           /**< g network shape */
+    float sum_mf;              /**< sum_i max(|a_fi|, |b_fi|) for (19) */
+    float sum_mg;              /**< sum_i max(|a_gi|, |b_gi|) for (19) */
+    float theta_f[CTL_MAX_THETA]; /**< current f estimates */
+    float theta_g[CTL_MAX_THETA]; /**< current g estimates */
+    float u_prev;              /**< last applied command */
+    uint64_t t_prev_us;        /**< time of the last accepted sample, us */
+    bool started;              /**< a sample has been accepted */
+    ctl_counters_t count;      /**< event counters */
+} ctl_t;
+
+/**
+ * Check every parameter without touching any controller.
+ * @return CTL_OK or the first CTL_ERR_* found (checked in the order of the enum)
+ */
+ctl_status_t ctl_validate(const ctl_params_t *p);
+
+/**
+ * Validate p and initialise c: estimates to theta0, command to u_safe, counters to zero.
+ * On error c is left as it was. Not for interrupt context (copies the parameters).
+ */
+ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p);
+
+/**
+ * One control period.
+ * @param t_us sample time in microseconds; must increase from step to step
+ * @param x    measured state x1..xn (n = order)
+ * @param yd   reference y_d and its derivatives y_d^(0)..y_d^(n), n + 1 values
+ * @param out  out: the step's results (may not be NULL)
+ * @return CTL_OK, or a CTL_REJECT_* code when the safe output was applied
+ */
+ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[],
+                      ctl_output_t *out);
+
+/** Number of f and g estimates, H + 1 each. */
+unsigned ctl_theta_f_size(const ctl_t *c);
+unsigned ctl_theta_g_size(const ctl_t *c);
+
+/** A short English name of a status code ("ok", "S_LIM <= Phi", ...). Never NULL. */
+const char *ctl_status_str(ctl_status_t status);
+
+#endif /* CTL_H */

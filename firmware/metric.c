@@ -1,0 +1,53 @@
+/** @file metric.c @brief Tracking error metric, see metric.h. */
+#include "metric.h"
+
+#include "ctl_math.h"
+
+void metric_coeffs_init(metric_coeffs_t *m, uint8_t order, float lambda)
+{
+    CTL_ASSERT((order >= 1U) && (order <= CTL_MAX_ORDER));
+    float lambda_pow = 1.0f;
+    m->order = order;
+    for (unsigned i = 0U; i < (unsigned)CTL_MAX_ORDER; i++) {
+        m->coeff[i] = 0.0f;
+    }
+    for (unsigned i = 0U; i < (unsigned)order; i++) {
+        m->coeff[i] = ctl_binomial((unsigned)order - 1U, i) * lambda_pow;
+        lambda_pow *= lambda;
+    }
+}
+
+void tracking_errors(const metric_coeffs_t *m, const float x[], const float yd[], float e[])
+{
+    for (unsigned i = 0U; i < (unsigned)m->order; i++) {
+        e[i] = x[i] - yd[i];
+    }
+}
+
+/* S = (d/dt + lambda)^(n-1) e, section 2 */
+float tracking_metric(const metric_coeffs_t *m, const float e[])
+{
+    const unsigned n = m->order;
+    float s = 0.0f;
+    for (unsigned i = 0U; i < n; i++) {
+        s += m->coeff[i] * e[n - 1U - i];
+    }
+    return s;
+}
+
+/* k^T e of (6) */
+float metric_kte(const metric_coeffs_t *m, const float e[])
+{
+    const unsigned n = m->order;
+    float kte = 0.0f;
+    for (unsigned i = 1U; i < n; i++) {
+        kte += m->coeff[i] * e[n - i];
+    }
+    return kte;
+}
+
+/* S_Delta = S - Phi sat(S/Phi), (8) with the erratum applied */
+float boundary_layer_metric(float s, float phi)
+{
+    return s - phi * ctl_sat(s / phi);
+}

@@ -1,0 +1,88 @@
+/**
+ * @file ctl_bench.c
+ * @brief ctl_bench [--steps N] PARAMS.json: time ctl_step() on the host.
+ *
+ * Inputs are a deterministic tracking run (sine reference, state near it), so every branch
+ * of the normal path runs. Prints ns per step; under valgrind --toggle-collect=ctl_step it
+ * gives the instruction count per step. Figures are printed, never asserted.
+ */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "ctl.h"
+#include "params_json.h"
+
+static double now_s(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* Run `steps` control periods; returns a checksum so the work is not optimised away. */
+static double run(ctl_t *c, unsigned long steps)
+{
+    double sum = 0.0;
+    const unsigned n = c->p.order;
+    const double ts = (double)c->p.ts_s;
+    for (unsigned long k = 0UL; k < steps; k++) {
+        const double t = (double)k * ts;
+        float x[CTL_MAX_ORDER];
+        float yd[CTL_MAX_ORDER + 1];
+        for (unsigned i = 0U; i <= n; i++) {
+            /* i-th derivative of 0.5 sin(t) */
+            yd[i] = (float)(0.5 * sin(t + (double)i * 1.5707963267948966));
+        }
+        for (unsigned i = 0U; i < n; i++) {
+            x[i] = yd[i] + (float)(0.02 * cos(3.0 * t + (double)i));
+        }
+        ctl_output_t out;
+        (void)ctl_step(c, (uint64_t)(k * 1000UL), x, yd, &out);
+        sum += (double)out.u;
+    }
+    return sum;
+}
+
+int main(int argc, char **argv)
+{
+    unsigned long steps = 2000000UL;
+    const char *path = NULL;
+    char err[512];
+    ctl_params_t p;
+    static ctl_t c;
+    for (int i = 1; i < argc; i++) {
+        if ((strcmp(argv[i], "--steps") == 0) && ((i + 1) < argc)) {
+            steps = strtoul(argv[++i], NULL, 10);
+        } else if ((strcmp(argv[i], "--help") == 0) || (strcmp(argv[i], "-h") == 0)) {
+            printf("usage: ctl_bench [--steps N] PARAMS.json\n"
+                   "Times ctl_step() for N steps (default 2000000) and prints ns per step.\n");
+            return 0;
+        } else {
+            path = argv[i];
+        }
+    }
+    if ((path == NULL) || (steps == 0UL)) {
+        fprintf(stderr, "usage: ctl_bench [--steps N] PARAMS.json\n");
+        return 2;
+    }
+    if (!params_load_file(path, &p, err, sizeof err) || (ctl_init(&c, &p) != CTL_OK)) {
+        fprintf(stderr, "ctl_bench: %s\n", err);
+        return 1;
+    }
+    p.adapt = true;
+    (void)ctl_init(&c, &p);
+    (void)run(&c, steps / 10UL + 1UL); /* warm up */
+    (void)ctl_init(&c, &p);
+    const double t0 = now_s();
+    const double sum = run(&c, steps);
+    const double dt = now_s() - t0;
+    printf("controller step (host, %s, order %u, f neurons %u, g neurons %u): %.1f ns/step "
+           "over %lu steps (checksum %.3g)\n",
+           path, (unsigned)p.order, (unsigned)p.f.n_neurons, (unsigned)p.g.n_neurons,
+           dt * 1e9 / (double)steps, steps, sum);
+    return 0;
+}

@@ -1,0 +1,113 @@
+/**
+ * @file ctl_sil.c
+ * @brief Software-in-the-loop shim: the firmware control core as a shared library for Python
+ *        (ctypes). Host-side only; each handle owns one ctl_t.
+ *
+ * Step by step and deterministic: the same inputs give the same outputs, bit for bit.
+ * Return codes are ctl_status_t values (0 ok, negative errors).
+ */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "ctl.h"
+#include "ctl_record.h"
+#include "params_json.h"
+
+/** Opaque handle. */
+typedef struct {
+    ctl_t ctl;
+    char names[CTL_RECORD_MAX_COLUMNS][24];
+} sil_t;
+
+void *sil_open(const char *json_text, char *err, size_t errlen);
+void sil_close(void *h);
+int sil_order(const void *h);
+int sil_columns(const void *h);
+const char *sil_column_name(const void *h, int i);
+int sil_step(void *h, unsigned long long t_us, const double *x, const double *yd, double *record);
+int sil_counters(const void *h, unsigned long long out[10]);
+const char *sil_status_str(int status);
+
+/** Create a controller from PARAMS.json text; NULL with a message in err on failure. */
+void *sil_open(const char *json_text, char *err, size_t errlen)
+{
+    ctl_params_t p;
+    if (!params_from_json(json_text, &p, err, errlen)) {
+        return NULL;
+    }
+    sil_t *s = calloc(1U, sizeof *s);
+    if (s == NULL) {
+        (void)snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    const ctl_status_t st = ctl_init(&s->ctl, &p);
+    if (st != CTL_OK) {
+        (void)snprintf(err, errlen, "ctl_init: %s", ctl_status_str(st));
+        free(s);
+        return NULL;
+    }
+    for (unsigned i = 0U; i < ctl_record_columns(&s->ctl); i++) {
+        (void)ctl_record_name(&s->ctl, i, s->names[i], sizeof s->names[i]);
+    }
+    return s;
+}
+
+void sil_close(void *h)
+{
+    free(h);
+}
+
+int sil_order(const void *h)
+{
+    return (int)((const sil_t *)h)->ctl.p.order;
+}
+
+int sil_columns(const void *h)
+{
+    return (int)ctl_record_columns(&((const sil_t *)h)->ctl);
+}
+
+const char *sil_column_name(const void *h, int i)
+{
+    const sil_t *s = h;
+    return ((i >= 0) && ((unsigned)i < ctl_record_columns(&s->ctl))) ? s->names[i] : NULL;
+}
+
+/** One step; x has order values, yd order + 1, record sil_columns() values. */
+int sil_step(void *h, unsigned long long t_us, const double *x, const double *yd, double *record)
+{
+    sil_t *s = h;
+    const unsigned n = s->ctl.p.order;
+    float xf[CTL_MAX_ORDER];
+    float ydf[CTL_MAX_ORDER + 1];
+    ctl_output_t out;
+    for (unsigned i = 0U; i < n; i++) {
+        xf[i] = (float)x[i];
+    }
+    for (unsigned i = 0U; i <= n; i++) {
+        ydf[i] = (float)yd[i];
+    }
+    const ctl_status_t st = ctl_step(&s->ctl, (uint64_t)t_us, xf, ydf, &out);
+    (void)ctl_record_values(&s->ctl, (double)t_us * 1e-6, &out, record);
+    return (int)st;
+}
+
+/** Counters in the order of ctl_counters_t. */
+int sil_counters(const void *h, unsigned long long out[10])
+{
+    const ctl_counters_t *c = &((const sil_t *)h)->ctl.count;
+    const uint32_t v[10] = {c->steps,           c->rejected_nonfinite, c->rejected_time,
+                            c->numeric_faults,  c->clamps_f,           c->clamps_g,
+                            c->switching_steps, c->mag_limited_steps,  c->slew_limited_steps,
+                            c->frozen_steps};
+    for (unsigned i = 0U; i < 10U; i++) {
+        out[i] = v[i];
+    }
+    return 10;
+}
+
+const char *sil_status_str(int status)
+{
+    return ctl_status_str((ctl_status_t)status);
+}

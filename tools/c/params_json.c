@@ -1,0 +1,366 @@
+/** @file params_json.c @brief PARAMS.json loader, see params_json.h. */
+#include "params_json.h"
+
+#include <cjson/cJSON.h>
+#include <float.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define PARAMS_FORMAT "rbfctl-params/1"
+
+typedef struct {
+    char *err;
+    size_t errlen;
+    bool failed;
+} errctx_t;
+
+static void fail(errctx_t *ec, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+static void fail(errctx_t *ec, const char *fmt, ...)
+{
+    if (!ec->failed) {
+        va_list ap;
+        va_start(ap, fmt);
+        (void)vsnprintf(ec->err, ec->errlen, fmt, ap);
+        va_end(ap);
+        ec->failed = true;
+    }
+}
+
+static bool check_keys(errctx_t *ec, const cJSON *obj, const char *where,
+                       const char *const allowed[], size_t n_allowed)
+{
+    for (const cJSON *it = obj->child; it != NULL; it = it->next) {
+        bool known = false;
+        for (size_t i = 0U; i < n_allowed; i++) {
+            known = known || (strcmp(it->string, allowed[i]) == 0);
+        }
+        if (!known) {
+            fail(ec, "%s%s: unknown field (misspelt?)", where, it->string);
+            return false;
+        }
+    }
+    return true;
+}
+
+static bool to_float(errctx_t *ec, const cJSON *item, const char *name, float *out)
+{
+    if (!cJSON_IsNumber(item)) {
+        fail(ec, "%s: expected a number", name);
+        return false;
+    }
+    const double v = item->valuedouble;
+    if (!isfinite(v) || (fabs(v) > (double)FLT_MAX)) {
+        fail(ec, "%s: %g is not a finite single-precision number", name, v);
+        return false;
+    }
+    *out = (float)v;
+    return true;
+}
+
+static const cJSON *require(errctx_t *ec, const cJSON *obj, const char *where, const char *key)
+{
+    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, key);
+    if (item == NULL) {
+        fail(ec, "%s%s: missing field", where, key);
+    }
+    return item;
+}
+
+static bool get_float(errctx_t *ec, const cJSON *obj, const char *where, const char *key,
+                      float *out)
+{
+    char name[96];
+    const cJSON *item = require(ec, obj, where, key);
+    (void)snprintf(name, sizeof name, "%s%s", where, key);
+    return (item != NULL) && to_float(ec, item, name, out);
+}
+
+static bool get_bool(errctx_t *ec, const cJSON *obj, const char *key, bool *out)
+{
+    const cJSON *item = require(ec, obj, "", key);
+    if ((item != NULL) && !cJSON_IsBool(item)) {
+        fail(ec, "%s: expected true or false", key);
+        return false;
+    }
+    if (item != NULL) {
+        *out = cJSON_IsTrue(item) != 0;
+    }
+    return item != NULL;
+}
+
+/* A number, or an array of exactly `count` numbers when allow_scalar says a number may stand
+ * for all of them. */
+static bool get_vector(errctx_t *ec, const cJSON *obj, const char *where, const char *key,
+                       float out[], unsigned count, bool allow_scalar)
+{
+    char name[96];
+    const cJSON *item = require(ec, obj, where, key);
+    if (item == NULL) {
+        return false;
+    }
+    if (allow_scalar && cJSON_IsNumber(item)) {
+        float v = 0.0f;
+        (void)snprintf(name, sizeof name, "%s%s", where, key);
+        if (!to_float(ec, item, name, &v)) {
+            return false;
+        }
+        for (unsigned i = 0U; i < count; i++) {
+            out[i] = v;
+        }
+        return true;
+    }
+    if (!cJSON_IsArray(item) || ((unsigned)cJSON_GetArraySize(item) != count)) {
+        fail(ec, "%s%s: expected an array of %u numbers%s", where, key, count,
+             allow_scalar ? " (or one number)" : "");
+        return false;
+    }
+    unsigned i = 0U;
+    for (const cJSON *el = item->child; el != NULL; el = el->next, i++) {
+        (void)snprintf(name, sizeof name, "%s%s[%u]", where, key, i);
+        if (!to_float(ec, el, name, &out[i])) {
+            return false;
+        }
+    }
+    return true;
+}
+
+/* H rows of n numbers; for sigma a row may also be one number (isotropic width). */
+static bool get_matrix(errctx_t *ec, const cJSON *item, const char *name, unsigned rows,
+                       unsigned cols, float out[][CTL_MAX_ORDER], bool allow_scalar_row)
+{
+    char el_name[96];
+    unsigned i = 0U;
+    for (const cJSON *row = item->child; row != NULL; row = row->next, i++) {
+        (void)snprintf(el_name, sizeof el_name, "%s[%u]", name, i);
+        if (allow_scalar_row && cJSON_IsNumber(row)) {
+            float v = 0.0f;
+            if (!to_float(ec, row, el_name, &v)) {
+                return false;
+            }
+            for (unsigned j = 0U; j < cols; j++) {
+                out[i][j] = v;
+            }
+            continue;
+        }
+        if (!cJSON_IsArray(row) || ((unsigned)cJSON_GetArraySize(row) != cols)) {
+            fail(ec, "%s: expected an array of %u numbers (one per state)", el_name, cols);
+            return false;
+        }
+        unsigned j = 0U;
+        for (const cJSON *el = row->child; el != NULL; el = el->next, j++) {
+            (void)snprintf(el_name, sizeof el_name, "%s[%u][%u]", name, i, j);
+            if (!to_float(ec, el, el_name, &out[i][j])) {
+                return false;
+            }
+        }
+    }
+    (void)rows;
+    return true;
+}
+
+static bool parse_net(errctx_t *ec, const cJSON *root, const char *key, unsigned order,
+                      ctl_net_params_t *np)
+{
+    static const char *const allowed[] = {"centres", "sigma", "theta0", "lower",
+                                          "upper",   "gamma", "delta",  "comment"};
+    char where[16];
+    char name[32];
+    const cJSON *net = require(ec, root, "", key);
+    if (net == NULL) {
+        return false;
+    }
+    (void)snprintf(where, sizeof where, "%s.", key);
+    if (!cJSON_IsObject(net)) {
+        fail(ec, "%s: expected an object", key);
+        return false;
+    }
+    if (!check_keys(ec, net, where, allowed, sizeof allowed / sizeof allowed[0])) {
+        return false;
+    }
+    const cJSON *centres = require(ec, net, where, "centres");
+    if (centres == NULL) {
+        return false;
+    }
+    if (!cJSON_IsArray(centres)) {
+        fail(ec, "%scentres: expected an array of centres (may be empty)", where);
+        return false;
+    }
+    const int h = cJSON_GetArraySize(centres);
+    if (h > CTL_MAX_NEURONS) {
+        fail(ec, "%scentres: %d neurons, more than CTL_MAX_NEURONS = %d (rebuild with a larger "
+                 "-DCTL_MAX_NEURONS)", where, h, CTL_MAX_NEURONS);
+        return false;
+    }
+    np->n_neurons = (uint8_t)h;
+    const unsigned hu = (unsigned)h;
+    (void)snprintf(name, sizeof name, "%scentres", where);
+    if (!get_matrix(ec, centres, name, hu, order, np->centre, false)) {
+        return false;
+    }
+    const cJSON *sigma = require(ec, net, where, "sigma");
+    if (sigma == NULL) {
+        return false;
+    }
+    (void)snprintf(name, sizeof name, "%ssigma", where);
+    if (!cJSON_IsArray(sigma) || ((unsigned)cJSON_GetArraySize(sigma) != hu)) {
+        fail(ec, "%s: expected an array of %u widths (one per centre)", name, hu);
+        return false;
+    }
+    if (!get_matrix(ec, sigma, name, hu, order, np->sigma, true)) {
+        return false;
+    }
+    return get_vector(ec, net, where, "theta0", np->theta0, hu + 1U, false) &&
+           get_vector(ec, net, where, "lower", np->lower, hu + 1U, false) &&
+           get_vector(ec, net, where, "upper", np->upper, hu + 1U, false) &&
+           get_vector(ec, net, where, "gamma", np->gamma, hu + 1U, true) &&
+           get_float(ec, net, where, "delta", &np->delta);
+}
+
+static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
+{
+    static const char *const allowed[] = {"u_max", "slew_per_s", "antiwindup", "comment"};
+    const cJSON *act = require(ec, root, "", "actuator");
+    if (act == NULL) {
+        return false;
+    }
+    if (!cJSON_IsObject(act)) {
+        fail(ec, "actuator: expected an object");
+        return false;
+    }
+    if (!check_keys(ec, act, "actuator.", allowed, sizeof allowed / sizeof allowed[0]) ||
+        !get_float(ec, act, "actuator.", "u_max", &p->u_max) ||
+        !get_float(ec, act, "actuator.", "slew_per_s", &p->slew_per_s)) {
+        return false;
+    }
+    const cJSON *aw = cJSON_GetObjectItemCaseSensitive(act, "antiwindup");
+    p->antiwindup = CTL_ANTIWINDUP_FREEZE;
+    if (aw != NULL) {
+        if (cJSON_IsString(aw) && (strcmp(aw->valuestring, "freeze") == 0)) {
+            p->antiwindup = CTL_ANTIWINDUP_FREEZE;
+        } else if (cJSON_IsString(aw) && (strcmp(aw->valuestring, "none") == 0)) {
+            p->antiwindup = CTL_ANTIWINDUP_NONE;
+        } else {
+            fail(ec, "actuator.antiwindup: expected \"freeze\" or \"none\"");
+            return false;
+        }
+    }
+    return true;
+}
+
+static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
+{
+    static const char *const allowed[] = {
+        "format", "order", "ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
+        "adapt", "switching", "u_safe", "actuator", "f", "g", "comment", "meta"};
+    if (!cJSON_IsObject(root)) {
+        fail(ec, "top level: expected a JSON object");
+        return false;
+    }
+    if (!check_keys(ec, root, "", allowed, sizeof allowed / sizeof allowed[0])) {
+        return false;
+    }
+    const cJSON *fmt = require(ec, root, "", "format");
+    if ((fmt == NULL) || !cJSON_IsString(fmt) || (strcmp(fmt->valuestring, PARAMS_FORMAT) != 0)) {
+        fail(ec, "format: expected \"%s\"", PARAMS_FORMAT);
+        return false;
+    }
+    const cJSON *order = require(ec, root, "", "order");
+    if (order == NULL) {
+        return false;
+    }
+    if (!cJSON_IsNumber(order) || (order->valuedouble < 1.0) ||
+        (order->valuedouble > (double)CTL_MAX_ORDER) ||
+        ((order->valuedouble - floor(order->valuedouble)) > 0.0)) {
+        fail(ec, "order: expected a whole number from 1 to CTL_MAX_ORDER = %d", CTL_MAX_ORDER);
+        return false;
+    }
+    p->order = (uint8_t)order->valueint;
+    const unsigned n = p->order;
+    return get_float(ec, root, "", "ts_s", &p->ts_s) &&
+           get_float(ec, root, "", "lambda", &p->lambda) &&
+           get_float(ec, root, "", "k_s", &p->k_s) && get_float(ec, root, "", "phi", &p->phi) &&
+           get_float(ec, root, "", "s_lim", &p->s_lim) &&
+           get_float(ec, root, "", "g_m", &p->g_m) && get_float(ec, root, "", "d", &p->d) &&
+           get_float(ec, root, "", "d_f", &p->d_f) && get_float(ec, root, "", "d_g", &p->d_g) &&
+           get_bool(ec, root, "adapt", &p->adapt) &&
+           get_bool(ec, root, "switching", &p->switching) &&
+           get_float(ec, root, "", "u_safe", &p->u_safe) && parse_actuator(ec, root, p) &&
+           parse_net(ec, root, "f", n, &p->f) && parse_net(ec, root, "g", n, &p->g);
+}
+
+bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errlen)
+{
+    errctx_t ec = {err, errlen, false};
+    ctl_params_t tmp;
+    memset(&tmp, 0, sizeof tmp);
+    cJSON *root = cJSON_Parse(text);
+    if (root == NULL) {
+        const char *at = cJSON_GetErrorPtr();
+        unsigned line = 1U;
+        for (const char *c = text; (at != NULL) && (c < at) && (*c != '\0'); c++) {
+            line += (*c == '\n') ? 1U : 0U;
+        }
+        fail(&ec, "not valid JSON (near line %u)", line);
+        return false;
+    }
+    const bool ok = parse_root(&ec, root, &tmp);
+    cJSON_Delete(root);
+    if (ok) {
+        const ctl_status_t st = ctl_validate(&tmp);
+        if (st != CTL_OK) {
+            fail(&ec, "rejected by ctl_validate: %s (code %d)", ctl_status_str(st), (int)st);
+            return false;
+        }
+        *p = tmp;
+    }
+    return ok;
+}
+
+bool params_load_file(const char *path, ctl_params_t *p, char *err, size_t errlen)
+{
+    char inner[256];
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        (void)snprintf(err, errlen, "%s: cannot open (does the file exist?)", path);
+        return false;
+    }
+    char *buf = NULL;
+    size_t len = 0U;
+    size_t cap = 0U;
+    for (;;) {
+        if ((len + 4096U + 1U) > cap) {
+            cap = (cap == 0U) ? 16384U : (cap * 2U);
+            char *nb = realloc(buf, cap);
+            if (nb == NULL) {
+                free(buf);
+                (void)fclose(f);
+                (void)snprintf(err, errlen, "%s: out of memory", path);
+                return false;
+            }
+            buf = nb;
+        }
+        const size_t got = fread(buf + len, 1U, 4096U, f);
+        len += got;
+        if (got < 4096U) {
+            break;
+        }
+    }
+    const bool read_error = ferror(f) != 0;
+    (void)fclose(f);
+    if (read_error) {
+        free(buf);
+        (void)snprintf(err, errlen, "%s: read error", path);
+        return false;
+    }
+    buf[len] = '\0';
+    const bool ok = params_from_json(buf, p, inner, sizeof inner);
+    free(buf);
+    if (!ok) {
+        (void)snprintf(err, errlen, "%s: %s", path, inner);
+    }
+    return ok;
+}

@@ -1,0 +1,24 @@
+/**
+ * @file params_json.h
+ * @brief Host-side loader of PARAMS.json, the controller configuration file (see README).
+ *
+ * Not firmware: uses the C library and cJSON, allocates while parsing. The loader checks the
+ * file's structure (types, array sizes, known field names, single-precision range), then
+ * runs ctl_validate() so that one call answers "is this a usable controller?". Every error
+ * message names the field (for example "f.lower[3]").
+ */
+#ifndef PARAMS_JSON_H
+#define PARAMS_JSON_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#include "ctl.h"
+
+/** Parse JSON text into *p. On failure returns false and writes a message to err. */
+bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errlen);
+
+/** Read and parse a file. On failure returns false and writes a message (with the path). */
+bool params_load_file(const char *path, ctl_params_t *p, char *err, size_t errlen);
+
+#endif /* PARAMS_JSON_H */
