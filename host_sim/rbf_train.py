@@ -1,0 +1,214 @@
+"""Training of the f network by least squares, and the parameter boxes, for PARAMS.json.
+
+The paper (Section 4) trains an RBF network with 8 Gaussian neurons on data from a wrong
+initial model (34) and takes the parameter bounds "from the initial training". This tool:
+
+1. samples the initial model's f on a grid over the training domain (Fig. 1),
+2. places the centres on a grid (or by k-means on the samples) with widths from the spacing,
+3. fits the weights (H Gaussians + bias) by ridge-regularised least squares (Fig. 2),
+4. derives the box of each weight from a priori ranges of the physical parameters: the
+   weights are linear in the data, and f is multilinear in (b, k0, k1, 1/m), so refitting at
+   every corner of the ranges gives each weight's exact extremes; the box is those extremes
+   widened by a margin,
+5. does the same for g = k/m (a bias-only network, as in the paper), keeping the box's
+   Omega_delta away from zero (A7),
+6. writes PARAMS.json with the controller settings from the training file.
+"""
+from __future__ import annotations
+
+import itertools
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import params as params_mod
+from .plant import MassSpringDamper
+
+PHYS = ("m", "b", "k0", "k1", "k")
+
+
+@dataclass
+class TrainingResult:
+    """What training produced: the parameters and the data behind Figs. 1-2."""
+
+    params: dict[str, Any]
+    grid_axes: list[np.ndarray]
+    f_train: np.ndarray     # initial model's f on the grid (shape of the grid)
+    f_fit: np.ndarray       # the trained network on the grid
+    rms_error: float
+    max_error: float
+
+
+def grid_centres(domain: np.ndarray, counts: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Centres at the cell midpoints of a grid over the domain, widths = the cell size."""
+    axes, spacing = [], []
+    for (lo, hi), c in zip(domain, counts):
+        step = (hi - lo) / c
+        axes.append(lo + (np.arange(c) + 0.5) * step)
+        spacing.append(step)
+    centres = np.array(list(itertools.product(*axes)), dtype=float)
+    widths = np.tile(np.array(spacing, dtype=float), (len(centres), 1))
+    return centres, widths
+
+
+def kmeans_centres(samples: np.ndarray, k: int, seed: int,
+                   iterations: int = 100) -> tuple[np.ndarray, np.ndarray]:
+    """Centres by Lloyd's k-means on the samples; width per axis = RMS spread of the cluster."""
+    rng = np.random.default_rng(seed)
+    centres = samples[rng.choice(len(samples), size=k, replace=False)].copy()
+    labels = np.zeros(len(samples), dtype=int)
+    for _ in range(iterations):
+        dist = ((samples[:, None, :] - centres[None, :, :]) ** 2).sum(axis=2)
+        labels = dist.argmin(axis=1)
+        new = np.array([samples[labels == j].mean(axis=0) if np.any(labels == j) else centres[j]
+                        for j in range(k)])
+        if np.allclose(new, centres):
+            break
+        centres = new
+    widths = np.array([np.sqrt(((samples[labels == j] - centres[j]) ** 2).mean(axis=0)) * 2.0
+                       if np.sum(labels == j) > 1 else np.ptp(samples, axis=0) / k
+                       for j in range(k)])
+    return centres, np.maximum(widths, 1e-6)
+
+
+def regressor_matrix(x: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> np.ndarray:
+    """Rows xi(x)^T = (R_1 .. R_H, 1) for each sample, eqs. (3)-(5) (Gaussian, per-axis width)."""
+    z = (x[:, None, :] - centres[None, :, :]) / widths[None, :, :]
+    gauss = np.exp(-(z**2).sum(axis=2))
+    return np.hstack([gauss, np.ones((len(x), 1))])
+
+
+def fit_weights(phi: np.ndarray, y: np.ndarray, ridge: float) -> np.ndarray:
+    """Ridge least squares: argmin |phi w - y|^2 + ridge |w|^2."""
+    a = phi.T @ phi + ridge * np.eye(phi.shape[1])
+    return np.linalg.solve(a, phi.T @ y)
+
+
+def _msd(values: dict[str, float]) -> MassSpringDamper:
+    return MassSpringDamper(m=values["m"], b=values["b"], k0=values["k0"], k1=values["k1"],
+                            k=values.get("k", 1.0))
+
+
+def _require(table: dict[str, Any], key: str, where: str) -> Any:
+    if key not in table:
+        raise ValueError(f"training file: [{where}] needs '{key}'")
+    return table[key]
+
+
+def train(config: dict[str, Any]) -> TrainingResult:
+    """Train from a parsed training file (see host_sim/scenarios/paper_train.toml)."""
+    model_cfg = _require(config, "model", "top level")
+    if model_cfg.get("type", "msd") != "msd":
+        raise ValueError("training file: [model] type must be 'msd' (the paper's plant)")
+    ranges = _require(config, "ranges", "top level")
+    net = _require(config, "network", "top level")
+    ctl = _require(config, "controller", "top level")
+    init_vals = {k: float(_require(model_cfg, k, "model")) for k in ("m", "b", "k0", "k1")}
+    init_vals["k"] = float(model_cfg.get("k", 1.0))
+    rng_vals: dict[str, tuple[float, float]] = {}
+    for k in PHYS:
+        lo, hi = (float(v) for v in ranges.get(k, [init_vals[k], init_vals[k]]))
+        if not lo <= init_vals[k] <= hi:
+            raise ValueError(f"training file: [ranges] {k} = [{lo}, {hi}] does not contain the "
+                             f"initial model's {k} = {init_vals[k]}")
+        if k in ("m", "k") and not lo > 0:
+            raise ValueError(f"training file: [ranges] {k} must be > 0, got [{lo}, {hi}]")
+        rng_vals[k] = (lo, hi)
+
+    domain = np.array(_require(net, "domain", "network"), dtype=float)
+    if domain.shape != (2, 2) or np.any(domain[:, 1] <= domain[:, 0]):
+        raise ValueError("training file: [network] domain must be [[x_lo, x_hi], [v_lo, v_hi]]")
+    samples_n = [int(v) for v in net.get("samples", [41, 41])]
+    axes = [np.linspace(lo, hi, s) for (lo, hi), s in zip(domain, samples_n)]
+    mesh = np.meshgrid(*axes, indexing="ij")
+    x = np.stack([m.ravel() for m in mesh], axis=1)
+
+    placement = net.get("centres", "grid")
+    if placement == "grid":
+        centres, widths = grid_centres(domain, [int(v) for v in _require(net, "grid", "network")])
+    elif placement == "kmeans":
+        centres, widths = kmeans_centres(x, int(_require(net, "n_neurons", "network")),
+                                         int(net.get("seed", 0)))
+    else:
+        raise ValueError(f"training file: [network] centres must be 'grid' or 'kmeans', "
+                         f"got {placement!r}")
+    widths = widths * float(net.get("width_factor", 1.0))
+    ridge = float(net.get("ridge", 1e-9))
+    phi = regressor_matrix(x, centres, widths)
+
+    def fit(vals: dict[str, float]) -> np.ndarray:
+        return fit_weights(phi, _msd(vals).f(x.T), ridge)
+
+    theta_f0 = fit(init_vals)
+    f_train = _msd(init_vals).f(x.T)
+    f_fit = phi @ theta_f0
+    corners = [fit(dict(zip(PHYS, combo))) for combo in itertools.product(*(rng_vals[k] for k in PHYS))]
+    corners_arr = np.array(corners)
+    margin = float(net.get("box_margin", 0.1))
+    lo_f, hi_f = corners_arr.min(axis=0), corners_arr.max(axis=0)
+    span = hi_f - lo_f
+    lower_f, upper_f = lo_f - margin * span, hi_f + margin * span
+    delta_fraction = float(net.get("delta_fraction", 0.1))
+    delta_f = delta_fraction * float(np.median(upper_f - lower_f))
+
+    g_lo = rng_vals["k"][0] / rng_vals["m"][1]
+    g_hi = rng_vals["k"][1] / rng_vals["m"][0]
+    g0 = init_vals["k"] / init_vals["m"]
+    lower_g = g_lo * (1.0 - margin)
+    upper_g = g_hi * (1.0 + margin)
+    delta_g = min(delta_fraction * (upper_g - lower_g), 0.5 * lower_g)
+
+    gam_f = ctl.get("gamma_f", 1.0)
+    gam_g = ctl.get("gamma_g", 1.0)
+    actuator = dict(_require(ctl, "actuator", "controller"))
+    params: dict[str, Any] = {
+        "format": params_mod.FORMAT,
+        "comment": "Generated by 'python -m host_sim train'; edit the training file, not this.",
+        "order": 2,
+    }
+    for key in ("ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g"):
+        params[key] = float(_require(ctl, key, "controller"))
+    params["adapt"] = bool(ctl.get("adapt", True))
+    params["switching"] = bool(ctl.get("switching", True))
+    params["u_safe"] = float(ctl.get("u_safe", 0.0))
+    params["actuator"] = actuator
+    params["f"] = {
+        "centres": centres.round(9).tolist(),
+        "sigma": widths.round(9).tolist(),
+        "theta0": theta_f0.round(6).tolist(),
+        "lower": lower_f.round(6).tolist(),
+        "upper": upper_f.round(6).tolist(),
+        "gamma": gam_f if isinstance(gam_f, list) else float(gam_f),
+        "delta": round(delta_f, 6),
+    }
+    params["g"] = {
+        "centres": [], "sigma": [], "theta0": [round(g0, 9)],
+        "lower": [round(lower_g, 9)], "upper": [round(upper_g, 9)],
+        "gamma": gam_g if isinstance(gam_g, list) else float(gam_g),
+        "delta": round(delta_g, 9),
+    }
+    err = f_fit - f_train
+    params["meta"] = {
+        "initial_model": init_vals, "ranges": {k: list(v) for k, v in rng_vals.items()},
+        "domain": domain.tolist(), "centres": placement,
+        "fit_rms_error": float(np.sqrt(np.mean(err**2))), "fit_max_error": float(np.abs(err).max()),
+        "max_s_delta_without_clamp_f": delta_f / (params["ts_s"] * float(np.max(gam_f))),
+    }
+    shape = tuple(samples_n)
+    return TrainingResult(params=params, grid_axes=axes, f_train=f_train.reshape(shape),
+                          f_fit=f_fit.reshape(shape), rms_error=params["meta"]["fit_rms_error"],
+                          max_error=params["meta"]["fit_max_error"])
+
+
+def load_training_file(path: str | Path) -> dict[str, Any]:
+    """Parse a training TOML file with a message naming the file on errors."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such training file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None

@@ -1,0 +1,126 @@
+"""Closed-loop runs: the plant (numpy/RK4) and a controller stepped together, period by period.
+
+A controller is anything with ``step(t_us, x, yd) -> status``, a ``record`` array after each
+step, ``columns``/``index`` naming the record's entries, and ``counters()``: the firmware
+through SIL (host_sim.sil.SilController) or the numpy reference (host_sim.reference_law).
+The loop: at t_k the controller reads x(t_k) and y_d^(0..n)(t_k); its u is held over
+[t_k, t_k + Ts) while RK4 integrates the plant with the disturbance.
+"""
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Protocol, Sequence
+
+import numpy as np
+
+from . import params as params_mod
+from .disturbance import make_disturbance
+from .plant import make_plant
+from .reference import make_reference
+from .scenario import Case, Scenario
+
+
+class Controller(Protocol):
+    """What the runner needs from a controller."""
+
+    columns: list[str]
+    index: dict[str, int]
+    record: np.ndarray
+
+    def step(self, t_us: int, x: Sequence[float], yd: Sequence[float]) -> int: ...
+
+    def counters(self) -> dict[str, int]: ...
+
+
+@dataclass
+class RunResult:
+    """Everything a run logged, one row per control period."""
+
+    scenario: str
+    case: str
+    title: str
+    params: dict[str, Any]
+    t: np.ndarray            # s
+    x: np.ndarray            # (N, n) plant state at t_k
+    yd: np.ndarray           # (N, n+1) reference and derivatives at t_k
+    d: np.ndarray            # disturbance at t_k
+    record: np.ndarray       # (N, columns) controller outputs
+    columns: list[str]
+    counters: dict[str, int]
+    wall_s: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def col(self, name: str) -> np.ndarray:
+        """One controller output column over the run."""
+        return self.record[:, self.columns.index(name)]
+
+    def theta(self, net: str) -> np.ndarray:
+        """(N, size) estimates of network 'f' or 'g'."""
+        idx = [i for i, c in enumerate(self.columns) if c.startswith(f"theta_{net}_")]
+        return self.record[:, idx]
+
+    def inputs_csv(self, path: str | Path) -> None:
+        """Write the controller's inputs in ctl_replay's format (t, x1..xn, yd0..ydn)."""
+        n = self.x.shape[1]
+        header = ["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
+        data = np.hstack([self.t[:, None], self.x, self.yd])
+        np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+
+    def outputs_csv(self, path: str | Path) -> None:
+        """Write the state, the reference and every controller output."""
+        n = self.x.shape[1]
+        header = ([f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)] + ["d"]
+                  + self.columns)
+        data = np.hstack([self.x, self.yd, self.d[:, None], self.record])
+        np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.9g")
+
+
+def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], Controller],
+             params: dict[str, Any] | None = None, progress: bool = False) -> RunResult:
+    """Run one case of a scenario and return the log."""
+    base = params if params is not None else scenario.params()
+    p = params_mod.with_overrides(base, case.overrides)
+    plant, _model = make_plant(scenario.plant)
+    n = plant.order
+    if p["order"] != n:
+        raise ValueError(f"{scenario.path}: plant order {n} but the controller's order is "
+                         f"{p['order']} ({scenario.params_path})")
+    ref = make_reference(scenario.reference)
+    dist = make_disturbance(scenario.disturbance, case.pulses)
+    ctl = make_controller(p)
+    ts = float(p["ts_s"])
+    ts_us = int(round(ts * 1e6))
+    steps = int(round(scenario.duration_s / ts))
+    x0 = [float(v) for v in scenario.plant.get("x0", [0.0] * n)]
+    if len(x0) != n:
+        raise ValueError(f"{scenario.path}: [plant] x0 needs {n} values, got {len(x0)}")
+    t_log = np.arange(steps) * ts
+    x_log = np.empty((steps, n))
+    yd_log = np.empty((steps, n + 1))
+    d_log = np.empty(steps)
+    rec = np.empty((steps, len(ctl.columns)))
+    u_idx = ctl.index["u"]
+    x = x0
+    start = time.perf_counter()
+    report_every = max(steps // 10, 1)
+    for k in range(steps):
+        t = k * ts
+        yd = ref.derivatives(t, n)
+        ctl.step(k * ts_us, x, yd)
+        r = ctl.record
+        rec[k] = r
+        x_log[k] = x
+        yd_log[k] = yd
+        dist.begin_period(k)
+        d_log[k] = dist(t)
+        x = plant.step(x, float(r[u_idx]), t, ts, scenario.substeps, dist)
+        if progress and (k + 1) % report_every == 0:
+            print(f"  {case.name}: {100 * (k + 1) // steps:3d}%  t = {t + ts:6.2f} s",
+                  file=sys.stderr, flush=True)
+    wall = time.perf_counter() - start
+    return RunResult(scenario=scenario.name, case=case.name, title=case.title, params=p,
+                     t=t_log, x=x_log, yd=yd_log, d=d_log, record=rec, columns=list(ctl.columns),
+                     counters=ctl.counters(), wall_s=wall)
