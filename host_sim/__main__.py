@@ -1,0 +1,149 @@
+"""Command line: python -m host_sim {train,run,paper,check,bench} ... (see --help)."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import __version__
+
+
+def _cmd_train(a: argparse.Namespace) -> int:
+    from . import params, plots, rbf_train
+    tr = rbf_train.train(rbf_train.load_training_file(a.training_file))
+    params.save(tr.params, a.output)
+    print(f"wrote {a.output}: f network {len(tr.params['f']['centres'])} neurons + bias, "
+          f"fit RMS error {tr.rms_error:.4f} (max {tr.max_error:.4f})")
+    if a.plots:
+        out = Path(a.plots)
+        out.mkdir(parents=True, exist_ok=True)
+        for p in plots.fig_training(tr, out):
+            print(f"wrote {p}")
+    return 0
+
+
+def _make_factory(kind: str):  # type: ignore[no-untyped-def]
+    if kind == "sil":
+        from .sil import SilController
+        return SilController
+    from .reference_law import NumpyController
+    return NumpyController
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    from . import params, plots, scenario
+    from .metrics import markdown_table, run_metrics
+    from .runner import run_case
+    sc = scenario.load(a.scenario)
+    base = params.load(a.params) if a.params else sc.params()
+    cases = [sc.case(n) for n in a.case] if a.case else sc.cases
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for case in cases:
+        print(f"case {case.name}: {case.title}", file=sys.stderr)
+        r = run_case(sc, case, _make_factory(a.controller), params=base,
+                     progress=not a.quiet)
+        r.outputs_csv(out / f"{case.name}.csv")
+        r.inputs_csv(out / f"{case.name}_inputs.csv")
+        if not a.no_plots:
+            plots.fig_single(r, out)
+        m = run_metrics(r, sc.transient_s)
+        rows.append(m)
+        print(f"  {case.name}: RMS S {m['rms_S']:.4f}, peak |S| {m['peak_abs_S_after_transient']:.4f}"
+              f", {r.wall_s:.2f} s wall for {sc.duration_s:g} s simulated", file=sys.stderr)
+    (out / "metrics.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
+    (out / "metrics.md").write_text(markdown_table(rows, float(base["s_lim"])), encoding="utf-8")
+    print(markdown_table(rows, float(base["s_lim"])))
+    return 0
+
+
+def _cmd_paper(a: argparse.Namespace) -> int:
+    from .paper import reproduce
+    report = reproduce(Path(a.out), Path(a.scenario), Path(a.training), progress=not a.quiet)
+    print((Path(a.out) / "metrics.md").read_text(encoding="utf-8"))
+    return 0 if all(c["holds"] for c in report["claims"].values()) else 3
+
+
+def _cmd_check(a: argparse.Namespace) -> int:
+    from .sil import SilController
+    with SilController(Path(a.params).read_text(encoding="utf-8")) as c:
+        print(f"{a.params}: accepted by the firmware loader: order {c.order}, "
+              f"{len(c.columns)} record columns")
+    return 0
+
+
+def _cmd_bench(a: argparse.Namespace) -> int:
+    from .bench import main as bench_main
+    return bench_main(Path(a.scenario), a.repeat)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the tests)."""
+    from .paper import DEFAULT_SCENARIO, DEFAULT_TRAINING
+    ap = argparse.ArgumentParser(
+        prog="python -m host_sim",
+        description="Plant emulator and software-in-the-loop driver for the switching robust "
+                    "adaptive RBF controller firmware.")
+    ap.add_argument("--version", action="version", version=f"host_sim {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("train", help="fit the f network and write PARAMS.json",
+                       description="Fit the f network to the initial model by least squares, "
+                                   "derive the parameter boxes, and write PARAMS.json.")
+    p.add_argument("training_file", help="training TOML (e.g. host_sim/scenarios/paper_train.toml)")
+    p.add_argument("-o", "--output", required=True, help="PARAMS.json to write")
+    p.add_argument("--plots", metavar="DIR", help="also write Figs. 1-2 (training/learned data) here")
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("run", help="run cases of a scenario in SIL",
+                       description="Run the cases of a scenario with the plant in the loop; "
+                                   "writes per-case CSVs, a figure per case and metrics.")
+    p.add_argument("scenario", help="scenario TOML (e.g. host_sim/scenarios/paper.toml)")
+    p.add_argument("--case", action="append", help="case to run (repeatable; default: all)")
+    p.add_argument("--params", help="PARAMS.json to use instead of the scenario's")
+    p.add_argument("--controller", choices=("sil", "numpy"), default="sil",
+                   help="sil: the firmware core in-process (default); numpy: the numpy "
+                        "reference implementation of the same law")
+    p.add_argument("--out", default="out/run", help="output folder (default out/run)")
+    p.add_argument("--no-plots", action="store_true", help="skip the per-case figures")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("paper", help="reproduce the paper's Section 4 (the main job)",
+                       description="Train, run the paper's cases, write Figs. 1-5 and the "
+                                   "metrics table; exit 3 if a claim does not hold.")
+    p.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML")
+    p.add_argument("--training", default=str(DEFAULT_TRAINING), help="training TOML")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser("check", help="validate a PARAMS.json with the firmware's own loader",
+                       description="Load PARAMS.json through the firmware's C loader and "
+                                   "ctl_validate(); prints the error naming the field if bad.")
+    p.add_argument("params", help="PARAMS.json")
+    p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
+                       description="Time the paper scenario in SIL (wall time, real-time "
+                                   "factor) and the numpy law against the C core.")
+    p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML")
+    p.add_argument("--repeat", type=int, default=3, help="repetitions, best is reported")
+    p.set_defaults(func=_cmd_bench)
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except (ValueError, FileNotFoundError, FloatingPointError) as exc:
+        print(f"host_sim: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""Benchmarks (figures printed, never asserted): SIL run of the paper scenario, numpy law."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from . import scenario
+from .reference_law import NumpyController
+from .runner import run_case
+from .sil import SilController
+
+
+def _time_law(factory, params: dict, inputs) -> float:  # type: ignore[no-untyped-def]
+    """Seconds to step a controller over recorded (t_us, x, yd) inputs."""
+    ctl = factory(params)
+    start = time.perf_counter()
+    for t_us, x, yd in inputs:
+        ctl.step(t_us, x, yd)
+    return time.perf_counter() - start
+
+
+def main(scenario_path: Path, repeat: int = 3) -> int:
+    """Print the SIL and numpy figures for the scenario's adapt_sw case (or its first case)."""
+    sc = scenario.load(scenario_path)
+    names = [c.name for c in sc.cases]
+    case = sc.case("adapt_sw") if "adapt_sw" in names else sc.cases[0]
+    walls = []
+    r = None
+    for _ in range(max(repeat, 1)):
+        r = run_case(sc, case, SilController)
+        walls.append(r.wall_s)
+    assert r is not None
+    best = min(walls)
+    print(f"SIL closed loop ({sc.name}/{case.name}, {sc.duration_s:g} s at Ts = "
+          f"{r.params['ts_s'] * 1e3:g} ms, {len(r.t)} steps, RK4 x{sc.substeps}): "
+          f"best {best:.2f} s wall of {len(walls)}, real-time factor {sc.duration_s / best:.1f}x")
+    ts_us = int(round(r.params["ts_s"] * 1e6))
+    inputs = [(k * ts_us, list(r.x[k]), list(r.yd[k])) for k in range(len(r.t))]
+    t_c = min(_time_law(SilController, r.params, inputs) for _ in range(repeat))
+    t_np = min(_time_law(NumpyController, r.params, inputs) for _ in range(repeat))
+    n = len(inputs)
+    print(f"law alone, stepped from Python over the same {n} inputs: firmware via ctypes "
+          f"{t_c / n * 1e6:.2f} us/step, numpy {t_np / n * 1e6:.2f} us/step, "
+          f"numpy/firmware ratio {t_np / t_c:.1f}x")
+    return 0

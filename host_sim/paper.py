@@ -1,0 +1,103 @@
+"""The paper's Section 4 reproduced: training, the cases of the paper scenario, figures, metrics.
+
+Claims checked (README, "The paper reproduced"):
+ 1-2. adaptation improves the convergence of S over the fixed initial network,
+ 3.   with the switching term |S| is held at S_LIM under a disturbance that, without it,
+      drives |S| well past S_LIM,
+ 4.   the estimate of g moves from its initial value (reported, not judged).
+"""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from . import params as params_mod
+from . import plots, rbf_train, scenario
+from .metrics import markdown_table, run_metrics
+from .runner import RunResult, run_case
+from .sil import SilController
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_SCENARIO = HERE / "scenarios" / "paper.toml"
+DEFAULT_TRAINING = HERE / "scenarios" / "paper_train.toml"
+TRACKING_CASES = ("fixed", "adapt", "adapt_sw")
+PULSE_CASES = ("pulse_fixed", "pulse_fixed_sw", "pulse_step_adapt_sw")
+
+
+def check_claims(m: dict[str, dict[str, Any]], s_lim: float) -> dict[str, dict[str, Any]]:
+    """The paper's claims as inequalities over the metrics of the named cases."""
+    fixed, adapt, sw = m["fixed"], m["adapt"], m["adapt_sw"]
+    pf, pfs = m["pulse_fixed"], m["pulse_fixed_sw"]
+    g0 = adapt["theta_g_initial"][0]
+    return {
+        "1-2 adaptation improves S": {
+            "holds": adapt["rms_S"] < 0.5 * fixed["rms_S"] and sw["rms_S"] < 0.5 * fixed["rms_S"],
+            "detail": f"RMS S: fixed {fixed['rms_S']:.4f}, adapt {adapt['rms_S']:.4f}, "
+                      f"adapt+switching {sw['rms_S']:.4f} (needs < half of fixed)"},
+        "3 switching holds |S| at S_LIM": {
+            "holds": pf["above_s_lim_by"] > s_lim and pfs["above_s_lim_by"] < 0.5 * s_lim,
+            "detail": f"peak |S| above S_LIM: without switching {pf['above_s_lim_by']:.4f}, "
+                      f"with switching {pfs['above_s_lim_by']:.4f} (needs > S_LIM without, "
+                      "< S_LIM/2 with)"},
+        "4 the g estimate moves": {
+            "holds": abs(adapt["theta_g_final"][0] - g0) > 0.1 * abs(g0),
+            "detail": f"theta_g: initial {g0:.3f}, final adapt {adapt['theta_g_final'][0]:.3f}, "
+                      f"adapt+switching {sw['theta_g_final'][0]:.3f} (true g = k/m = 10)"},
+    }
+
+
+def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
+              training_path: Path = DEFAULT_TRAINING, progress: bool = True) -> dict[str, Any]:
+    """Run everything and write figures, CSVs and metrics under out/. Returns the metrics."""
+    out.mkdir(parents=True, exist_ok=True)
+
+    def say(msg: str) -> None:
+        if progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    say(f"training the f network from {training_path}")
+    tr = rbf_train.train(rbf_train.load_training_file(training_path))
+    params_path = out / "params.json"
+    params_mod.save(tr.params, params_path)
+    sc = scenario.load(scenario_path)
+    shipped = sc.params()
+    if shipped != tr.params:
+        say(f"note: {sc.params_path} differs from a fresh training; this run uses the fresh "
+            f"one ({params_path})")
+    missing = [c for c in TRACKING_CASES + PULSE_CASES if c not in {x.name for x in sc.cases}]
+    if missing:
+        raise ValueError(f"{scenario_path}: the paper job needs the cases {missing}")
+    figs = plots.fig_training(tr, out)
+    runs: dict[str, RunResult] = {}
+    for name in TRACKING_CASES + PULSE_CASES:
+        case = sc.case(name)
+        say(f"case {name}: {case.title}")
+        r = run_case(sc, case, SilController, params=tr.params, progress=progress)
+        r.outputs_csv(out / f"{name}.csv")
+        r.inputs_csv(out / f"{name}_inputs.csv")
+        runs[name] = r
+    figs.append(plots.fig_tracking([runs[n] for n in TRACKING_CASES], out))
+    figs.append(plots.fig_control([runs[n] for n in TRACKING_CASES], out))
+    pulse_starts = [p["start_s"] for n in PULSE_CASES for p in sc.case(n).pulses]
+    pulse_ends = [p["end_s"] for n in PULSE_CASES for p in sc.case(n).pulses]
+    figs.append(plots.fig_pulse([runs[n] for n in PULSE_CASES], out,
+                                (min(pulse_starts) - 0.3, max(pulse_ends) + 0.3)))
+    s_lim = float(tr.params["s_lim"])
+    metrics = {n: run_metrics(r, sc.transient_s) for n, r in runs.items()}
+    claims = check_claims(metrics, s_lim)
+    report = {"scenario": str(scenario_path), "params": str(params_path),
+              "transient_s": sc.transient_s, "s_lim": s_lim,
+              "training": {"fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error},
+              "cases": metrics, "claims": claims, "figures": [str(p) for p in figs]}
+    (out / "metrics.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    md = [f"# Paper reproduction ({sc.name})\n", markdown_table(list(metrics.values()), s_lim),
+          "\n## Claims\n"]
+    md += [f"- **{k}**: {'holds' if v['holds'] else 'DOES NOT HOLD'}. {v['detail']}"
+           for k, v in claims.items()]
+    md.append("\n## Figures\n")
+    md += [f"![{p.stem}]({p.name})" for p in figs]
+    (out / "metrics.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    say(f"wrote {out}/metrics.md, metrics.json, {len(figs)} figures and per-case CSVs")
+    return report
