@@ -297,9 +297,10 @@ bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errle
     errctx_t ec = {err, errlen, false};
     ctl_params_t tmp;
     memset(&tmp, 0, sizeof tmp);
-    cJSON *root = cJSON_Parse(text);
+    const char *parse_end = NULL;
+    cJSON *root = cJSON_ParseWithOpts(text, &parse_end, 1); /* no trailing garbage */
     if (root == NULL) {
-        const char *at = cJSON_GetErrorPtr();
+        const char *at = (parse_end != NULL) ? parse_end : cJSON_GetErrorPtr();
         unsigned line = 1U;
         for (const char *c = text; (at != NULL) && (c < at) && (*c != '\0'); c++) {
             line += (*c == '\n') ? 1U : 0U;

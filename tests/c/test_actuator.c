@@ -1,0 +1,89 @@
+/** @file test_actuator.c @brief Magnitude and slew limits at, just below and above, both signs. */
+#include "test_common.h"
+
+#include "actuator.h"
+
+static const actuator_limits_t lim = {5.0f, 1000.0f}; /* slew: 1 unit per 1 ms period */
+static const float ts = 0.001f;
+
+static void magnitude_limit(void **state)
+{
+    (void)state;
+    const float below = nextafterf(5.0f, 0.0f);
+    const float above = nextafterf(5.0f, 10.0f);
+    const float cases[][3] = {
+        /* u_cmd, expected u, expected flag; u_prev = u_cmd's side so the slew never acts */
+        {below, below, 0.0f}, {5.0f, 5.0f, 0.0f},   {above, 5.0f, 1.0f},
+        {-below, -below, 0.0f}, {-5.0f, -5.0f, 0.0f}, {-above, -5.0f, 1.0f},
+        {1e30f, 5.0f, 1.0f},  {-1e30f, -5.0f, 1.0f},
+    };
+    for (unsigned i = 0U; i < sizeof cases / sizeof cases[0]; i++) {
+        const float u_prev = (cases[i][0] > 0.0f) ? 5.0f : -5.0f;
+        const actuator_output_t o = actuator_limit(&lim, cases[i][0], u_prev, ts);
+        assert_near(o.u, cases[i][1], 0.0f);
+        assert_int_equal(o.mag_limited, cases[i][2] > 0.5f);
+        assert_false(o.slew_limited);
+    }
+}
+
+static void slew_limit(void **state)
+{
+    (void)state;
+    const float step = 1000.0f * 0.001f;
+    const float u_prev = 1.0f;
+    /* exactly one step up/down: allowed */
+    actuator_output_t o = actuator_limit(&lim, u_prev + step, u_prev, ts);
+    assert_near(o.u, u_prev + step, 0.0f);
+    assert_false(o.slew_limited);
+    o = actuator_limit(&lim, u_prev - step, u_prev, ts);
+    assert_near(o.u, u_prev - step, 0.0f);
+    assert_false(o.slew_limited);
+    /* just below the step */
+    o = actuator_limit(&lim, u_prev + 0.999f * step, u_prev, ts);
+    assert_false(o.slew_limited);
+    o = actuator_limit(&lim, u_prev - 0.999f * step, u_prev, ts);
+    assert_false(o.slew_limited);
+    /* just above */
+    o = actuator_limit(&lim, u_prev + 1.001f * step, u_prev, ts);
+    assert_near(o.u, u_prev + step, 1e-6f);
+    assert_true(o.slew_limited);
+    o = actuator_limit(&lim, u_prev - 1.001f * step, u_prev, ts);
+    assert_near(o.u, u_prev - step, 1e-6f);
+    assert_true(o.slew_limited);
+    assert_false(o.mag_limited);
+}
+
+static void both_limits_together(void **state)
+{
+    (void)state;
+    /* from 0 towards +100: magnitude caps at 5, then the slew allows 1 */
+    actuator_output_t o = actuator_limit(&lim, 100.0f, 0.0f, ts);
+    assert_near(o.u, 1.0f, 0.0f);
+    assert_true(o.mag_limited);
+    assert_true(o.slew_limited);
+    /* at the magnitude limit already: only the magnitude limit acts */
+    o = actuator_limit(&lim, -100.0f, -5.0f, ts);
+    assert_near(o.u, -5.0f, 0.0f);
+    assert_true(o.mag_limited);
+    assert_false(o.slew_limited);
+    /* the result never exceeds either limit over a random sequence */
+    uint32_t rng = 7U;
+    float u = 0.0f;
+    for (unsigned k = 0U; k < 100000U; k++) {
+        const float cmd = test_rand_uniform(&rng, -50.0f, 50.0f);
+        const actuator_output_t r = actuator_limit(&lim, cmd, u, ts);
+        assert_true(fabsf(r.u) <= 5.0f);
+        assert_true(fabsf(r.u - u) <= 1.0f * (1.0f + 1e-6f));
+        u = r.u;
+    }
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(magnitude_limit),
+        cmocka_unit_test(slew_limit),
+        cmocka_unit_test(both_limits_together),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

@@ -1,0 +1,359 @@
+/** @file test_ctl.c @brief Controller: validation codes, bad input, anti-windup, counters. */
+#include "test_common.h"
+
+static ctl_params_t base;
+static ctl_t ctl;
+
+static int setup(void **state)
+{
+    (void)state;
+    test_params_paper(&base);
+    return 0;
+}
+
+static void valid_configuration_is_accepted(void **state)
+{
+    (void)state;
+    assert_int_equal(ctl_validate(&base), CTL_OK);
+    assert_int_equal(ctl_init(&ctl, &base), CTL_OK);
+    assert_int_equal(ctl_theta_f_size(&ctl), 9);
+    assert_int_equal(ctl_theta_g_size(&ctl), 1);
+    assert_near(ctl.theta_g[0], 1.0f, 0.0f);
+    assert_near(ctl.u_prev, 0.0f, 0.0f);
+}
+
+typedef void (*mutate_fn)(ctl_params_t *p);
+
+static void m_order0(ctl_params_t *p) { p->order = 0U; }
+static void m_order_big(ctl_params_t *p) { p->order = (uint8_t)(CTL_MAX_ORDER + 1); }
+static void m_nan_ks(ctl_params_t *p) { p->k_s = NAN; }
+static void m_inf_theta(ctl_params_t *p) { p->f.theta0[3] = INFINITY; }
+static void m_nan_centre(ctl_params_t *p) { p->f.centre[7][1] = NAN; }
+static void m_ts0(ctl_params_t *p) { p->ts_s = 0.0f; }
+static void m_lambda_neg(ctl_params_t *p) { p->lambda = -1.0f; }
+static void m_ks0(ctl_params_t *p) { p->k_s = 0.0f; }
+static void m_phi0(ctl_params_t *p) { p->phi = 0.0f; }
+static void m_slim_eq_phi(ctl_params_t *p) { p->s_lim = p->phi; }
+static void m_slim_below_phi(ctl_params_t *p) { p->s_lim = 0.5f * p->phi; }
+static void m_gm0(ctl_params_t *p) { p->g_m = 0.0f; }
+static void m_d_neg(ctl_params_t *p) { p->d_g = -1e-6f; }
+static void m_neurons(ctl_params_t *p) { p->g.n_neurons = (uint8_t)(CTL_MAX_NEURONS + 1); }
+static void m_width0(ctl_params_t *p) { p->f.sigma[2][0] = 0.0f; }
+static void m_width_tiny(ctl_params_t *p) { p->f.sigma[2][0] = 1e-45f; }
+static void m_box_order(ctl_params_t *p) { p->f.lower[0] = 70.0f; }
+static void m_theta_outside(ctl_params_t *p) { p->g.theta0[0] = 20.0f; }
+static void m_delta0(ctl_params_t *p) { p->f.delta = 0.0f; }
+static void m_gamma0(ctl_params_t *p) { p->g.gamma[0] = 0.0f; }
+static void m_gbox_zero(ctl_params_t *p) { p->g.delta = 0.6f; }       /* 0.6 - 0.6 = 0 */
+static void m_gbox_straddle(ctl_params_t *p)
+{
+    p->g.lower[0] = -1.0f;
+    p->g.theta0[0] = 0.5f;
+}
+static void m_umax0(ctl_params_t *p) { p->u_max = 0.0f; }
+static void m_slew_neg(ctl_params_t *p) { p->slew_per_s = -1.0f; }
+static void m_antiwindup(ctl_params_t *p) { p->antiwindup = (ctl_antiwindup_t)7; }
+static void m_safe(ctl_params_t *p) { p->u_safe = 11.0f; }
+
+static void each_rejected_configuration(void **state)
+{
+    (void)state;
+    const struct {
+        const char *what;
+        mutate_fn mutate;
+        ctl_status_t expect;
+    } cases[] = {
+        {"order 0", m_order0, CTL_ERR_ORDER},
+        {"order over max", m_order_big, CTL_ERR_ORDER},
+        {"NaN K_S", m_nan_ks, CTL_ERR_NONFINITE},
+        {"Inf theta0", m_inf_theta, CTL_ERR_NONFINITE},
+        {"NaN centre", m_nan_centre, CTL_ERR_NONFINITE},
+        {"Ts 0", m_ts0, CTL_ERR_PERIOD},
+        {"lambda < 0", m_lambda_neg, CTL_ERR_GAIN},
+        {"K_S 0", m_ks0, CTL_ERR_GAIN},
+        {"Phi 0", m_phi0, CTL_ERR_PHI},
+        {"S_LIM = Phi", m_slim_eq_phi, CTL_ERR_S_LIM},
+        {"S_LIM < Phi", m_slim_below_phi, CTL_ERR_S_LIM},
+        {"g_m 0", m_gm0, CTL_ERR_G_MIN},
+        {"D_g < 0", m_d_neg, CTL_ERR_BOUND},
+        {"too many neurons", m_neurons, CTL_ERR_NEURONS},
+        {"sigma 0", m_width0, CTL_ERR_WIDTH},
+        {"sigma denormal", m_width_tiny, CTL_ERR_WIDTH},
+        {"lower > upper", m_box_order, CTL_ERR_BOX},
+        {"theta0 outside box", m_theta_outside, CTL_ERR_BOX},
+        {"delta 0", m_delta0, CTL_ERR_DELTA},
+        {"gamma 0", m_gamma0, CTL_ERR_GAMMA},
+        {"g Omega_delta touches 0", m_gbox_zero, CTL_ERR_G_BOX_ZERO},
+        {"g box straddles 0", m_gbox_straddle, CTL_ERR_G_BOX_ZERO},
+        {"u_max 0", m_umax0, CTL_ERR_ACTUATOR},
+        {"slew < 0", m_slew_neg, CTL_ERR_ACTUATOR},
+        {"unknown anti-windup", m_antiwindup, CTL_ERR_ACTUATOR},
+        {"|u_safe| > u_max", m_safe, CTL_ERR_SAFE_OUTPUT},
+    };
+    for (unsigned i = 0U; i < sizeof cases / sizeof cases[0]; i++) {
+        ctl_params_t p = base;
+        ctl_t c;
+        memset(&c, 0xA5, sizeof c);
+        cases[i].mutate(&p);
+        const ctl_status_t st = ctl_init(&c, &p);
+        if (st != cases[i].expect) {
+            fail_msg("%s: got %d (%s), expected %d (%s)", cases[i].what, (int)st,
+                     ctl_status_str(st), (int)cases[i].expect, ctl_status_str(cases[i].expect));
+        }
+        /* on error the controller is left untouched */
+        const unsigned char *bytes = (const unsigned char *)&c;
+        assert_int_equal(bytes[0], 0xA5);
+        assert_int_equal(bytes[sizeof c - 1U], 0xA5);
+        assert_string_not_equal(ctl_status_str(st), "unknown status");
+    }
+    assert_int_equal(ctl_init(NULL, &base), CTL_ERR_NULL);
+    assert_int_equal(ctl_init(&ctl, NULL), CTL_ERR_NULL);
+}
+
+static void orders_1_to_max_run(void **state)
+{
+    (void)state;
+    for (uint8_t n = 1U; n <= (uint8_t)CTL_MAX_ORDER; n++) {
+        ctl_params_t p = base;
+        float x[CTL_MAX_ORDER] = {0};
+        float yd[CTL_MAX_ORDER + 1] = {0};
+        ctl_output_t o;
+        p.order = n;
+        for (unsigned i = 0U; i < 8U; i++) {
+            for (unsigned j = 0U; j < n; j++) {
+                p.f.sigma[i][j] = 1.0f;
+            }
+        }
+        assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+        x[0] = 0.003f;
+        assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+        /* S = lambda^(n-1) e for e = 0.003 and zero derivatives */
+        assert_near(o.s, 0.003 * pow(10.0, (double)(n - 1U)), 1e-4 * pow(10.0, (double)n));
+        assert_true(o.den >= p.g_m);
+        assert_true(!isnan(o.u) && !isinf(o.u));
+    }
+}
+
+static void nonfinite_inputs_never_reach_theta(void **state)
+{
+    (void)state;
+    const float bad[] = {NAN, INFINITY, -INFINITY};
+    assert_int_equal(ctl_init(&ctl, &base), CTL_OK);
+    float x[2] = {0.3f, -0.2f};
+    float yd[3] = {0.0f, 0.0f, 0.0f};
+    ctl_output_t o;
+    /* one good step moves u_prev away from u_safe */
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+    float th_f[CTL_MAX_THETA];
+    memcpy(th_f, ctl.theta_f, sizeof th_f);
+    const float th_g = ctl.theta_g[0];
+    uint64_t t = 2000U;
+    for (unsigned b = 0U; b < 3U; b++) {
+        for (unsigned where = 0U; where < 5U; where++) {
+            float xb[2] = {x[0], x[1]};
+            float ydb[3] = {yd[0], yd[1], yd[2]};
+            if (where < 2U) {
+                xb[where] = bad[b];
+            } else {
+                ydb[where - 2U] = bad[b];
+            }
+            assert_int_equal(ctl_step(&ctl, t, xb, ydb, &o), CTL_REJECT_NONFINITE);
+            t += 1000U;
+            assert_near(o.u, base.u_safe, 0.0f);
+            assert_true((o.flags & CTL_FLAG_SAFE) != 0U);
+            assert_int_equal(o.status, CTL_REJECT_NONFINITE);
+            assert_memory_equal(th_f, ctl.theta_f, sizeof th_f);
+            assert_near(ctl.theta_g[0], th_g, 0.0f);
+        }
+    }
+    assert_int_equal(ctl.count.rejected_nonfinite, 15);
+    assert_int_equal(ctl.count.steps, 1);
+    /* a good sample afterwards is accepted again */
+    assert_int_equal(ctl_step(&ctl, t, x, yd, &o), CTL_OK);
+}
+
+static void time_must_increase(void **state)
+{
+    (void)state;
+    assert_int_equal(ctl_init(&ctl, &base), CTL_OK);
+    const float x[2] = {0.0f, 0.0f};
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    ctl_output_t o;
+    assert_int_equal(ctl_step(&ctl, 5000U, x, yd, &o), CTL_OK);
+    assert_int_equal(ctl_step(&ctl, 5000U, x, yd, &o), CTL_REJECT_TIME); /* repeated */
+    assert_int_equal(ctl_step(&ctl, 4000U, x, yd, &o), CTL_REJECT_TIME); /* backwards */
+    assert_near(o.u, base.u_safe, 0.0f);
+    assert_int_equal(ctl_step(&ctl, 6000U, x, yd, &o), CTL_OK);
+    assert_int_equal(ctl.count.rejected_time, 2);
+}
+
+static void overflow_goes_to_safe_output(void **state)
+{
+    (void)state;
+    assert_int_equal(ctl_init(&ctl, &base), CTL_OK);
+    const float x[2] = {3e38f, 3e38f}; /* finite, but S and u overflow */
+    const float yd[3] = {-3e38f, -3e38f, 0.0f};
+    ctl_output_t o;
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_REJECT_NUMERIC);
+    assert_near(o.u, base.u_safe, 0.0f);
+    assert_int_equal(ctl.count.numeric_faults, 1);
+    assert_near(ctl.theta_g[0], base.g.theta0[0], 0.0f);
+}
+
+static void switching_flag_only_above_s_lim(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    p.adapt = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    ctl_output_t o;
+    float x[2] = {0.0f, 0.05f}; /* S = 0.05 < S_LIM */
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+    assert_true((o.flags & CTL_FLAG_SWITCHING) == 0U);
+    assert_near(o.u_sw, 0.0f, 0.0f);
+    x[1] = 0.2f; /* S = 0.2 > S_LIM */
+    assert_int_equal(ctl_step(&ctl, 2000U, x, yd, &o), CTL_OK);
+    assert_true((o.flags & CTL_FLAG_SWITCHING) != 0U);
+    assert_true(o.u_sw < 0.0f);
+    assert_near(o.u_law, o.u_c + o.u_sw, 1e-5f);
+    assert_int_equal(ctl.count.switching_steps, 1);
+    /* switching disabled: never applied */
+    p.switching = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+    assert_true((o.flags & CTL_FLAG_SWITCHING) == 0U);
+    assert_near(o.u_law, o.u_c, 0.0f);
+}
+
+/* A step where the law asks for more than u_max, then one where it does not. */
+static void run_saturating_pair(ctl_antiwindup_t policy, float *dth_sat, float *dth_free,
+                                uint32_t *flags_sat, uint32_t *flags_free)
+{
+    ctl_params_t p = base;
+    ctl_output_t o;
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    p.antiwindup = policy;
+    p.switching = false;
+    p.u_max = 1.0f;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float x_big[2] = {0.0f, -0.3f}; /* S = -0.3: u_c = 6 > u_max */
+    float before = ctl.theta_g[0];
+    assert_int_equal(ctl_step(&ctl, 1000U, x_big, yd, &o), CTL_OK);
+    *flags_sat = o.flags;
+    *dth_sat = ctl.theta_g[0] - before;
+    const float x_small[2] = {0.0f, -0.02f}; /* S = -0.02: |u_c| < u_max */
+    before = ctl.theta_g[0];
+    assert_int_equal(ctl_step(&ctl, 2000U, x_small, yd, &o), CTL_OK);
+    *flags_free = o.flags;
+    *dth_free = ctl.theta_g[0] - before;
+}
+
+static void antiwindup_freezes_adaptation_while_limited(void **state)
+{
+    (void)state;
+    float dsat = 0.0f;
+    float dfree = 0.0f;
+    uint32_t flags = 0U;
+    uint32_t flags_free = 0U;
+    run_saturating_pair(CTL_ANTIWINDUP_FREEZE, &dsat, &dfree, &flags, &flags_free);
+    assert_true((flags_free & (CTL_FLAG_MAG_LIMIT | CTL_FLAG_FROZEN)) == 0U);
+    assert_true((flags & CTL_FLAG_MAG_LIMIT) != 0U);
+    assert_true((flags & CTL_FLAG_FROZEN) != 0U);
+    assert_near(dsat, 0.0f, 0.0f);    /* held while saturated */
+    assert_true(fabsf(dfree) > 0.0f); /* adapts again once free */
+    assert_int_equal(ctl.count.frozen_steps, 1);
+    assert_int_equal(ctl.count.mag_limited_steps, 1);
+}
+
+static void antiwindup_none_adapts_while_limited(void **state)
+{
+    (void)state;
+    float dsat = 0.0f;
+    float dfree = 0.0f;
+    uint32_t flags = 0U;
+    uint32_t flags_free = 0U;
+    run_saturating_pair(CTL_ANTIWINDUP_NONE, &dsat, &dfree, &flags, &flags_free);
+    assert_true((flags & CTL_FLAG_MAG_LIMIT) != 0U);
+    assert_true((flags & CTL_FLAG_FROZEN) == 0U);
+    assert_true(fabsf(dsat) > 0.0f);
+    /* the windup the freeze policy prevents: theta_g adapted to a command that was never
+     * applied, and now the small error saturates the actuator too */
+    assert_true((flags_free & CTL_FLAG_MAG_LIMIT) != 0U);
+    assert_int_equal(ctl.count.frozen_steps, 0);
+}
+
+static void slew_limit_also_freezes(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    ctl_output_t o;
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    const float x[2] = {0.0f, -0.05f}; /* u_c ~ 1.0 */
+    p.slew_per_s = 100.0f;             /* 0.1 per period */
+    p.switching = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float before = ctl.theta_g[0];
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+    assert_true((o.flags & CTL_FLAG_SLEW_LIMIT) != 0U);
+    assert_true((o.flags & CTL_FLAG_FROZEN) != 0U);
+    assert_near(o.u, 0.1f, 1e-6f);
+    assert_near(ctl.theta_g[0], before, 0.0f);
+}
+
+static void large_adaptation_steps_are_clamped_and_counted(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    ctl_output_t o;
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    p.g.gamma[0] = 1e6f; /* far beyond the design check Ts gamma |tau| <= delta */
+    p.u_max = 1000.0f;
+    p.switching = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float x[2] = {0.0f, -0.5f};
+    uint64_t t = 1000U;
+    for (unsigned k = 0U; k < 50U; k++) {
+        assert_int_equal(ctl_step(&ctl, t, x, yd, &o), CTL_OK);
+        t += 1000U;
+        assert_true(ctl.theta_g[0] >= p.g.lower[0] - p.g.delta);
+        assert_true(ctl.theta_g[0] <= p.g.upper[0] + p.g.delta);
+        assert_true(o.den >= p.g_m);
+    }
+    assert_true(ctl.count.clamps_g > 0U);
+}
+
+static void no_adaptation_keeps_theta0(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    ctl_output_t o;
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    const float x[2] = {0.1f, -0.3f};
+    p.adapt = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    for (uint64_t k = 1U; k < 100U; k++) {
+        (void)ctl_step(&ctl, k * 1000U, x, yd, &o);
+    }
+    assert_memory_equal(ctl.theta_f, p.f.theta0, sizeof(float) * 9U);
+    assert_near(ctl.theta_g[0], p.g.theta0[0], 0.0f);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(valid_configuration_is_accepted, setup),
+        cmocka_unit_test_setup(each_rejected_configuration, setup),
+        cmocka_unit_test_setup(orders_1_to_max_run, setup),
+        cmocka_unit_test_setup(nonfinite_inputs_never_reach_theta, setup),
+        cmocka_unit_test_setup(time_must_increase, setup),
+        cmocka_unit_test_setup(overflow_goes_to_safe_output, setup),
+        cmocka_unit_test_setup(switching_flag_only_above_s_lim, setup),
+        cmocka_unit_test_setup(antiwindup_freezes_adaptation_while_limited, setup),
+        cmocka_unit_test_setup(antiwindup_none_adapts_while_limited, setup),
+        cmocka_unit_test_setup(slew_limit_also_freezes, setup),
+        cmocka_unit_test_setup(large_adaptation_steps_are_clamped_and_counted, setup),
+        cmocka_unit_test_setup(no_adaptation_keeps_theta0, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

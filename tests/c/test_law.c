@@ -1,0 +1,106 @@
+/** @file test_law.c @brief u_c (18), u_sw (19), C (20)-(21) and the switched law (16). */
+#include "test_common.h"
+
+#include <float.h>
+
+#include "law.h"
+
+static void correction_vector_keeps_denominator_above_g_m(void **state)
+{
+    (void)state;
+    uint32_t rng = 99U;
+    const float g_m = 0.05f;
+    for (unsigned k = 0U; k < 100000U; k++) {
+        float th[6];
+        float xi[6];
+        float c[6];
+        for (unsigned i = 0U; i < 6U; i++) {
+            /* boxes of one sign, away from zero (A7): positive or negative */
+            const float mag = test_rand_uniform(&rng, 0.01f, 20.0f);
+            th[i] = ((k + i) % 3U == 0U) ? -mag : mag;
+            xi[i] = (i == 5U) ? 1.0f : test_rand_uniform(&rng, 0.0f, 1.0f);
+        }
+        correction_vector(th, xi, g_m, 6U, c);
+        for (unsigned i = 0U; i < 6U; i++) {
+            /* >= g_m up to the rounding of (g_m - theta xi) / theta: a few ulps of |theta xi| */
+            const float term = th[i] * (xi[i] + c[i]);
+            const float tol = 4.0f * FLT_EPSILON * (fabsf(th[i] * xi[i]) + g_m);
+            if (!(term >= g_m - tol)) {
+                fail_msg("k %u: theta %g xi %g C %g gives term %g < g_m", k, (double)th[i],
+                         (double)xi[i], (double)c[i], (double)term);
+            }
+        }
+        assert_true(control_denominator(th, xi, c, 6U) >= g_m * (1.0f - 1e-3f));
+    }
+}
+
+static void correction_is_zero_when_the_term_is_large(void **state)
+{
+    (void)state;
+    const float th[2] = {2.0f, 0.01f};
+    const float xi[2] = {1.0f, 1.0f};
+    float c[2];
+    correction_vector(th, xi, 0.05f, 2U, c);
+    assert_near(c[0], 0.0f, 0.0f);                    /* 2 > g_m: rho = 0 */
+    assert_near(c[1], (0.05f - 0.01f) / 0.01f, 1e-5f); /* rho = 1 */
+    /* rho = 1 also at equality (21) */
+    const float th_eq[1] = {0.05f};
+    correction_vector(th_eq, xi, 0.05f, 1U, c);
+    assert_near(c[0], 0.0f, 1e-7f);
+}
+
+static void adaptive_control_formula(void **state)
+{
+    (void)state;
+    /* u_c = (-f - K_S S - kte + yd_n - D sat(S/Phi)) / den */
+    /* S = 0.005 inside the layer: sat = 0.5 */
+    const float u = adaptive_control(1.0f, 0.005f, 0.2f, 3.0f, 2.0f, 20.0f, 0.01f, 0.01f);
+    assert_near(u, (-1.0 - 0.1 - 0.2 + 3.0 - 0.005) / 2.0, 1e-6);
+    /* S outside: sat = -1 */
+    const float u2 = adaptive_control(0.0f, -0.5f, 0.0f, 0.0f, 0.5f, 20.0f, 0.01f, 0.01f);
+    assert_near(u2, (10.0 + 0.01) / 0.5, 1e-4);
+}
+
+static void switching_term_formula_and_sign(void **state)
+{
+    (void)state;
+    const float lower[3] = {-4.0f, 1.0f, -0.5f};
+    const float upper[3] = {3.0f, 5.0f, 0.25f};
+    const float sum = parameter_bound_sum(lower, upper, 3U); /* 4 + 5 + 0.5 */
+    assert_near(sum, 9.5f, 1e-6f);
+    /* (D_f sum_f + D_g sum_g |u_c|) / g_m = (0.01*9.5 + 1e-4*10*2) / 0.05 = 1.94 */
+    assert_near(switching_control(-2.0f, 0.5f, 0.01f, 9.5f, 10.0f, 0.01f, 1e-4f, 0.05f), -1.94f,
+                1e-5f);
+    assert_near(switching_control(2.0f, -0.5f, 0.01f, 9.5f, 10.0f, 0.01f, 1e-4f, 0.05f), 1.94f,
+                1e-5f);
+}
+
+static void switching_only_above_s_lim(void **state)
+{
+    (void)state;
+    bool on = true;
+    const float s_lim = 0.1f;
+    assert_near(switched_control(1.0f, -5.0f, 0.05f, s_lim, true, &on), 1.0f, 0.0f);
+    assert_false(on);
+    assert_near(switched_control(1.0f, -5.0f, s_lim, s_lim, true, &on), 1.0f, 0.0f);
+    assert_false(on); /* strictly above, (16) */
+    assert_near(switched_control(1.0f, -5.0f, nextafterf(s_lim, 1.0f), s_lim, true, &on), -4.0f,
+                0.0f);
+    assert_true(on);
+    assert_near(switched_control(1.0f, 5.0f, -0.2f, s_lim, true, &on), 6.0f, 0.0f);
+    assert_true(on);
+    assert_near(switched_control(1.0f, 5.0f, -0.2f, s_lim, false, &on), 1.0f, 0.0f);
+    assert_false(on); /* disabled */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(correction_vector_keeps_denominator_above_g_m),
+        cmocka_unit_test(correction_is_zero_when_the_term_is_large),
+        cmocka_unit_test(adaptive_control_formula),
+        cmocka_unit_test(switching_term_formula_and_sign),
+        cmocka_unit_test(switching_only_above_s_lim),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

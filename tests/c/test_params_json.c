@@ -1,0 +1,129 @@
+/** @file test_params_json.c @brief PARAMS.json loader: good files load, bad ones name the field. */
+#include "test_common.h"
+
+#include <stdio.h>
+
+#include "params_json.h"
+
+#define GOOD_HEAD                                                                                \
+    "{\"format\": \"rbfctl-params/1\", \"order\": 2, \"ts_s\": 0.001, \"lambda\": 10,"            \
+    " \"k_s\": 20, \"phi\": 0.01, \"s_lim\": 0.1, \"g_m\": 0.05, \"d\": 0.01, \"d_f\": 0.01,"     \
+    " \"d_g\": 1e-4, \"adapt\": true, \"switching\": true, \"u_safe\": 0,"                        \
+    " \"actuator\": {\"u_max\": 10, \"slew_per_s\": 1000, \"antiwindup\": \"freeze\"},"
+#define GOOD_F                                                                                   \
+    " \"f\": {\"centres\": [[0, 0], [1, 1]], \"sigma\": [0.5, [0.5, 1.0]],"                       \
+    " \"theta0\": [0, 0, 0], \"lower\": [-1, -1, -1], \"upper\": [1, 1, 1], \"gamma\": 100,"      \
+    " \"delta\": 0.1},"
+#define GOOD_G                                                                                   \
+    " \"g\": {\"centres\": [], \"sigma\": [], \"theta0\": [1], \"lower\": [0.5], \"upper\": [2],"  \
+    " \"gamma\": [10], \"delta\": 0.1}}"
+
+static void good_text_loads(void **state)
+{
+    (void)state;
+    ctl_params_t p;
+    char err[256] = "";
+    const bool ok = params_from_json(GOOD_HEAD GOOD_F GOOD_G, &p, err, sizeof err);
+    if (!ok) {
+        fail_msg("rejected: %s", err);
+    }
+    assert_int_equal(p.order, 2);
+    assert_int_equal(p.f.n_neurons, 2);
+    assert_near(p.f.sigma[0][1], 0.5f, 0.0f); /* scalar width applies to every axis */
+    assert_near(p.f.sigma[1][1], 1.0f, 0.0f);
+    assert_near(p.f.gamma[2], 100.0f, 0.0f);  /* scalar gain applies to every weight */
+    assert_int_equal(p.g.n_neurons, 0);
+    assert_int_equal(p.antiwindup, CTL_ANTIWINDUP_FREEZE);
+}
+
+static void shipped_paper_params_load(void **state)
+{
+    (void)state;
+    ctl_params_t p;
+    char err[512] = "";
+    if (!params_load_file("host_sim/scenarios/paper_params.json", &p, err, sizeof err)) {
+        fail_msg("%s", err);
+    }
+    assert_int_equal(p.f.n_neurons, 8);
+    assert_near(p.s_lim, 0.1f, 1e-9f);
+}
+
+static void expect_error(const char *text, const char *needle)
+{
+    ctl_params_t p;
+    char err[256] = "";
+    if (params_from_json(text, &p, err, sizeof err)) {
+        fail_msg("accepted, expected an error naming '%s'", needle);
+    }
+    if (strstr(err, needle) == NULL) {
+        fail_msg("error '%s' does not mention '%s'", err, needle);
+    }
+}
+
+static void bad_texts_name_the_field(void **state)
+{
+    (void)state;
+    expect_error("{", "not valid JSON");
+    expect_error("[1, 2]", "top level");
+    expect_error("{\"format\": \"other/1\"}", "format");
+    expect_error(GOOD_HEAD GOOD_F GOOD_G "x", "not valid JSON");
+    /* a misspelt field */
+    expect_error("{\"format\": \"rbfctl-params/1\", \"k_S\": 1}", "k_S: unknown field");
+    /* missing and mistyped fields */
+    expect_error("{\"format\": \"rbfctl-params/1\", \"order\": 2}", "ts_s: missing field");
+    expect_error("{\"format\": \"rbfctl-params/1\", \"order\": 2.5}", "order");
+    expect_error("{\"format\": \"rbfctl-params/1\", \"order\": 9}", "order");
+    /* replace pieces of the good file */
+    char buf[2048];
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD, GOOD_F,
+                   " \"g\": {\"centres\": [], \"sigma\": [], \"theta0\": [1], \"lower\": [0.5],"
+                   " \"upper\": [2, 3], \"gamma\": 1, \"delta\": 0.1}}");
+    expect_error(buf, "g.upper: expected an array of 1 numbers");
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD,
+                   " \"f\": {\"centres\": [[0, 0], [1]], \"sigma\": [1, 1], \"theta0\": [0, 0, 0],"
+                   " \"lower\": [-1, -1, -1], \"upper\": [1, 1, 1], \"gamma\": 1, \"delta\": 0.1},",
+                   GOOD_G);
+    expect_error(buf, "f.centres[1]");
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD,
+                   " \"f\": {\"centres\": [[0, 0]], \"sigma\": [1], \"theta0\": [0, \"a\"],"
+                   " \"lower\": [-1, -1], \"upper\": [1, 1], \"gamma\": 1, \"delta\": 0.1},",
+                   GOOD_G);
+    expect_error(buf, "f.theta0[1]: expected a number");
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD,
+                   " \"f\": {\"centres\": [[0, 0]], \"sigma\": [1], \"theta0\": [0, 1e39],"
+                   " \"lower\": [-1, -1], \"upper\": [1, 1], \"gamma\": 1, \"delta\": 0.1},",
+                   GOOD_G);
+    expect_error(buf, "f.theta0[1]: 1e+39 is not a finite single-precision number");
+    /* structurally fine, rejected by ctl_validate with the reason */
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD, GOOD_F,
+                   " \"g\": {\"centres\": [], \"sigma\": [], \"theta0\": [1], \"lower\": [0.05],"
+                   " \"upper\": [2], \"gamma\": 1, \"delta\": 0.1}}");
+    expect_error(buf, "g box widened by delta contains zero");
+    (void)snprintf(buf, sizeof buf, "%s", GOOD_HEAD GOOD_F GOOD_G);
+    char *slim = strstr(buf, "\"s_lim\": 0.1");
+    assert_non_null(slim);
+    memcpy(slim, "\"s_lim\": .01", 12U);
+    expect_error(buf, "not valid JSON"); /* .01 is not JSON */
+    memcpy(slim, "\"s_lim\": 0.0", 12U);
+    expect_error(buf, "s_lim must be > phi");
+}
+
+static void missing_file_says_so(void **state)
+{
+    (void)state;
+    ctl_params_t p;
+    char err[256] = "";
+    assert_false(params_load_file("/nonexistent/params.json", &p, err, sizeof err));
+    assert_non_null(strstr(err, "/nonexistent/params.json: cannot open"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(good_text_loads),
+        cmocka_unit_test(shipped_paper_params_load),
+        cmocka_unit_test(bad_texts_name_the_field),
+        cmocka_unit_test(missing_file_says_so),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
