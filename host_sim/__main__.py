@@ -45,8 +45,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
         print(f"case {case.name}: {case.title}", file=sys.stderr)
         r = run_case(sc, case, _make_factory(a.controller), params=base,
                      progress=not a.quiet)
-        r.outputs_csv(out / f"{case.name}.csv")
-        r.inputs_csv(out / f"{case.name}_inputs.csv")
+        r.save(out)
         if not a.no_plots:
             plots.fig_single(r, out)
         m = run_metrics(r, sc.transient_s)

@@ -18,6 +18,12 @@ def run_metrics(r: RunResult, transient_s: float) -> dict[str, Any]:
     above = np.abs(s_after) > s_lim
     peak_after = float(np.max(np.abs(s_after))) if s_after.size else float("nan")
     u = r.col("u")
+    pulse: dict[str, float] = {}
+    if "pulse_plateau_s" in r.extra:
+        lo, hi = r.extra["pulse_plateau_s"]
+        s_p = np.abs(s[(r.t >= lo) & (r.t < hi)])
+        pulse = {"pulse_median_abs_S": float(np.median(s_p)), "pulse_peak_abs_S": float(s_p.max()),
+                 "pulse_p95_abs_S": float(np.percentile(s_p, 95))}
     return {
         "case": r.case,
         "title": r.title,
@@ -35,6 +41,7 @@ def run_metrics(r: RunResult, transient_s: float) -> dict[str, Any]:
         "theta_g_initial": [float(v) for v in r.params["g"]["theta0"]],
         "counters": dict(r.counters),
         "wall_s": r.wall_s,
+        **pulse,
     }
 
 

@@ -37,10 +37,14 @@ def check_claims(m: dict[str, dict[str, Any]], s_lim: float) -> dict[str, dict[s
             "detail": f"RMS S: fixed {fixed['rms_S']:.4f}, adapt {adapt['rms_S']:.4f}, "
                       f"adapt+switching {sw['rms_S']:.4f} (needs < half of fixed)"},
         "3 switching holds |S| at S_LIM": {
-            "holds": pf["above_s_lim_by"] > s_lim and pfs["above_s_lim_by"] < 0.5 * s_lim,
-            "detail": f"peak |S| above S_LIM: without switching {pf['above_s_lim_by']:.4f}, "
-                      f"with switching {pfs['above_s_lim_by']:.4f} (needs > S_LIM without, "
-                      "< S_LIM/2 with)"},
+            "holds": (pf["pulse_median_abs_S"] > 2.5 * s_lim
+                      and abs(pfs["pulse_median_abs_S"] - s_lim) < 0.2 * s_lim
+                      and pfs["pulse_peak_abs_S"] < 2.0 * s_lim),
+            "detail": f"over the pulse plateau, median |S| without switching "
+                      f"{pf['pulse_median_abs_S']:.4f} (needs > 2.5 S_LIM), with switching "
+                      f"{pfs['pulse_median_abs_S']:.4f} (needs within 20% of S_LIM) and peak "
+                      f"{pfs['pulse_peak_abs_S']:.4f}, i.e. {pfs['above_s_lim_by']:.4f} above "
+                      "S_LIM: the relay's one-sample step (needs < 2 S_LIM)"},
         "4 the g estimate moves": {
             "holds": abs(adapt["theta_g_final"][0] - g0) > 0.1 * abs(g0),
             "detail": f"theta_g: initial {g0:.3f}, final adapt {adapt['theta_g_final'][0]:.3f}, "
@@ -75,8 +79,7 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
         case = sc.case(name)
         say(f"case {name}: {case.title}")
         r = run_case(sc, case, SilController, params=tr.params, progress=progress)
-        r.outputs_csv(out / f"{name}.csv")
-        r.inputs_csv(out / f"{name}_inputs.csv")
+        r.save(out)
         runs[name] = r
     figs.append(plots.fig_tracking([runs[n] for n in TRACKING_CASES], out))
     figs.append(plots.fig_control([runs[n] for n in TRACKING_CASES], out))

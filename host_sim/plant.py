@@ -51,6 +51,17 @@ class PhaseVariablePlant:
         h = period_s / substeps
         n = self.order
         xs = [float(v) for v in x]
+        try:
+            xs = self._rk4(xs, u, t, h, n, substeps, disturbance)
+        except OverflowError:
+            xs = [math.inf] * n
+        if not all(math.isfinite(v) for v in xs):
+            raise FloatingPointError(f"{self.name}: state became non-finite at t = {t:.6g} s "
+                                     f"(from x = {list(x)}); the loop has diverged")
+        return xs
+
+    def _rk4(self, xs: list[float], u: float, t: float, h: float, n: int, substeps: int,
+             disturbance: Disturbance) -> list[float]:
         for i in range(substeps):
             ti = t + i * h
             k1 = self.derivative(xs, u, disturbance(ti))
@@ -62,9 +73,6 @@ class PhaseVariablePlant:
             x4 = [xs[j] + h * k3[j] for j in range(n)]
             k4 = self.derivative(x4, u, disturbance(ti + h))
             xs = [xs[j] + h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) for j in range(n)]
-        if not all(math.isfinite(v) for v in xs):
-            raise FloatingPointError(f"{self.name}: state became non-finite at t = {t:.6g} s "
-                                     f"(x = {xs}); the loop has diverged")
         return xs
 
 

@@ -69,6 +69,17 @@ class RunResult:
         data = np.hstack([self.t[:, None], self.x, self.yd])
         np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
 
+    def params_json(self, path: str | Path) -> None:
+        """Write the parameters this run used (the scenario's, with the case's overrides)."""
+        params_mod.save(self.params, path)
+
+    def save(self, folder: Path) -> None:
+        """Write <case>.csv (outputs), <case>_inputs.csv and <case>_params.json, which replay
+        the run with build/host/ctl_replay <case>_params.json < <case>_inputs.csv."""
+        self.outputs_csv(folder / f"{self.case}.csv")
+        self.inputs_csv(folder / f"{self.case}_inputs.csv")
+        self.params_json(folder / f"{self.case}_params.json")
+
     def outputs_csv(self, path: str | Path) -> None:
         """Write the state, the reference and every controller output."""
         n = self.x.shape[1]
@@ -121,6 +132,10 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
             print(f"  {case.name}: {100 * (k + 1) // steps:3d}%  t = {t + ts:6.2f} s",
                   file=sys.stderr, flush=True)
     wall = time.perf_counter() - start
+    extra: dict[str, Any] = {}
+    if dist.pulses:
+        extra["pulse_plateau_s"] = (min(q.start_s + q.rise_s for q in dist.pulses),
+                                    max(q.end_s - q.rise_s for q in dist.pulses))
     return RunResult(scenario=scenario.name, case=case.name, title=case.title, params=p,
                      t=t_log, x=x_log, yd=yd_log, d=d_log, record=rec, columns=list(ctl.columns),
-                     counters=ctl.counters(), wall_s=wall)
+                     counters=ctl.counters(), wall_s=wall, extra=extra)

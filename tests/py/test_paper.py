@@ -1,0 +1,68 @@
+"""The paper's claims 1-4 (Section 4, Figs. 3-4) as inequalities with margins, end to end.
+
+Runs the main job (training, six SIL cases, figures, metrics) into a temporary folder.
+Margins are chosen against the measured values (README table) so that the test fails when a
+claim stops holding, not when the fourth digit moves.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from host_sim.paper import reproduce
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory) -> dict:
+    out = tmp_path_factory.mktemp("paper")
+    rep = reproduce(out, progress=False)
+    rep["out"] = out
+    return rep
+
+
+def test_claim_1_2_adaptation_improves_convergence(report) -> None:
+    """RMS S with adaptation is under half the fixed network's (measured: about a quarter)."""
+    c = report["cases"]
+    assert c["adapt"]["rms_S"] < 0.5 * c["fixed"]["rms_S"]
+    assert c["adapt_sw"]["rms_S"] < 0.5 * c["fixed"]["rms_S"]
+    assert c["adapt"]["rms_e"] < 0.5 * c["fixed"]["rms_e"]
+
+
+def test_claim_3_switching_holds_s_at_s_lim(report) -> None:
+    """Under the pulse |S| is held at S_LIM with switching and runs far past it without."""
+    s_lim = report["s_lim"]
+    without, with_sw = report["cases"]["pulse_fixed"], report["cases"]["pulse_fixed_sw"]
+    assert without["pulse_median_abs_S"] > 2.5 * s_lim
+    assert abs(with_sw["pulse_median_abs_S"] - s_lim) < 0.2 * s_lim
+    assert with_sw["pulse_peak_abs_S"] < 2.0 * s_lim
+    assert with_sw["counters"]["switching_steps"] > 100
+    assert without["counters"]["switching_steps"] == 0
+
+
+def test_claim_4_g_estimate_moves(report) -> None:
+    """The g estimate leaves its initial value (where it goes is reported, not judged)."""
+    adapt = report["cases"]["adapt"]
+    assert abs(adapt["theta_g_final"][0] - adapt["theta_g_initial"][0]) > 0.1
+    assert report["cases"]["fixed"]["theta_g_final"] == report["cases"]["fixed"]["theta_g_initial"]
+
+
+def test_estimates_stay_in_their_boxes(report) -> None:
+    """No Omega_delta clamp was needed in the paper cases (the design check holds)."""
+    for name, m in report["cases"].items():
+        if name != "pulse_step_adapt_sw":
+            assert m["counters"]["clamps_f"] == 0, name
+        assert m["counters"]["rejected_nonfinite"] == 0
+
+
+def test_outputs_are_written(report) -> None:
+    """Figures, metrics and per-case CSVs exist; the report's own claim check agrees."""
+    out: Path = report["out"]
+    for f in ("fig1_training_data.png", "fig2_learned_data.png", "fig3_error_metric_tracking.png",
+              "fig4_control_parameters.png", "fig5_disturbance_pulse.png", "metrics.md",
+              "metrics.json", "params.json", "adapt.csv", "adapt_inputs.csv", "adapt_params.json"):
+        assert (out / f).stat().st_size > 0, f
+    saved = json.loads((out / "metrics.json").read_text())
+    assert all(c["holds"] for c in saved["claims"].values())
+    assert "| fixed |" in (out / "metrics.md").read_text()
