@@ -41,5 +41,6 @@ def main(scenario_path: Path, repeat: int = 3) -> int:
     n = len(inputs)
     print(f"law alone, stepped from Python over the same {n} inputs: firmware via ctypes "
           f"{t_c / n * 1e6:.2f} us/step, numpy {t_np / n * 1e6:.2f} us/step, "
-          f"numpy/firmware ratio {t_np / t_c:.1f}x")
+          f"numpy/firmware-via-ctypes ratio {t_np / t_c:.1f}x (see ctl_bench above for the "
+          "firmware step without the Python call)")
     return 0

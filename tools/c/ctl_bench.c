@@ -23,25 +23,34 @@ static double now_s(void)
     return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
+#define TABLE 20000U /* one 20 s run at 1 kHz of precomputed inputs, cycled */
+
+static float tab_x[TABLE][CTL_MAX_ORDER];
+static float tab_yd[TABLE][CTL_MAX_ORDER + 1];
+
+/* Inputs are computed before timing, so the figure is the controller's alone. */
+static void make_inputs(unsigned n, double ts)
+{
+    for (unsigned k = 0U; k < TABLE; k++) {
+        const double t = (double)k * ts;
+        for (unsigned i = 0U; i <= n; i++) {
+            /* i-th derivative of 0.5 sin(t) */
+            tab_yd[k][i] = (float)(0.5 * sin(t + (double)i * 1.5707963267948966));
+        }
+        for (unsigned i = 0U; i < n; i++) {
+            tab_x[k][i] = tab_yd[k][i] + (float)(0.02 * cos(3.0 * t + (double)i));
+        }
+    }
+}
+
 /* Run `steps` control periods; returns a checksum so the work is not optimised away. */
 static double run(ctl_t *c, unsigned long steps)
 {
     double sum = 0.0;
-    const unsigned n = c->p.order;
-    const double ts = (double)c->p.ts_s;
     for (unsigned long k = 0UL; k < steps; k++) {
-        const double t = (double)k * ts;
-        float x[CTL_MAX_ORDER];
-        float yd[CTL_MAX_ORDER + 1];
-        for (unsigned i = 0U; i <= n; i++) {
-            /* i-th derivative of 0.5 sin(t) */
-            yd[i] = (float)(0.5 * sin(t + (double)i * 1.5707963267948966));
-        }
-        for (unsigned i = 0U; i < n; i++) {
-            x[i] = yd[i] + (float)(0.02 * cos(3.0 * t + (double)i));
-        }
         ctl_output_t out;
-        (void)ctl_step(c, (uint64_t)(k * 1000UL), x, yd, &out);
+        const unsigned long row = k % TABLE;
+        (void)ctl_step(c, (uint64_t)((k + 1UL) * 1000UL), tab_x[row], tab_yd[row], &out);
         sum += (double)out.u;
     }
     return sum;
@@ -74,7 +83,7 @@ int main(int argc, char **argv)
         return 1;
     }
     p.adapt = true;
-    (void)ctl_init(&c, &p);
+    make_inputs(p.order, (double)p.ts_s);
     (void)run(&c, steps / 10UL + 1UL); /* warm up */
     (void)ctl_init(&c, &p);
     const double t0 = now_s();

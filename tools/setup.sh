@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Set up a fresh Debian/Ubuntu machine for this project: system packages, then a Python
+# virtual environment (.venv) from the pinned requirements.txt. Safe to run again.
+#
+#   tools/setup.sh            install everything
+#   tools/setup.sh --no-apt   only (re)create .venv (system packages already present)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+APT_PACKAGES=(
+  build-essential make gcc            # host build
+  libcmocka-dev                       # C unit tests
+  libcjson-dev                        # PARAMS.json loader of the host tools
+  cppcheck                            # static analysis in make test
+  valgrind                            # instruction counts in make bench
+  gcc-arm-none-eabi libnewlib-arm-none-eabi   # firmware cross-compile check
+  python3 python3-venv python3-pip    # host_sim
+)
+
+say() { printf '[setup] %s\n' "$*"; }
+
+if [[ "${1:-}" != "--no-apt" ]]; then
+  if [[ $(id -u) -eq 0 ]]; then SUDO=(); elif command -v sudo >/dev/null; then SUDO=(sudo); else
+    say "not root and no sudo: install these packages by hand, then run $0 --no-apt:"
+    say "  ${APT_PACKAGES[*]}"; exit 1
+  fi
+  missing=()
+  for p in "${APT_PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]})); then
+    say "installing system packages: ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    "${SUDO[@]}" apt-get update -qq
+    "${SUDO[@]}" apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+  else
+    say "system packages present"
+  fi
+fi
+
+PY=${PYTHON:-python3}
+if ! "$PY" -c 'import sys; sys.exit(sys.version_info < (3, 11))'; then
+  say "$PY is $("$PY" --version 2>&1); host_sim needs Python >= 3.11 (tomllib). Set PYTHON=..."
+  exit 1
+fi
+if [[ ! -x .venv/bin/python ]]; then
+  say "creating .venv with $("$PY" --version)"
+  "$PY" -m venv .venv
+fi
+if ! .venv/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt; then
+  say "pip install failed: is PyPI reachable? (see the messages above)"; exit 1
+fi
+say "python environment ready: .venv ($(.venv/bin/python --version))"
+say "building host artefacts"
+make -s all
+say "done. Next: 'make paper' (reproduce the paper), 'make test', 'make bench'"
