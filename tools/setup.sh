@@ -15,6 +15,8 @@ APT_PACKAGES=(
   valgrind                            # instruction counts in make bench
   gcc-arm-none-eabi libnewlib-arm-none-eabi   # firmware cross-compile check
   python3 python3-venv python3-pip    # host_sim
+  can-utils                           # candump/cansend against a running HIL
+  qemu-system-x86 busybox-static kmod # tools/vm/run-in-vm.sh: a kernel with vcan
 )
 
 say() { printf '[setup] %s\n' "$*"; }
