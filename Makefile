@@ -15,11 +15,13 @@ WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion
         -Wmissing-declarations -Wmissing-prototypes -Wstrict-prototypes -Wshadow \
         -Wpointer-arith -Wcast-qual -Wwrite-strings -Wnull-dereference
 OPT    := -O2 -g -ffp-contract=off
-CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -Itools/c
+GEN    := build/gen
+CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -I$(GEN) -Itools/c
 LDLIBS := -lm
 
 FW_SRC   := $(sort $(wildcard firmware/*.c))
-FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC))
+FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC)) $(BUILD)/fw/rbfctl_can.o
+DBC      := firmware/protocol/rbfctl.dbc
 HOST_SRC := tools/c/params_json.c tools/c/ctl_record.c
 HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
@@ -35,9 +37,17 @@ help:
 	@echo "make paper      reproduce the paper's Section 4 into out/paper/"
 	@echo "make clean      remove build/ and out/"
 
-$(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) | $(BUILD)/fw
+# The CAN frame layouts are generated from the DBC (the single source of truth), without any
+# double-precision code, and compiled with the same warnings as the hand-written firmware.
+$(GEN)/rbfctl_can.c $(GEN)/rbfctl_can.h &: $(DBC)
+	@mkdir -p $(GEN)
+	$(PY) -m cantools generate_c_source --no-floating-point-numbers --use-float \
+	  --database-name rbfctl_can -o $(GEN) $(DBC) >/dev/null
+$(BUILD)/fw/rbfctl_can.o: $(GEN)/rbfctl_can.c $(GEN)/rbfctl_can.h | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
-$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) | $(BUILD)/tools
+$(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/fw
+	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
 	$(CC) $(CFLAGS) -c $< -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
@@ -60,14 +70,14 @@ test-c: $(TEST_BIN)
 # cppcheck over the firmware and the host C, warnings as errors.
 cppcheck:
 	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
-	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -Itools/c firmware tools/c
+	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c firmware tools/c
 
 # The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
-target-check:
+target-check: $(GEN)/rbfctl_can.h
 	@if command -v $(ARM_CC) >/dev/null 2>&1; then \
-	  for f in $(FW_SRC); do \
+	  for f in $(FW_SRC) $(GEN)/rbfctl_can.c; do \
 	    $(ARM_CC) $(WARN) -O2 -ffp-contract=off -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 \
-	      -mfloat-abi=hard -Ifirmware -c $$f -o /dev/null || exit 1; \
+	      -mfloat-abi=hard -Ifirmware -I$(GEN) -c $$f -o /dev/null || exit 1; \
 	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
 	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
 
@@ -87,4 +97,4 @@ paper: all
 	$(PY) -m host_sim paper --out out/paper
 
 clean:
-	rm -rf build out
+	rm -rf build/host build/gen out

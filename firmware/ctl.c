@@ -196,6 +196,11 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p)
 
 /* ---- step -------------------------------------------------------------------------------- */
 
+void ctl_force_output(ctl_t *c, float u)
+{
+    c->u_prev = ctl_clampf(ctl_is_finite(u) ? u : c->p.u_safe, -c->p.u_max, c->p.u_max);
+}
+
 unsigned ctl_theta_f_size(const ctl_t *c)
 {
     return rbf_size(&c->net_f);

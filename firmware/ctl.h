@@ -174,6 +174,13 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p);
 ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[],
                       ctl_output_t *out);
 
+/**
+ * Tell the controller what the actuator really applies when the application overrides the
+ * command (for example u_safe on a stale-state fault), so that the next step's slew limit
+ * starts from it. u is clamped to [-u_max, u_max]. Safe from the control context only.
+ */
+void ctl_force_output(ctl_t *c, float u);
+
 /** Number of f and g estimates, H + 1 each. */
 unsigned ctl_theta_f_size(const ctl_t *c);
 unsigned ctl_theta_g_size(const ctl_t *c);

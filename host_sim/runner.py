@@ -5,6 +5,10 @@ step, ``columns``/``index`` naming the record's entries, and ``counters()``: the
 through SIL (host_sim.sil.SilController) or the numpy reference (host_sim.reference_law).
 The loop: at t_k the controller reads x(t_k) and y_d^(0..n)(t_k); its u is held over
 [t_k, t_k + Ts) while RK4 integrates the plant with the disturbance.
+
+The scenario's [reference] is written into the parameters' "reference" section, so the
+firmware generates y_d itself (as it does on the bus); a controller without a reference
+generator of its own (the numpy law) gets y_d from host_sim.reference.
 """
 from __future__ import annotations
 
@@ -89,11 +93,22 @@ class RunResult:
         np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.9g")
 
 
+def case_params(scenario: Scenario, case: Case,
+                params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The parameters a case runs with: the scenario's (or params), the case's overrides, and
+    the scenario's reference as the firmware's "reference" section."""
+    base = params if params is not None else scenario.params()
+    p = params_mod.with_overrides(base, case.overrides)
+    ref = make_reference(scenario.reference)
+    p["reference"] = {"amplitude": list(ref.amplitude), "omega_rad_s": list(ref.omega_rad_s),
+                      "phase_rad": list(ref.phase_rad), "offset": ref.offset}
+    return p
+
+
 def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], Controller],
              params: dict[str, Any] | None = None, progress: bool = False) -> RunResult:
     """Run one case of a scenario and return the log."""
-    base = params if params is not None else scenario.params()
-    p = params_mod.with_overrides(base, case.overrides)
+    p = case_params(scenario, case, params)
     plant, _model = make_plant(scenario.plant)
     n = plant.order
     if p["order"] != n:
@@ -114,12 +129,13 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
     d_log = np.empty(steps)
     rec = np.empty((steps, len(ctl.columns)))
     u_idx = ctl.index["u"]
+    reference = getattr(ctl, "reference", None) or (lambda t_us: ref.derivatives(t_us * 1e-6, n))
     x = x0
     start = time.perf_counter()
     report_every = max(steps // 10, 1)
     for k in range(steps):
         t = k * ts
-        yd = ref.derivatives(t, n)
+        yd = reference(k * ts_us)
         ctl.step(k * ts_us, x, yd)
         r = ctl.record
         rec[k] = r

@@ -46,6 +46,7 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
     lib.sil_counters.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     lib.sil_status_str.restype = ctypes.c_char_p
     lib.sil_status_str.argtypes = [ctypes.c_int]
+    lib.sil_reference.argtypes = [ctypes.c_void_p, ctypes.c_ulonglong, ctypes.c_void_p]
     if path is None:
         _LIB = lib
     return lib
@@ -81,6 +82,12 @@ class SilController:
         for i in range(self.order + 1):
             yds[i] = yd[i]
         return self._lib.sil_step(self._h, t_us, xs, yds, self._rec_ptr)
+
+    def reference(self, t_us: int) -> list[float]:
+        """y_d^(0..n) at t_us from the firmware's own reference generator (firmware/reference.c),
+        configured by the parameters' "reference" section."""
+        self._lib.sil_reference(self._h, t_us, self._yd)
+        return list(self._yd)
 
     @property
     def u(self) -> float:

@@ -21,9 +21,10 @@
 static void good_text_loads(void **state)
 {
     (void)state;
-    ctl_params_t p;
+    static app_config_t cfg;
     char err[256] = "";
-    const bool ok = params_from_json(GOOD_HEAD GOOD_F GOOD_G, &p, err, sizeof err);
+    const bool ok = params_from_json(GOOD_HEAD GOOD_F GOOD_G, &cfg, err, sizeof err);
+    const ctl_params_t p = cfg.ctl;
     if (!ok) {
         fail_msg("rejected: %s", err);
     }
@@ -34,23 +35,26 @@ static void good_text_loads(void **state)
     assert_near(p.f.gamma[2], 100.0f, 0.0f);  /* scalar gain applies to every weight */
     assert_int_equal(p.g.n_neurons, 0);
     assert_int_equal(p.antiwindup, CTL_ANTIWINDUP_FREEZE);
+    assert_int_equal(cfg.ref.n_sines, 0); /* defaults when absent */
+    assert_int_equal(cfg.stale_periods, 5);
+    assert_int_equal(cfg.telemetry_divider, 10);
 }
 
 static void shipped_paper_params_load(void **state)
 {
     (void)state;
-    ctl_params_t p;
+    static app_config_t cfg;
     char err[512] = "";
-    if (!params_load_file("host_sim/scenarios/paper_params.json", &p, err, sizeof err)) {
+    if (!params_load_file("host_sim/scenarios/paper_params.json", &cfg, err, sizeof err)) {
         fail_msg("%s", err);
     }
-    assert_int_equal(p.f.n_neurons, 8);
-    assert_near(p.s_lim, 0.1f, 1e-9f);
+    assert_int_equal(cfg.ctl.f.n_neurons, 8);
+    assert_near(cfg.ctl.s_lim, 0.1f, 1e-9f);
 }
 
 static void expect_error(const char *text, const char *needle)
 {
-    ctl_params_t p;
+    static app_config_t p;
     char err[256] = "";
     if (params_from_json(text, &p, err, sizeof err)) {
         fail_msg("accepted, expected an error naming '%s'", needle);
@@ -58,6 +62,34 @@ static void expect_error(const char *text, const char *needle)
     if (strstr(err, needle) == NULL) {
         fail_msg("error '%s' does not mention '%s'", err, needle);
     }
+}
+
+static void reference_and_app_sections(void **state)
+{
+    (void)state;
+    static app_config_t cfg;
+    char err[256] = "";
+    char buf[2048];
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
+                   " \"reference\": {\"amplitude\": [0.5, 0.1], \"omega_rad_s\": [1, 3],"
+                   " \"phase_rad\": [0, 1], \"offset\": 0.2},"
+                   " \"app\": {\"stale_periods\": 3, \"telemetry_divider\": 20},",
+                   GOOD_G);
+    if (!params_from_json(buf, &cfg, err, sizeof err)) {
+        fail_msg("rejected: %s", err);
+    }
+    assert_int_equal(cfg.ref.n_sines, 2);
+    assert_near(cfg.ref.omega_rad_s[1], 3.0f, 0.0f);
+    assert_near(cfg.ref.offset, 0.2f, 1e-7f);
+    assert_int_equal(cfg.stale_periods, 3);
+    assert_int_equal(cfg.telemetry_divider, 20);
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
+                   " \"reference\": {\"amplitude\": [0.5], \"omega_rad_s\": [1, 2],"
+                   " \"phase_rad\": [0]},", GOOD_G);
+    expect_error(buf, "reference.omega_rad_s: expected an array of 1 numbers");
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
+                   " \"app\": {\"stale_periods\": 0},", GOOD_G);
+    expect_error(buf, "app.stale_periods");
 }
 
 static void bad_texts_name_the_field(void **state)
@@ -111,7 +143,7 @@ static void bad_texts_name_the_field(void **state)
 static void missing_file_says_so(void **state)
 {
     (void)state;
-    ctl_params_t p;
+    static app_config_t p;
     char err[256] = "";
     assert_false(params_load_file("/nonexistent/params.json", &p, err, sizeof err));
     assert_non_null(strstr(err, "/nonexistent/params.json: cannot open"));
@@ -122,6 +154,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(good_text_loads),
         cmocka_unit_test(shipped_paper_params_load),
+        cmocka_unit_test(reference_and_app_sections),
         cmocka_unit_test(bad_texts_name_the_field),
         cmocka_unit_test(missing_file_says_so),
     };

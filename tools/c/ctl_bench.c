@@ -61,6 +61,7 @@ int main(int argc, char **argv)
     unsigned long steps = 2000000UL;
     const char *path = NULL;
     char err[512];
+    static app_config_t cfg;
     ctl_params_t p;
     static ctl_t c;
     for (int i = 1; i < argc; i++) {
@@ -78,10 +79,11 @@ int main(int argc, char **argv)
         fprintf(stderr, "usage: ctl_bench [--steps N] PARAMS.json\n");
         return 2;
     }
-    if (!params_load_file(path, &p, err, sizeof err) || (ctl_init(&c, &p) != CTL_OK)) {
+    if (!params_load_file(path, &cfg, err, sizeof err) || (ctl_init(&c, &cfg.ctl) != CTL_OK)) {
         fprintf(stderr, "ctl_bench: %s\n", err);
         return 1;
     }
+    p = cfg.ctl;
     p.adapt = true;
     make_inputs(p.order, (double)p.ts_s);
     (void)run(&c, steps / 10UL + 1UL); /* warm up */

@@ -101,7 +101,7 @@ int main(int argc, char **argv)
     static char line[MAX_LINE];
     char *fields[MAX_FIELDS];
     char err[512];
-    ctl_params_t params;
+    static app_config_t cfg;
     static ctl_t ctl;
 
     if ((argc == 2) && ((strcmp(argv[1], "--help") == 0) || (strcmp(argv[1], "-h") == 0))) {
@@ -112,10 +112,11 @@ int main(int argc, char **argv)
         usage(stderr);
         return 2;
     }
-    if (!params_load_file(argv[1], &params, err, sizeof err)) {
+    if (!params_load_file(argv[1], &cfg, err, sizeof err)) {
         fprintf(stderr, "ctl_replay: %s\n", err);
         return 1;
     }
+    const ctl_params_t params = cfg.ctl;
     if (ctl_init(&ctl, &params) != CTL_OK) {
         fprintf(stderr, "ctl_replay: %s: cannot initialise the controller\n", argv[1]);
         return 1;

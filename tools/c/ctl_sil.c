@@ -17,6 +17,7 @@
 /** Opaque handle. */
 typedef struct {
     ctl_t ctl;
+    reference_t ref;
     char names[CTL_RECORD_MAX_COLUMNS][24];
 } sil_t;
 
@@ -28,19 +29,22 @@ const char *sil_column_name(const void *h, int i);
 int sil_step(void *h, unsigned long long t_us, const double *x, const double *yd, double *record);
 int sil_counters(const void *h, unsigned long long out[10]);
 const char *sil_status_str(int status);
+int sil_reference(const void *h, unsigned long long t_us, double *yd);
 
 /** Create a controller from PARAMS.json text; NULL with a message in err on failure. */
 void *sil_open(const char *json_text, char *err, size_t errlen)
 {
-    ctl_params_t p;
-    if (!params_from_json(json_text, &p, err, errlen)) {
+    static app_config_t cfg; /* host shim: one open at a time is all the callers need */
+    if (!params_from_json(json_text, &cfg, err, errlen)) {
         return NULL;
     }
+    const ctl_params_t p = cfg.ctl;
     sil_t *s = calloc(1U, sizeof *s);
     if (s == NULL) {
         (void)snprintf(err, errlen, "out of memory");
         return NULL;
     }
+    s->ref = cfg.ref;
     const ctl_status_t st = ctl_init(&s->ctl, &p);
     if (st != CTL_OK) {
         (void)snprintf(err, errlen, "ctl_init: %s", ctl_status_str(st));
@@ -105,6 +109,18 @@ int sil_counters(const void *h, unsigned long long out[10])
         out[i] = v[i];
     }
     return 10;
+}
+
+/** The firmware's reference y_d^(0..n) at t_us (the same code the firmware runs). */
+int sil_reference(const void *h, unsigned long long t_us, double *yd)
+{
+    const sil_t *s = h;
+    float ydf[CTL_MAX_ORDER + 1];
+    reference_derivatives(&s->ref, (uint64_t)t_us, s->ctl.p.order, ydf);
+    for (unsigned i = 0U; i <= s->ctl.p.order; i++) {
+        yd[i] = (double)ydf[i];
+    }
+    return (int)s->ctl.p.order + 1;
 }
 
 const char *sil_status_str(int status)

@@ -251,11 +251,85 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
     return true;
 }
 
+/* Optional "reference": {"amplitude": [..], "omega_rad_s": [..], "phase_rad": [..], "offset"} */
+static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
+{
+    static const char *const allowed[] = {"amplitude", "omega_rad_s", "phase_rad", "offset",
+                                          "comment"};
+    const cJSON *ref = cJSON_GetObjectItemCaseSensitive(root, "reference");
+    memset(r, 0, sizeof *r);
+    if (ref == NULL) {
+        return true;
+    }
+    if (!cJSON_IsObject(ref)) {
+        fail(ec, "reference: expected an object");
+        return false;
+    }
+    if (!check_keys(ec, ref, "reference.", allowed, sizeof allowed / sizeof allowed[0])) {
+        return false;
+    }
+    const cJSON *amp = cJSON_GetObjectItemCaseSensitive(ref, "amplitude");
+    int n = 0;
+    if (amp != NULL) {
+        if (!cJSON_IsArray(amp) || (cJSON_GetArraySize(amp) > REF_MAX_SINES)) {
+            fail(ec, "reference.amplitude: expected an array of at most %d numbers", REF_MAX_SINES);
+            return false;
+        }
+        n = cJSON_GetArraySize(amp);
+    }
+    r->n_sines = (uint8_t)n;
+    const unsigned nu = (unsigned)n;
+    if ((nu > 0U) && (!get_vector(ec, ref, "reference.", "amplitude", r->amplitude, nu, false) ||
+                      !get_vector(ec, ref, "reference.", "omega_rad_s", r->omega_rad_s, nu, false) ||
+                      !get_vector(ec, ref, "reference.", "phase_rad", r->phase_rad, nu, false))) {
+        return false;
+    }
+    return (cJSON_GetObjectItemCaseSensitive(ref, "offset") == NULL) ||
+           get_float(ec, ref, "reference.", "offset", &r->offset);
+}
+
+static bool get_count(errctx_t *ec, const cJSON *obj, const char *key, uint16_t dflt,
+                      uint16_t *out)
+{
+    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, key);
+    *out = dflt;
+    if (item == NULL) {
+        return true;
+    }
+    if (!cJSON_IsNumber(item) || (item->valuedouble < 1.0) || (item->valuedouble > 65535.0) ||
+        ((item->valuedouble - floor(item->valuedouble)) > 0.0)) {
+        fail(ec, "app.%s: expected a whole number from 1 to 65535", key);
+        return false;
+    }
+    *out = (uint16_t)item->valueint;
+    return true;
+}
+
+/* Optional "app": {"stale_periods": N, "telemetry_divider": N} */
+static bool parse_app(errctx_t *ec, const cJSON *root, app_config_t *cfg)
+{
+    static const char *const allowed[] = {"stale_periods", "telemetry_divider", "comment"};
+    const cJSON *app = cJSON_GetObjectItemCaseSensitive(root, "app");
+    cfg->stale_periods = 5U;
+    cfg->telemetry_divider = 10U;
+    if (app == NULL) {
+        return true;
+    }
+    if (!cJSON_IsObject(app)) {
+        fail(ec, "app: expected an object");
+        return false;
+    }
+    return check_keys(ec, app, "app.", allowed, sizeof allowed / sizeof allowed[0]) &&
+           get_count(ec, app, "stale_periods", 5U, &cfg->stale_periods) &&
+           get_count(ec, app, "telemetry_divider", 10U, &cfg->telemetry_divider);
+}
+
 static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
 {
     static const char *const allowed[] = {
         "format", "order", "ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
-        "adapt", "switching", "u_safe", "actuator", "f", "g", "comment", "meta"};
+        "adapt", "switching", "u_safe", "actuator", "f", "g", "reference", "app", "comment",
+        "meta"};
     if (!cJSON_IsObject(root)) {
         fail(ec, "top level: expected a JSON object");
         return false;
@@ -292,10 +366,10 @@ static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
            parse_net(ec, root, "f", n, &p->f) && parse_net(ec, root, "g", n, &p->g);
 }
 
-bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errlen)
+bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen)
 {
     errctx_t ec = {err, errlen, false};
-    ctl_params_t tmp;
+    app_config_t tmp;
     memset(&tmp, 0, sizeof tmp);
     const char *parse_end = NULL;
     cJSON *root = cJSON_ParseWithOpts(text, &parse_end, 1); /* no trailing garbage */
@@ -308,20 +382,21 @@ bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errle
         fail(&ec, "not valid JSON (near line %u)", line);
         return false;
     }
-    const bool ok = parse_root(&ec, root, &tmp);
+    const bool ok = parse_root(&ec, root, &tmp.ctl) && parse_reference(&ec, root, &tmp.ref) &&
+                    parse_app(&ec, root, &tmp);
     cJSON_Delete(root);
     if (ok) {
-        const ctl_status_t st = ctl_validate(&tmp);
+        const ctl_status_t st = ctl_validate(&tmp.ctl);
         if (st != CTL_OK) {
             fail(&ec, "rejected by ctl_validate: %s (code %d)", ctl_status_str(st), (int)st);
             return false;
         }
-        *p = tmp;
+        *cfg = tmp;
     }
     return ok;
 }
 
-bool params_load_file(const char *path, ctl_params_t *p, char *err, size_t errlen)
+bool params_load_file(const char *path, app_config_t *cfg, char *err, size_t errlen)
 {
     char inner[256];
     FILE *f = fopen(path, "rb");
@@ -358,7 +433,7 @@ bool params_load_file(const char *path, ctl_params_t *p, char *err, size_t errle
         return false;
     }
     buf[len] = '\0';
-    const bool ok = params_from_json(buf, p, inner, sizeof inner);
+    const bool ok = params_from_json(buf, cfg, inner, sizeof inner);
     free(buf);
     if (!ok) {
         (void)snprintf(err, errlen, "%s: %s", path, inner);

@@ -13,12 +13,16 @@
 #include <stdbool.h>
 #include <stddef.h>
 
-#include "ctl.h"
+#include "app.h"
 
-/** Parse JSON text into *p. On failure returns false and writes a message to err. */
-bool params_from_json(const char *text, ctl_params_t *p, char *err, size_t errlen);
+/**
+ * Parse JSON text into *cfg: the controller (cfg->ctl), the optional "reference" (default:
+ * y_d = 0) and the optional "app" settings (stale_periods 5, telemetry_divider 10).
+ * On failure returns false and writes a message to err.
+ */
+bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen);
 
 /** Read and parse a file. On failure returns false and writes a message (with the path). */
-bool params_load_file(const char *path, ctl_params_t *p, char *err, size_t errlen);
+bool params_load_file(const char *path, app_config_t *cfg, char *err, size_t errlen);
 
 #endif /* PARAMS_JSON_H */

@@ -1,0 +1,174 @@
+/** @file app.c @brief Firmware application, see app.h. */
+#include "app.h"
+
+#include <string.h>
+
+ctl_status_t app_init(app_t *a, const app_config_t *cfg)
+{
+    ctl_status_t st = CTL_OK;
+    if ((a == NULL) || (cfg == NULL)) {
+        st = CTL_ERR_NULL;
+    } else if ((cfg->stale_periods < 1U) || (cfg->telemetry_divider < 1U) ||
+               !reference_valid(&cfg->ref)) {
+        st = CTL_ERR_NONFINITE;
+    } else {
+        static const app_t zero;
+        ctl_t ctl;
+        st = ctl_init(&ctl, &cfg->ctl);
+        if (st == CTL_OK) {
+            *a = zero;
+            a->cfg = *cfg;
+            a->ctl = ctl;
+            proto_rx_init(&a->rx, cfg->ctl.order);
+            a->state = APP_WAITING;
+            a->u = cfg->ctl.u_safe;
+            a->status = PROTO_STATUS_SAFE;
+        }
+    }
+    return st;
+}
+
+bool app_on_frame(app_t *a, uint32_t id, uint8_t len, const uint8_t data[])
+{
+    proto_sample_t s;
+    const bool complete = proto_rx_frame(&a->rx, id, len, data, &s);
+    if (complete) {
+        a->latest = s;
+        a->fresh = true;
+    }
+    return complete;
+}
+
+/* Plant time of the sample, extended to 64 bits, with a new time base on a restart. */
+static uint64_t sample_time(app_t *a, const proto_sample_t *s, uint64_t *t_plant)
+{
+    const bool restart = ((s->flags & PROTO_FLAG_RESTART) != 0U);
+    const uint32_t back = a->last_plant_us - s->time_us;
+    bool new_run = restart;
+    if (a->have_time && !restart && (s->time_us < a->last_plant_us)) {
+        if (back < 0x80000000U) {
+            new_run = true; /* went backwards: the plant restarted without saying so */
+        } else {
+            a->plant_epoch_us += 0x100000000ULL; /* 32-bit wrap */
+        }
+    }
+    if (new_run && a->have_time) {
+        a->restarts++;
+        a->plant_epoch_us = 0U;
+        a->t_offset_us = a->t_ctl_us + 1U;
+    }
+    a->have_time = true;
+    a->last_plant_us = s->time_us;
+    *t_plant = a->plant_epoch_us + (uint64_t)s->time_us;
+    return *t_plant + a->t_offset_us;
+}
+
+static uint8_t status_of(const ctl_output_t *o)
+{
+    uint8_t st = 0U;
+    st |= ((o->flags & CTL_FLAG_MAG_LIMIT) != 0U) ? PROTO_STATUS_MAG_LIMIT : 0U;
+    st |= ((o->flags & CTL_FLAG_SLEW_LIMIT) != 0U) ? PROTO_STATUS_SLEW_LIMIT : 0U;
+    st |= ((o->flags & CTL_FLAG_SWITCHING) != 0U) ? PROTO_STATUS_SWITCHING : 0U;
+    st |= ((o->flags & CTL_FLAG_SAFE) != 0U) ? PROTO_STATUS_SAFE : 0U;
+    st |= ((o->flags & CTL_FLAG_FROZEN) != 0U) ? PROTO_STATUS_FROZEN : 0U;
+    return st;
+}
+
+static void control_fresh_sample(app_t *a)
+{
+    const unsigned n = a->cfg.ctl.order;
+    float yd[CTL_MAX_ORDER + 1];
+    uint64_t t_plant = 0U;
+    const uint64_t t_ctl = sample_time(a, &a->latest, &t_plant);
+    reference_derivatives(&a->cfg.ref, t_plant, n, yd);
+    (void)ctl_step(&a->ctl, t_ctl, a->latest.x, yd, &a->out);
+    a->t_ctl_us = t_ctl;
+    a->u = a->out.u;
+    a->status = status_of(&a->out);
+    a->echo = a->latest.counter;
+    a->controlled++;
+}
+
+static void queue(app_t *a, const proto_frame_t *f)
+{
+    if (a->n_tx < APP_MAX_TX) {
+        a->tx[a->n_tx++] = *f;
+    } else {
+        a->hal.tx_dropped++;
+    }
+}
+
+static void queue_telemetry(app_t *a)
+{
+    proto_frame_t f;
+    const ctl_counters_t *c = &a->ctl.count;
+    const unsigned nf = ctl_theta_f_size(&a->ctl);
+    const unsigned ng = ctl_theta_g_size(&a->ctl);
+    const unsigned k = a->theta_cursor % (nf + ng);
+    proto_encode_tlm_metric(&f, a->out.s, a->out.s_delta);
+    queue(a, &f);
+    proto_encode_tlm_control(&f, a->out.u_c, a->out.u_sw);
+    queue(a, &f);
+    if (k < nf) {
+        proto_encode_tlm_theta(&f, 0U, (uint8_t)k, a->ctl.theta_f[k]);
+    } else {
+        proto_encode_tlm_theta(&f, 1U, (uint8_t)(k - nf), a->ctl.theta_g[k - nf]);
+    }
+    queue(a, &f);
+    a->theta_cursor = (uint8_t)((k + 1U) % (nf + ng));
+    proto_encode_tlm_counters(&f, c->rejected_nonfinite + c->rejected_time + c->numeric_faults,
+                              c->clamps_f + c->clamps_g, a->hal.deadline_misses, a->stale_faults);
+    queue(a, &f);
+    proto_encode_tlm_bus(&f, &a->rx.stats);
+    queue(a, &f);
+    proto_encode_tlm_health(&f, (uint8_t)a->state, a->restarts, a->rx.stats.unknown_id,
+                            a->hal.error_frames, a->hal.tx_dropped);
+    queue(a, &f);
+}
+
+void app_tick(app_t *a)
+{
+    proto_frame_t f;
+    a->ticks++;
+    if (a->fresh) {
+        a->fresh = false;
+        a->missing = 0U;
+        if (a->state == APP_STALE) {
+            a->recoveries++;
+        }
+        a->state = APP_RUNNING;
+        control_fresh_sample(a);
+    } else if (a->state == APP_WAITING) {
+        a->status = PROTO_STATUS_SAFE;
+    } else {
+        a->missing++;
+        if (a->missing >= (uint32_t)a->cfg.stale_periods) {
+            if (a->state != APP_STALE) {
+                a->state = APP_STALE;
+                a->stale_faults++;
+                proto_rx_resync(&a->rx);
+            }
+            a->u = a->cfg.ctl.u_safe;
+            ctl_force_output(&a->ctl, a->u);
+            a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE);
+        }
+    }
+    proto_encode_actuator(&f, a->tx_counter, a->u, a->status, a->echo);
+    a->tx_counter++;
+    queue(a, &f);
+    if ((a->ticks % a->cfg.telemetry_divider) == 0U) {
+        queue_telemetry(a);
+        a->tlm_count++;
+    }
+}
+
+unsigned app_take_tx(app_t *a, proto_frame_t out[], unsigned max)
+{
+    const unsigned n = (a->n_tx < max) ? a->n_tx : max;
+    memcpy(out, a->tx, n * sizeof out[0]);
+    if (n < a->n_tx) {
+        memmove(a->tx, &a->tx[n], (a->n_tx - n) * sizeof a->tx[0]);
+    }
+    a->n_tx -= n;
+    return n;
+}

@@ -1,0 +1,35 @@
+/** @file reference.c @brief Sum-of-sines reference, see reference.h. */
+#include "reference.h"
+
+#include <math.h>
+
+#include "ctl_math.h"
+
+#define HALF_PI_F 1.57079632679489662f
+
+void reference_derivatives(const reference_t *r, uint64_t t_us, unsigned order, float yd[])
+{
+    const float t = (float)(t_us / 1000000U) + (float)(t_us % 1000000U) * 1e-6f;
+    for (unsigned k = 0U; k <= order; k++) {
+        yd[k] = (k == 0U) ? r->offset : 0.0f;
+    }
+    for (unsigned j = 0U; j < (unsigned)r->n_sines; j++) {
+        const float w = r->omega_rad_s[j];
+        const float phase = w * t + r->phase_rad[j];
+        float wk = 1.0f;
+        for (unsigned k = 0U; k <= order; k++) {
+            yd[k] += r->amplitude[j] * wk * sinf(phase + (float)k * HALF_PI_F);
+            wk *= w;
+        }
+    }
+}
+
+int reference_valid(const reference_t *r)
+{
+    int ok = (r->n_sines <= REF_MAX_SINES) && ctl_is_finite(r->offset);
+    for (unsigned j = 0U; ok && (j < (unsigned)r->n_sines); j++) {
+        ok = ctl_is_finite(r->amplitude[j]) && ctl_is_finite(r->omega_rad_s[j]) &&
+             ctl_is_finite(r->phase_rad[j]);
+    }
+    return ok;
+}
