@@ -24,11 +24,16 @@ FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC)) $(BUILD)/fw/rbfct
 DBC      := firmware/protocol/rbfctl.dbc
 HOST_SRC := tools/c/params_json.c tools/c/ctl_record.c
 HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
+HAL_SRC  := $(sort $(wildcard hal/linux/*.c))
+HAL_OBJ  := $(patsubst hal/linux/%.c,$(BUILD)/hal/%.o,$(HAL_SRC))
+# The Linux HAL needs POSIX and SocketCAN declarations beyond C99; same warnings otherwise.
+HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
 .PHONY: all test test-c test-py cppcheck target-check bench paper clean help
-all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench $(TEST_BIN)
+all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
+     $(BUILD)/firmware $(TEST_BIN)
 
 help:
 	@echo "make            build host artefacts into $(BUILD)/"
@@ -49,6 +54,10 @@ $(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) $(GEN)/rbfctl_can.h | $(B
 	$(CC) $(CFLAGS) -c $< -o $@
 $(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
 	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
+	$(CC) $(HAL_CFLAGS) -c $< -o $@
+$(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/libctl.a
+	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
 $(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(HOST_OBJ) $(BUILD)/libctl.a
@@ -59,7 +68,7 @@ $(BUILD)/ctl_bench: $(BUILD)/tools/ctl_bench.o $(HOST_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(BUILD)/libctl.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) $^ -lcmocka -lcjson $(LDLIBS) -o $@
-$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests:
+$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal:
 	mkdir -p $@
 
 test: all cppcheck target-check test-c test-py
@@ -70,7 +79,8 @@ test-c: $(TEST_BIN)
 # cppcheck over the firmware and the host C, warnings as errors.
 cppcheck:
 	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
-	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c firmware tools/c
+	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c -Ihal \
+	  -Ihal/linux firmware tools/c hal
 
 # The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
 target-check: $(GEN)/rbfctl_can.h

@@ -1,0 +1,57 @@
+/**
+ * @file hal_can.h
+ * @brief HAL interface: one classic CAN channel. Implemented by hal/linux/hal_can.c
+ *        (SocketCAN raw socket) and hal/stm32f4/hal_can.c (bxCAN, issue #4).
+ *
+ * All calls are non-blocking except hal_can_wait(). Error frames and dropped frames are
+ * counted, never returned as data. Not reentrant: one caller (the main loop).
+ */
+#ifndef HAL_CAN_H
+#define HAL_CAN_H
+
+#include <stdint.h>
+
+#include "hal_status.h"
+
+/** A classic CAN 2.0A data frame. */
+typedef struct {
+    uint32_t id;     /**< 11-bit identifier */
+    uint8_t len;     /**< 0..8 */
+    uint8_t data[8];
+} hal_can_frame_t;
+
+/** Driver counters (only increase). */
+typedef struct {
+    uint32_t rx_frames;    /**< data frames received and returned */
+    uint32_t tx_frames;    /**< frames queued for transmission */
+    uint32_t error_frames; /**< error frames (bus errors, controller problems) */
+    uint32_t bus_off;      /**< bus-off events */
+    uint32_t tx_dropped;   /**< frames not queued: driver queue full (ENOBUFS) or error */
+    uint32_t rx_errors;    /**< failed reads */
+} hal_can_stats_t;
+
+/**
+ * Open the channel and accept only the given standard ids (acceptance filters).
+ * @param channel  interface name (Linux: "vcan0", "can0"); ignored where there is one channel
+ * @param ids      ids to receive; n_ids 1..16
+ * @return HAL_OK, HAL_ERR_NO_CAN (no CAN support), HAL_ERR_NO_INTERFACE, HAL_ERR_IO;
+ *         hal_last_error() then says what to do
+ */
+hal_status_t hal_can_open(const char *channel, const uint32_t ids[], unsigned n_ids);
+
+/** Take one received data frame: 1 = *f filled, 0 = none waiting, < 0 = hal_status_t error. */
+int hal_can_receive(hal_can_frame_t *f);
+
+/** Queue one frame: HAL_OK, or HAL_ERR_TX_FULL (counted in tx_dropped), HAL_ERR_IO. */
+hal_status_t hal_can_send(const hal_can_frame_t *f);
+
+/** Wait until a frame can be read or timeout_us passes: HAL_OK or HAL_ERR_TIMEOUT. */
+hal_status_t hal_can_wait(uint32_t timeout_us);
+
+/** Current counters. */
+void hal_can_stats(hal_can_stats_t *s);
+
+/** Close the channel (safe to call when not open). */
+void hal_can_close(void);
+
+#endif /* HAL_CAN_H */

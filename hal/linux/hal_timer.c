@@ -1,0 +1,120 @@
+/**
+ * @file hal_timer.c
+ * @brief Linux HAL timer: absolute deadlines on CLOCK_MONOTONIC with clock_nanosleep,
+ *        overrun counting, a lateness histogram, SCHED_FIFO and mlockall when permitted.
+ */
+#include "hal_timer.h"
+
+#include <errno.h>
+#include <sched.h>
+#include <string.h>
+#include <sys/mman.h>
+#include <time.h>
+
+#include "hal_linux.h"
+
+#define HIST_BINS 20000U /* 1 us bins up to 20 ms; later wake-ups land in the last bin */
+
+static struct timespec next;
+static uint32_t period;
+static hal_timer_stats_t stats;
+static uint32_t hist[HIST_BINS];
+
+uint64_t hal_time_us(void)
+{
+    struct timespec ts;
+    (void)clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (uint64_t)ts.tv_sec * 1000000U + (uint64_t)ts.tv_nsec / 1000U;
+}
+
+static void advance(struct timespec *t, uint32_t us)
+{
+    t->tv_nsec += (long)us * 1000L;
+    while (t->tv_nsec >= 1000000000L) {
+        t->tv_nsec -= 1000000000L;
+        t->tv_sec++;
+    }
+}
+
+static int64_t diff_us(const struct timespec *a, const struct timespec *b)
+{
+    return ((int64_t)a->tv_sec - (int64_t)b->tv_sec) * 1000000 +
+           ((int64_t)a->tv_nsec - (int64_t)b->tv_nsec) / 1000;
+}
+
+hal_status_t hal_timer_start(uint32_t period_us)
+{
+    if (period_us == 0U) {
+        hal_set_error("timer period must be > 0");
+        return HAL_ERR_ARG;
+    }
+    period = period_us;
+    memset(&stats, 0, sizeof stats);
+    memset(hist, 0, sizeof hist);
+    (void)clock_gettime(CLOCK_MONOTONIC, &next);
+    advance(&next, period);
+    return HAL_OK;
+}
+
+hal_status_t hal_timer_wait(void)
+{
+    struct timespec now;
+    (void)clock_gettime(CLOCK_MONOTONIC, &now);
+    while (diff_us(&now, &next) >= (int64_t)period) {
+        stats.overruns++; /* a whole period already gone: skip it */
+        advance(&next, period);
+    }
+    const int r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+    if (r == EINTR) {
+        return HAL_ERR_IO;
+    }
+    (void)clock_gettime(CLOCK_MONOTONIC, &now);
+    const int64_t late = diff_us(&now, &next);
+    const uint32_t bin = (late < 0) ? 0U : ((late >= (int64_t)HIST_BINS) ? HIST_BINS - 1U : (uint32_t)late);
+    hist[bin]++;
+    if (bin > stats.late_max_us) {
+        stats.late_max_us = bin;
+    }
+    stats.periods++;
+    advance(&next, period);
+    return HAL_OK;
+}
+
+static uint32_t percentile(uint32_t total, double q)
+{
+    const double want = q * (double)total;
+    double acc = 0.0;
+    for (uint32_t i = 0U; i < HIST_BINS; i++) {
+        acc += (double)hist[i];
+        if ((acc >= want) && (acc > 0.0)) {
+            return i;
+        }
+    }
+    return 0U;
+}
+
+void hal_timer_stats(hal_timer_stats_t *s)
+{
+    *s = stats;
+    s->late_p50_us = percentile(stats.periods, 0.50);
+    s->late_p99_us = percentile(stats.periods, 0.99);
+}
+
+hal_status_t hal_realtime_setup(int priority)
+{
+    struct sched_param sp;
+    memset(&sp, 0, sizeof sp);
+    sp.sched_priority = priority;
+    const int lock = mlockall(MCL_CURRENT | MCL_FUTURE);
+    const int lock_err = errno;
+    const int fifo = sched_setscheduler(0, SCHED_FIFO, &sp);
+    const int fifo_err = errno;
+    if ((lock == 0) && (fifo == 0)) {
+        return HAL_OK;
+    }
+    hal_set_error("running without %s%s%s: %s. Timing will be noisier; run as root or grant "
+                  "CAP_SYS_NICE and CAP_IPC_LOCK (setcap cap_sys_nice,cap_ipc_lock+ep)",
+                  (fifo != 0) ? "SCHED_FIFO" : "", ((fifo != 0) && (lock != 0)) ? " and " : "",
+                  (lock != 0) ? "mlockall" : "", strerror((fifo != 0) ? fifo_err : lock_err));
+    return HAL_ERR_NOT_PERMITTED;
+}
