@@ -165,10 +165,9 @@ void app_tick(app_t *a)
 unsigned app_take_tx(app_t *a, proto_frame_t out[], unsigned max)
 {
     const unsigned n = (a->n_tx < max) ? a->n_tx : max;
+    const unsigned rest = a->n_tx - n;
     memcpy(out, a->tx, n * sizeof out[0]);
-    if (n < a->n_tx) {
-        memmove(a->tx, &a->tx[n], (a->n_tx - n) * sizeof a->tx[0]);
-    }
-    a->n_tx -= n;
+    memmove(a->tx, &a->tx[n], rest * sizeof a->tx[0]);
+    a->n_tx = rest;
     return n;
 }
