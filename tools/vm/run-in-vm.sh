@@ -28,7 +28,8 @@ VM=$ROOT/build/vm
 mkdir -p "$VM"
 die() { echo "run-in-vm: $*" >&2; exit 125; }
 command -v qemu-system-x86_64 >/dev/null || die "qemu-system-x86_64 missing: apt-get install qemu-system-x86 (tools/setup.sh does)"
-[[ -x /bin/busybox ]] && /bin/busybox --list 2>/dev/null | grep -qx insmod \
+applets=$( [[ -x /bin/busybox ]] && /bin/busybox --list 2>/dev/null || true )
+[[ $'\n'$applets$'\n' == *$'\n'insmod$'\n'* ]] \
   || die "/bin/busybox (static) missing: apt-get install busybox-static (tools/setup.sh does)"
 
 # ---- kernel: Debian's linux-image-amd64, unpacked -----------------------------------------
@@ -106,7 +107,7 @@ trap 'rm -rf "$JOB"' EXIT
 } > "$JOB/cmd.sh"
 echo "run-in-vm: booting $KVER under qemu (tcg), then: $*" >&2
 set +e
-timeout --foreground -k 10 "$TIMEOUT" qemu-system-x86_64 -accel tcg -m 2048 -smp 2 \
+timeout --foreground -k 10 "$TIMEOUT" qemu-system-x86_64 -accel tcg -cpu max -m 2048 -smp 2 \
   -kernel "$VMLINUZ" -initrd "$INITRD" \
   -append "console=ttyS0 quiet loglevel=1 panic=-1 rbfctl_job=$JOB" \
   -virtfs "local,path=/,mount_tag=hostroot,security_model=passthrough,id=hostroot,multidevs=remap" \

@@ -1,0 +1,117 @@
+"""The rbfctl CAN protocol on the Python side: cantools on the DBC, plus CRC-8 and counters.
+
+firmware/protocol/rbfctl.dbc is the single source of truth for ids, layouts and ranges; this
+module adds the CRC-8/SAE-J1850 over (id low, id high, payload without byte 1), as
+firmware/protocol.c does.
+"""
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+
+import can
+import cantools
+
+DBC = Path(__file__).resolve().parent.parent / "firmware" / "protocol" / "rbfctl.dbc"
+FLAG_LOCKSTEP, FLAG_RESTART = 0x01, 0x02
+STATUS_BITS = {"mag_limit": 0x01, "slew_limit": 0x02, "switching": 0x04, "safe": 0x08,
+               "frozen": 0x10, "stale": 0x20}
+
+_DB = None
+
+
+def database() -> cantools.database.can.Database:
+    """The protocol database (loaded once)."""
+    global _DB  # noqa: PLW0603
+    if _DB is None:
+        _DB = cantools.database.load_file(str(DBC))
+    return _DB
+
+
+def crc8(data: bytes) -> int:
+    """CRC-8/SAE-J1850: poly 0x1D, init 0xFF, xor-out 0xFF; crc8(b"123456789") == 0x4B."""
+    c = 0xFF
+    for byte in data:
+        c ^= byte
+        for _ in range(8):
+            c = ((c << 1) ^ 0x1D) & 0xFF if c & 0x80 else (c << 1) & 0xFF
+    return c ^ 0xFF
+
+
+def frame_crc(frame_id: int, payload: bytes) -> int:
+    """The protocol's CRC of one frame."""
+    return crc8(bytes([frame_id & 0xFF, (frame_id >> 8) & 0xFF, payload[0]]) + payload[2:8])
+
+
+def seal(frame_id: int, payload: bytes) -> bytes:
+    """Payload with its CRC in byte 1."""
+    b = bytearray(payload)
+    b[1] = frame_crc(frame_id, bytes(b))
+    return bytes(b)
+
+
+def encode(name: str, **signals: float) -> can.Message:
+    """A message of the DBC by name; Counter/Crc frames get their CRC."""
+    msg = database().get_message_by_name(name)
+    values = {s.name: 0 for s in msg.signals}
+    values.update(signals)
+    data = msg.encode(values, strict=False)
+    if "Crc" in values:
+        data = seal(msg.frame_id, data)
+    return can.Message(arbitration_id=msg.frame_id, data=data, is_extended_id=False)
+
+
+def sample_frames(counter: int, time_us: int, x: list[float], flags: int = 0) -> list[can.Message]:
+    """PLANT_TIME and PLANT_X1..Xn of one sample (x as float32, as the firmware reads it)."""
+    frames = [encode("PLANT_TIME", Counter=counter & 0xFF, TimeUs=time_us & 0xFFFFFFFF,
+                     NStates=len(x), Flags=flags)]
+    for i, v in enumerate(x):
+        frames.append(encode(f"PLANT_X{i + 1}", Counter=counter & 0xFF, **{f"X{i + 1}": v}))
+    return frames
+
+
+@dataclass
+class Actuator:
+    """A decoded FW_ACTUATOR frame."""
+
+    counter: int
+    u: float
+    status: int
+    echo: int
+    timestamp: float
+
+    def has(self, bit: str) -> bool:
+        """Whether a status bit (see STATUS_BITS) is set."""
+        return bool(self.status & STATUS_BITS[bit])
+
+
+def decode_actuator(msg: can.Message) -> Actuator | None:
+    """FW_ACTUATOR with a good CRC and length, else None."""
+    if msg.arbitration_id != 0x180 or len(msg.data) != 8:
+        return None
+    data = bytes(msg.data)
+    if frame_crc(0x180, data) != data[1]:
+        return None
+    u = struct.unpack_from("<f", data, 2)[0]
+    return Actuator(counter=data[0], u=u, status=data[6], echo=data[7], timestamp=msg.timestamp)
+
+
+def decode_telemetry(msg: can.Message) -> tuple[str, dict] | None:
+    """(message name, signals) of a telemetry frame, else None."""
+    if not 0x200 <= msg.arbitration_id <= 0x205:
+        return None
+    m = database().get_message_by_frame_id(msg.arbitration_id)
+    return m.name, m.decode(bytes(msg.data), decode_choices=False)
+
+
+def open_bus(channel: str) -> can.BusABC:
+    """A SocketCAN bus on channel, with an error that says how to create the interface."""
+    try:
+        return can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
+    except (OSError, can.CanError) as exc:
+        raise ValueError(
+            f"cannot open SocketCAN interface {channel!r}: {exc}. Create a virtual one with "
+            f"'ip link add dev {channel} type vcan && ip link set up {channel}' (as root, needs "
+            "the vcan module), or, on a kernel without vcan, run inside tools/vm/run-in-vm.sh "
+            "(make hil does this for you)") from None

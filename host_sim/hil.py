@@ -1,0 +1,351 @@
+"""Hardware-in-the-loop over SocketCAN: the firmware as its own process, the plant here.
+
+Lockstep: the plant sends a sample (PLANT_TIME with its time + PLANT_X1..Xn), waits for the
+FW_ACTUATOR frame that echoes the sample's counter, then integrates one period. The firmware's
+tick is driven by the samples, so the run is the SIL run, number for number.
+Real time: the plant runs its own clock at the scenario rate and applies the latest actuator
+frame; the firmware runs its own periodic loop. The report gives loop jitter, latency from
+state frame to actuator frame, and missed deadlines, from both sides.
+Every run records the bus (candump .log and .asc) beside the signals.
+"""
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import can
+import numpy as np
+
+from . import params as params_mod
+from .canbus import (FLAG_LOCKSTEP, FLAG_RESTART, Actuator, decode_actuator, decode_telemetry,
+                     open_bus, sample_frames)
+from .disturbance import make_disturbance
+from .plant import make_plant
+from .reference import make_reference
+from .runner import case_params
+from .scenario import Case, Scenario
+
+REPO = Path(__file__).resolve().parent.parent
+FIRMWARE = REPO / "build" / "host" / "firmware"
+
+
+class FirmwareNotAnswering(RuntimeError):
+    """The firmware did not answer a sample in time."""
+
+
+@dataclass
+class HilResult:
+    """A HIL run's log, one row per plant period."""
+
+    case: str
+    mode: str
+    params: dict[str, Any]
+    t: np.ndarray
+    x: np.ndarray
+    yd: np.ndarray
+    u: np.ndarray
+    status: np.ndarray
+    latency_s: np.ndarray          # state frame sent -> matching actuator frame received
+    plant_late_s: np.ndarray       # real time: plant wake-up lateness per period
+    telemetry: list[dict] = field(default_factory=list)
+    firmware: dict[str, Any] = field(default_factory=dict)
+    outages: int = 0
+    missed_deadlines: int = 0
+    wall_s: float = 0.0
+    bus_logs: list[str] = field(default_factory=list)
+
+    def s(self) -> np.ndarray:
+        """S = e' + lambda e (n = 2) or its order-n form, from the plant's own view."""
+        n = self.x.shape[1]
+        lam = float(self.params["lambda"])
+        e = self.x - self.yd[:, :n]
+        from math import comb
+        return sum(comb(n - 1, i) * lam**i * e[:, n - 1 - i] for i in range(n))
+
+
+class Firmware:
+    """build/host/firmware as a subprocess."""
+
+    def __init__(self, params_path: Path, channel: str, lockstep: bool, summary: Path,
+                 extra: list[str] | None = None) -> None:
+        if not FIRMWARE.exists():
+            raise FileNotFoundError(f"{FIRMWARE}: not built; run 'make' first")
+        self.summary = summary
+        summary.unlink(missing_ok=True)
+        cmd = [str(FIRMWARE), "--can", channel, "--params", str(params_path), "--summary",
+               str(summary), "--quiet"] + (["--lockstep"] if lockstep else []) + (extra or [])
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                     text=True)
+
+    def stop(self, timeout: float = 10.0) -> dict[str, Any]:
+        """SIGINT, wait, and return the summary (with its text in 'stderr')."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            _out, err = self.proc.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            _out, err = self.proc.communicate()
+        result: dict[str, Any] = {"exit": self.proc.returncode, "stderr": err}
+        if self.summary.exists():
+            result.update(json.loads(self.summary.read_text()))
+        return result
+
+    def kill(self) -> None:
+        """Stop without a summary (to emulate a crash)."""
+        self.proc.kill()
+        self.proc.wait()
+
+
+class BusRecorder:
+    """Records every frame on the channel to candump .log and .asc files."""
+
+    def __init__(self, channel: str, stem: Path) -> None:
+        self.bus = open_bus(channel)
+        self.paths = [str(stem.with_suffix(".log")), str(stem.with_suffix(".asc"))]
+        self.writers = [can.CanutilsLogWriter(self.paths[0], channel=channel),
+                        can.ASCWriter(self.paths[1], channel=1)]
+        self.notifier = can.Notifier(self.bus, self.writers, timeout=0.1)
+
+    def close(self) -> None:
+        """Flush and close the files."""
+        self.notifier.stop()
+        for w in self.writers:
+            w.stop()
+        self.bus.shutdown()
+
+
+class BusPlant:
+    """The scenario's plant, talking to the firmware over the bus."""
+
+    def __init__(self, scenario: Scenario, case: Case, params: dict[str, Any],
+                 channel: str) -> None:
+        self.scenario, self.case, self.params = scenario, case, params
+        self.plant, _ = make_plant(scenario.plant)
+        self.n = self.plant.order
+        self.ref = make_reference(scenario.reference)
+        self.dist = make_disturbance(scenario.disturbance, case.pulses)
+        self.ts = float(params["ts_s"])
+        self.ts_us = int(round(self.ts * 1e6))
+        self.bus = open_bus(channel)
+        self.telemetry: list[dict] = []
+        self.outages = 0
+
+    def close(self) -> None:
+        """Release the bus."""
+        self.bus.shutdown()
+
+    def _note(self, msg: can.Message) -> Actuator | None:
+        act = decode_actuator(msg)
+        if act is None:
+            tlm = decode_telemetry(msg)
+            if tlm is not None:
+                self.telemetry.append({"t": msg.timestamp, "name": tlm[0], **tlm[1]})
+        return act
+
+    def wait_for_firmware(self, timeout_s: float = 10.0) -> None:
+        """Wait for any FW_ACTUATOR frame (the firmware's heartbeat) before the first sample."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            msg = self.bus.recv(timeout=0.1)
+            if msg is not None and self._note(msg) is not None:
+                return
+        raise FirmwareNotAnswering(f"no FW_ACTUATOR frame within {timeout_s:g} s: is the "
+                                   "firmware running on this channel?")
+
+    def send_sample(self, counter: int, t_us: int, x: list[float], flags: int) -> float:
+        """Send one sample; returns the send time (monotonic clock of the bus timestamps)."""
+        sent = time.time()
+        for f in sample_frames(counter, t_us, x, flags):
+            self.bus.send(f)
+        return sent
+
+    def run_lockstep(self, steps: int | None = None, answer_timeout_s: float = 2.0,
+                     max_outage_s: float = 30.0, progress: bool = False,
+                     on_step=None) -> HilResult:  # type: ignore[no-untyped-def]
+        """Lockstep run; a missing answer is resent under a new counter until max_outage_s."""
+        steps = steps or int(round(self.scenario.duration_s / self.ts))
+        n = self.n
+        x = [float(v) for v in self.scenario.plant.get("x0", [0.0] * n)]
+        log = _Log(steps, n)
+        counter = 0
+        start = time.perf_counter()
+        for k in range(steps):
+            t = k * self.ts
+            if on_step is not None:
+                on_step(self, k)
+            act, sent = None, 0.0
+            outage_end = time.monotonic() + max_outage_s
+            while act is None:
+                counter = (counter + 1) & 0xFF
+                flags = FLAG_LOCKSTEP | (FLAG_RESTART if k == 0 else 0)
+                sent = self.send_sample(counter, k * self.ts_us, x, flags)
+                act = self._await_echo(counter, answer_timeout_s)
+                if act is None:
+                    self.outages += 1
+                    if time.monotonic() > outage_end:
+                        raise FirmwareNotAnswering(
+                            f"the firmware did not answer sample {k} (t = {t:.3f} s) for "
+                            f"{max_outage_s:g} s")
+                    print(f"  hil: no answer to sample {k} within {answer_timeout_s:g} s; "
+                          "resending", file=sys.stderr)
+            log.add(k, t, x, self.ref.derivatives(t, n), act, act.timestamp - sent)
+            self.dist.begin_period(k)
+            x = self.plant.step(x, act.u, t, self.ts, self.scenario.substeps, self.dist)
+            if progress and (k + 1) % max(steps // 10, 1) == 0:
+                print(f"  hil lockstep {self.case.name}: {100 * (k + 1) // steps}%",
+                      file=sys.stderr, flush=True)
+        return log.result(self, "lockstep", time.perf_counter() - start)
+
+    def _await_echo(self, counter: int, timeout_s: float) -> Actuator | None:
+        end = time.monotonic() + timeout_s
+        while True:
+            remaining = end - time.monotonic()
+            if remaining <= 0:
+                return None
+            msg = self.bus.recv(timeout=remaining)
+            if msg is None:
+                return None
+            act = self._note(msg)
+            if act is not None and act.echo == counter and not act.has("stale"):
+                return act
+
+    def run_realtime(self, steps: int | None = None, progress: bool = False) -> HilResult:
+        """Real-time run on the plant's own clock at 1/Ts."""
+        steps = steps or int(round(self.scenario.duration_s / self.ts))
+        n = self.n
+        x = [float(v) for v in self.scenario.plant.get("x0", [0.0] * n)]
+        log = _Log(steps, n)
+        sent_at: dict[int, float] = {}
+        u, status = float(self.params["u_safe"]), 0
+        latest: Actuator | None = None
+        missed = 0
+        start = time.perf_counter()
+        deadline = start
+        for k in range(steps):
+            deadline += self.ts
+            now = time.perf_counter()
+            if deadline > now:
+                time.sleep(deadline - now)
+            late = time.perf_counter() - deadline
+            if late > self.ts:
+                missed += 1
+            while True:
+                msg = self.bus.recv(timeout=0.0)
+                if msg is None:
+                    break
+                act = self._note(msg)
+                if act is not None:
+                    latest = act
+                    u, status = act.u, act.status
+            counter = (k + 1) & 0xFF
+            sent_at[counter] = self.send_sample(counter, k * self.ts_us, x,
+                                                FLAG_RESTART if k == 0 else 0)
+            lat = (latest.timestamp - sent_at.get(latest.echo, np.nan)) if latest else np.nan
+            t = k * self.ts
+            log.add(k, t, x, self.ref.derivatives(t, n), None, lat, u=u, status=status,
+                    late=late)
+            self.dist.begin_period(k)
+            x = self.plant.step(x, u, t, self.ts, self.scenario.substeps, self.dist)
+            if progress and (k + 1) % max(steps // 10, 1) == 0:
+                print(f"  hil real time {self.case.name}: {100 * (k + 1) // steps}%",
+                      file=sys.stderr, flush=True)
+        res = log.result(self, "realtime", time.perf_counter() - start)
+        res.missed_deadlines = missed
+        return res
+
+
+class _Log:
+    def __init__(self, steps: int, n: int) -> None:
+        self.t = np.zeros(steps)
+        self.x = np.zeros((steps, n))
+        self.yd = np.zeros((steps, n + 1))
+        self.u = np.zeros(steps)
+        self.status = np.zeros(steps, dtype=int)
+        self.lat = np.full(steps, np.nan)
+        self.late = np.zeros(steps)
+        self.k = 0
+
+    def add(self, k: int, t: float, x: list[float], yd: list[float], act: Actuator | None,
+            latency: float, u: float = 0.0, status: int = 0, late: float = 0.0) -> None:
+        self.t[k], self.x[k], self.yd[k] = t, x, yd
+        self.u[k] = act.u if act is not None else u
+        self.status[k] = act.status if act is not None else status
+        self.lat[k] = latency
+        self.late[k] = late
+        self.k = k + 1
+
+    def result(self, plant: BusPlant, mode: str, wall: float) -> HilResult:
+        k = self.k
+        return HilResult(case=plant.case.name, mode=mode, params=plant.params, t=self.t[:k],
+                         x=self.x[:k], yd=self.yd[:k], u=self.u[:k], status=self.status[:k],
+                         latency_s=self.lat[:k], plant_late_s=self.late[:k],
+                         telemetry=plant.telemetry, outages=plant.outages, wall_s=wall)
+
+
+def run_hil(scenario: Scenario, case: Case, channel: str, mode: str, out: Path,
+            params: dict[str, Any] | None = None, steps: int | None = None,
+            progress: bool = False) -> HilResult:
+    """Start the firmware, run the plant over the bus, stop the firmware, save everything."""
+    out.mkdir(parents=True, exist_ok=True)
+    p = case_params(scenario, case, params)
+    p_path = out / f"{case.name}_{mode}_params.json"
+    params_mod.save(p, p_path)
+    recorder = BusRecorder(channel, out / f"{case.name}_{mode}_bus")
+    fw = Firmware(p_path, channel, mode == "lockstep", out / f"{case.name}_{mode}_fw.json")
+    plant = BusPlant(scenario, case, p, channel)
+    try:
+        plant.wait_for_firmware()
+        res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
+               else plant.run_realtime(steps, progress=progress))
+    finally:
+        plant.close()
+        res_fw = fw.stop()
+        recorder.close()
+    res.firmware = res_fw
+    res.bus_logs = recorder.paths
+    save_result(res, out)
+    return res
+
+
+def save_result(r: HilResult, out: Path) -> None:
+    """Write the signals CSV and a JSON summary of a HIL run."""
+    n = r.x.shape[1]
+    header = (["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
+              + ["u", "status", "latency_s", "plant_late_s"])
+    data = np.column_stack([r.t, r.x, r.yd, r.u, r.status, r.latency_s, r.plant_late_s])
+    np.savetxt(out / f"{r.case}_{r.mode}.csv", data, delimiter=",", header=",".join(header),
+               comments="", fmt="%.9g")
+    (out / f"{r.case}_{r.mode}.json").write_text(json.dumps(summary(r), indent=1) + "\n")
+
+
+def summary(r: HilResult) -> dict[str, Any]:
+    """Figures of a HIL run."""
+    lat = r.latency_s[np.isfinite(r.latency_s)]
+    s = r.s()
+    s_lim = float(r.params["s_lim"])
+    after = r.t >= 2.0
+    return {
+        "case": r.case, "mode": r.mode, "steps": int(len(r.t)), "wall_s": r.wall_s,
+        "round_trips_per_s": len(r.t) / r.wall_s if r.wall_s > 0 else None,
+        "rms_S": float(np.sqrt(np.mean(s[after] ** 2))) if np.any(after) else None,
+        "peak_abs_S": float(np.max(np.abs(s[after]))) if np.any(after) else None,
+        "above_s_lim_by": (max(float(np.max(np.abs(s[after]))) - s_lim, 0.0)
+                           if np.any(after) else None),
+        "latency_ms": ({"p50": float(np.percentile(lat, 50) * 1e3),
+                        "p99": float(np.percentile(lat, 99) * 1e3),
+                        "max": float(np.max(lat) * 1e3)} if lat.size else None),
+        "plant_late_ms": {"p50": float(np.percentile(r.plant_late_s, 50) * 1e3),
+                          "p99": float(np.percentile(r.plant_late_s, 99) * 1e3),
+                          "max": float(np.max(r.plant_late_s) * 1e3)} if len(r.t) else None,
+        "plant_missed_deadlines": r.missed_deadlines, "outages": r.outages,
+        "telemetry_frames": len(r.telemetry),
+        "firmware": {k: v for k, v in r.firmware.items() if k != "stderr"},
+        "bus_logs": r.bus_logs,
+    }
