@@ -31,7 +31,7 @@ HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py cppcheck target-check bench paper clean help
+.PHONY: all test test-c test-py test-hil cppcheck target-check bench paper hil clean help
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
      $(BUILD)/firmware $(TEST_BIN)
 
@@ -39,7 +39,9 @@ help:
 	@echo "make            build host artefacts into $(BUILD)/"
 	@echo "make test       C unit tests (cmocka), cppcheck, firmware cross-compile check, pytest"
 	@echo "make bench      benchmarks: controller step, SIL run, numpy comparison"
-	@echo "make paper      reproduce the paper's Section 4 into out/paper/"
+	@echo "make paper      reproduce the paper's Section 4 into out/paper/ (SIL)"
+	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
+	@echo "                or an emulated kernel when this one has no vcan) into out/hil/"
 	@echo "make clean      remove build/ and out/"
 
 # The CAN frame layouts are generated from the DBC (the single source of truth), without any
@@ -71,7 +73,7 @@ $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(BUILD)/libctl.a | $(BUILD)/tests
 $(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal:
 	mkdir -p $@
 
-test: all cppcheck target-check test-c test-py
+test: all cppcheck target-check test-c test-py test-hil
 
 test-c: $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
@@ -93,6 +95,13 @@ target-check: $(GEN)/rbfctl_can.h
 
 test-py: all
 	$(PY) -m pytest -q tests/py
+
+# HIL tests need SocketCAN: vcan0 here if this kernel has it, else an emulated kernel.
+test-hil: all
+	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
+
+hil: all
+	tools/with-vcan.sh $(PY) -m host_sim hil --compare-sil --out out/hil
 
 bench: all
 	$(BUILD)/ctl_bench host_sim/scenarios/paper_params.json

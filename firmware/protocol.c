@@ -49,18 +49,6 @@ void proto_rx_resync(proto_rx_t *rx)
     rx->resync = true;
 }
 
-unsigned proto_rx_ids(uint8_t order, uint32_t ids[], unsigned max)
-{
-    unsigned n = 0U;
-    if (max > 0U) {
-        ids[n++] = PROTO_ID_PLANT_TIME;
-    }
-    for (unsigned i = 0U; (i < (unsigned)order) && (n < max); i++) {
-        ids[n++] = PROTO_ID_PLANT_X1 + i;
-    }
-    return n;
-}
-
 /* Decode the value part of a plant frame; returns false on a value to reject. */
 static bool decode_part(const proto_rx_t *rx, uint32_t id, const uint8_t data[], unsigned *part,
                         uint8_t *counter, proto_sample_t *tmp)
@@ -117,6 +105,9 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
     tmp = rx->asm_sample;
     const bool value_ok = decode_part(rx, id, data, &part, &counter, &tmp);
     const bool restart = (part == 0U) && value_ok && ((tmp.flags & PROTO_FLAG_RESTART) != 0U);
+    if (restart) {
+        rx->have_last = false; /* a new run: its counters start afresh, for every part */
+    }
     if (!counter_acceptable(rx, counter, restart)) {
         rx->stats.bad_counter++;
         return false;

@@ -101,9 +101,6 @@ void proto_rx_resync(proto_rx_t *rx);
 bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data[],
                     proto_sample_t *out);
 
-/** Ids the firmware receives for this order (for acceptance filters); returns the count. */
-unsigned proto_rx_ids(uint8_t order, uint32_t ids[], unsigned max);
-
 /** CRC-8 of a frame as the protocol defines it (over id and payload without byte 1). */
 uint8_t proto_frame_crc(uint32_t id, const uint8_t data[8]);
 

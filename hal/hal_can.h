@@ -20,6 +20,12 @@ typedef struct {
     uint8_t data[8];
 } hal_can_frame_t;
 
+/** An acceptance filter: a frame is received when (id & mask) == (filter id & mask). */
+typedef struct {
+    uint32_t id;
+    uint32_t mask; /**< 0x7FF: exactly id */
+} hal_can_filter_t;
+
 /** Driver counters (only increase). */
 typedef struct {
     uint32_t rx_frames;    /**< data frames received and returned */
@@ -31,13 +37,14 @@ typedef struct {
 } hal_can_stats_t;
 
 /**
- * Open the channel and accept only the given standard ids (acceptance filters).
+ * Open the channel and receive only standard data frames that pass one of the filters.
  * @param channel  interface name (Linux: "vcan0", "can0"); ignored where there is one channel
- * @param ids      ids to receive; n_ids 1..16
+ * @param filters  acceptance filters; n_filters 1..16
  * @return HAL_OK, HAL_ERR_NO_CAN (no CAN support), HAL_ERR_NO_INTERFACE, HAL_ERR_IO;
  *         hal_last_error() then says what to do
  */
-hal_status_t hal_can_open(const char *channel, const uint32_t ids[], unsigned n_ids);
+hal_status_t hal_can_open(const char *channel, const hal_can_filter_t filters[],
+                          unsigned n_filters);
 
 /** Take one received data frame: 1 = *f filled, 0 = none waiting, < 0 = hal_status_t error. */
 int hal_can_receive(hal_can_frame_t *f);

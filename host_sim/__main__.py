@@ -65,6 +65,51 @@ def _cmd_paper(a: argparse.Namespace) -> int:
     return 0 if all(c["holds"] for c in report["claims"].values()) else 3
 
 
+def _cmd_hil(a: argparse.Namespace) -> int:
+    import numpy as np
+
+    from . import params, scenario
+    from .hil import run_hil, summary
+    from .runner import run_case
+    from .sil import SilController
+    sc = scenario.load(a.scenario)
+    base = params.load(a.params) if a.params else sc.params()
+    cases = [sc.case(n) for n in a.case] if a.case else [sc.case("adapt_sw")]
+    out = Path(a.out)
+    status = 0
+    for case in cases:
+        for mode in a.mode:
+            print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
+            r = run_hil(sc, case, a.channel, mode, out, params=base, steps=a.steps,
+                        progress=not a.quiet)
+            s = summary(r)
+            line = (f"  {mode}: {s['steps']} steps in {s['wall_s']:.1f} s "
+                    f"({s['round_trips_per_s']:.0f}/s), RMS S {s['rms_S']}, peak |S| "
+                    f"{s['peak_abs_S']}")
+            if s["latency_ms"]:
+                line += (f", latency p50 {s['latency_ms']['p50']:.3f} ms p99 "
+                         f"{s['latency_ms']['p99']:.3f} ms max {s['latency_ms']['max']:.3f} ms")
+            fw = s["firmware"]
+            line += (f"; firmware: {fw.get('controlled')} controlled, rejected frames crc "
+                     f"{fw.get('bad_crc')} counter {fw.get('bad_counter')} value "
+                     f"{fw.get('bad_value')}, stale faults {fw.get('stale_faults')}")
+            if mode == "realtime":
+                line += (f", firmware loop late p50/p99/max {fw.get('late_p50_us')}/"
+                         f"{fw.get('late_p99_us')}/{fw.get('late_max_us')} us, deadline misses "
+                         f"{fw.get('deadline_misses')}, plant missed {s['plant_missed_deadlines']}")
+            print(line)
+            if mode == "lockstep" and a.compare_sil:
+                ref = run_case(sc, case, SilController, params=base)
+                k = len(r.t)
+                dx = float(np.max(np.abs(r.x - ref.x[:k])))
+                du = float(np.max(np.abs(r.u - ref.col("u")[:k])))
+                same = dx == 0.0 and du == 0.0
+                print(f"  lockstep vs SIL over {k} steps: max |dx| {dx:g}, max |du| {du:g}: "
+                      f"{'identical' if same else 'DIFFERENT'}")
+                status = status or (0 if same else 4)
+    return status
+
+
 def _cmd_check(a: argparse.Namespace) -> int:
     from .sil import SilController
     with SilController(Path(a.params).read_text(encoding="utf-8")) as c:
@@ -119,6 +164,25 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_paper)
 
+    p = sub.add_parser("hil", help="hardware in the loop: the firmware process over SocketCAN",
+                       description="Start build/host/firmware on a SocketCAN channel and run "
+                                   "the plant over the bus, in lockstep (the SIL run, number "
+                                   "for number) and/or real time. Records the bus (.log, .asc), "
+                                   "signals (CSV) and figures into --out. Needs the channel to "
+                                   "exist: tools/with-vcan.sh runs a command where vcan0 does.")
+    p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO), help="scenario TOML")
+    p.add_argument("--case", action="append", help="case (repeatable; default adapt_sw)")
+    p.add_argument("--params", help="PARAMS.json to use instead of the scenario's")
+    p.add_argument("--channel", default="vcan0", help="SocketCAN interface (default vcan0)")
+    p.add_argument("--mode", action="append", choices=("lockstep", "realtime"),
+                   help="lockstep and/or realtime (repeatable; default both)")
+    p.add_argument("--steps", type=int, help="periods to run (default: the whole scenario)")
+    p.add_argument("--compare-sil", action="store_true",
+                   help="also run SIL and check the lockstep run is identical (exit 4 if not)")
+    p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_hil)
+
     p = sub.add_parser("check", help="validate a PARAMS.json with the firmware's own loader",
                        description="Load PARAMS.json through the firmware's C loader and "
                                    "ctl_validate(); prints the error naming the field if bad.")
@@ -137,6 +201,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status."""
     args = build_parser().parse_args(argv)
+    if args.command == "hil" and not args.mode:
+        args.mode = ["lockstep", "realtime"]
     try:
         return int(args.func(args))
     except (ValueError, FileNotFoundError, FloatingPointError) as exc:

@@ -236,7 +236,7 @@ class BusPlant:
             late = time.perf_counter() - deadline
             if late > self.ts:
                 missed += 1
-            while True:
+            for _ in range(64):  # bounded: a slow plant must not spin on a busy bus forever
                 msg = self.bus.recv(timeout=0.0)
                 if msg is None:
                     break

@@ -22,7 +22,7 @@
 static int sock = -1;
 static hal_can_stats_t stats;
 
-hal_status_t hal_can_open(const char *channel, const uint32_t ids[], unsigned n_ids)
+hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], unsigned n_ids)
 {
     struct can_filter filters[16];
     struct ifreq ifr;
@@ -59,8 +59,8 @@ hal_status_t hal_can_open(const char *channel, const uint32_t ids[], unsigned n_
         return HAL_ERR_NO_INTERFACE;
     }
     for (unsigned i = 0U; i < n_ids; i++) {
-        filters[i].can_id = ids[i] & CAN_SFF_MASK;
-        filters[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+        filters[i].can_id = ids[i].id & CAN_SFF_MASK;
+        filters[i].can_mask = (ids[i].mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }
     const can_err_mask_t err_mask = CAN_ERR_MASK;
     if ((setsockopt(sock, SOL_CAN_RAW, CAN_RAW_FILTER, filters,

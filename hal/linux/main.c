@@ -214,7 +214,8 @@ int main(int argc, char **argv)
     static app_t app;
     options_t o;
     char err[512];
-    uint32_t ids[1 + CTL_MAX_ORDER];
+    /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there. */
+    const hal_can_filter_t filters[1] = {{PROTO_ID_PLANT_TIME, 0x780U}};
 
     if (!parse_args(argc, argv, &o)) {
         usage(stderr);
@@ -229,8 +230,7 @@ int main(int argc, char **argv)
         fprintf(stderr, "firmware: %s: %s\n", o.params, ctl_status_str(st));
         return 1;
     }
-    const unsigned n_ids = proto_rx_ids(cfg.ctl.order, ids, 1U + CTL_MAX_ORDER);
-    if (hal_can_open(o.can, ids, n_ids) != HAL_OK) {
+    if (hal_can_open(o.can, filters, 1U) != HAL_OK) {
         fprintf(stderr, "firmware: %s\n", hal_last_error());
         return 3;
     }

@@ -8,6 +8,7 @@
 # Prints COMMAND's output and exits with its exit status (124 on time-out, 125 if the VM
 # could not be set up).
 #
+# Inside, TMPDIR is a tmpfs of the VM (9p cannot truncate unlinked open files).
 # Why: the kernel of these machines has no vcan ("ip link add dev vcan0 type vcan" fails).
 # First use downloads the kernel package (apt-get download linux-image-*) into build/vm/.
 set -euo pipefail
@@ -16,7 +17,7 @@ TIMEOUT=1800
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --timeout) TIMEOUT=$2; shift 2 ;;
-    -h|--help) sed -n '2,13p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) break ;;
   esac
@@ -82,6 +83,7 @@ if ! mount -t 9p -o trans=virtio,version=9p2000.L,msize=524288,cache=none hostro
 fi
 for d in proc sys dev; do mount --bind /$d /host/$d; done
 mount -t tmpfs tmpfs /host/dev/shm 2>/dev/null
+mkdir -p /host/dev/shm/tmp
 ip link set lo up
 chroot /host /bin/sh -c "ip link add dev vcan0 type vcan && ip link set up vcan0" \
   || echo "vm: could not create vcan0"
@@ -102,6 +104,9 @@ trap 'rm -rf "$JOB"' EXIT
 {
   echo "cd $(printf '%q' "$PWD") || exit 125"
   echo "export HOME=$(printf '%q' "${HOME:-/root}") PATH=$(printf '%q' "$PATH") RBFCTL_IN_VM=1"
+  # 9p cannot truncate a file that is open but unlinked (pytest's capture does that), so
+  # temporary files go to a tmpfs of the VM; /tmp itself is still this machine's.
+  echo "export TMPDIR=/dev/shm/tmp"
   [[ -n ${CI:-} ]] && echo "export CI=$(printf '%q' "$CI")"
   printf '%q ' "$@"; echo
 } > "$JOB/cmd.sh"

@@ -1,0 +1,151 @@
+/** @file test_app.c @brief The application tick: control, stale fault, restarts, telemetry. */
+#include "test_common.h"
+
+#include "app.h"
+
+static app_config_t cfg;
+static app_t app;
+
+static int setup(void **state)
+{
+    (void)state;
+    memset(&cfg, 0, sizeof cfg);
+    test_params_paper(&cfg.ctl);
+    cfg.ref.n_sines = 1U;
+    cfg.ref.amplitude[0] = 0.5f;
+    cfg.ref.omega_rad_s[0] = 1.0f;
+    cfg.stale_periods = 3U;
+    cfg.telemetry_divider = 4U;
+    return (app_init(&app, &cfg) == CTL_OK) ? 0 : -1;
+}
+
+static void feed(uint8_t counter, uint32_t t_us, float x1, float x2, uint8_t flags)
+{
+    proto_frame_t f[3];
+    proto_encode_plant_time(&f[0], counter, t_us, 2U, flags);
+    proto_encode_plant_x(&f[1], 0U, counter, x1);
+    proto_encode_plant_x(&f[2], 1U, counter, x2);
+    for (unsigned i = 0U; i < 3U; i++) {
+        (void)app_on_frame(&app, f[i].id, f[i].len, f[i].data);
+    }
+}
+
+static proto_frame_t actuator_of_tick(void)
+{
+    proto_frame_t out[APP_MAX_TX];
+    app_tick(&app);
+    const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
+    assert_true(n >= 1U);
+    assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
+    return out[0];
+}
+
+static void waits_safely_for_the_first_sample(void **state)
+{
+    (void)state;
+    const proto_frame_t f = actuator_of_tick();
+    assert_true((f.data[6] & PROTO_STATUS_SAFE) != 0U);
+    assert_int_equal(app.state, APP_WAITING);
+    assert_int_equal(app.controlled, 0);
+}
+
+static void a_sample_is_controlled_with_the_reference(void **state)
+{
+    (void)state;
+    feed(1U, 0U, 0.05f, 0.0f, 0U);
+    const proto_frame_t f = actuator_of_tick();
+    assert_int_equal(app.controlled, 1);
+    assert_int_equal(f.data[7], 1); /* echo */
+    /* y_d(0) = 0, y_d'(0) = 0.5: S = (x2 - 0.5) + 10 (x1 - 0) */
+    assert_near(app.out.s, (0.0 - 0.5) + 10.0 * 0.05, 1e-6);
+    float u;
+    memcpy(&u, &f.data[2], sizeof u);
+    assert_near(u, app.out.u, 0.0f);
+}
+
+static void stale_after_the_configured_periods_then_recovers(void **state)
+{
+    (void)state;
+    feed(1U, 0U, 0.0f, 0.5f, 0U);
+    (void)actuator_of_tick();
+    proto_frame_t f = actuator_of_tick(); /* missing 1 */
+    assert_true((f.data[6] & PROTO_STATUS_STALE) == 0U);
+    (void)actuator_of_tick(); /* missing 2 */
+    f = actuator_of_tick();   /* missing 3: stale */
+    assert_true((f.data[6] & PROTO_STATUS_STALE) != 0U);
+    float u;
+    memcpy(&u, &f.data[2], sizeof u);
+    assert_near(u, cfg.ctl.u_safe, 0.0f);
+    assert_int_equal(app.state, APP_STALE);
+    assert_int_equal(app.stale_faults, 1);
+    (void)actuator_of_tick();
+    assert_int_equal(app.stale_faults, 1); /* counted once */
+    feed(99U, 5000U, 0.0f, 0.5f, 0U); /* any counter after a stale fault */
+    f = actuator_of_tick();
+    assert_true((f.data[6] & PROTO_STATUS_STALE) == 0U);
+    assert_int_equal(app.state, APP_RUNNING);
+    assert_int_equal(app.recoveries, 1);
+}
+
+static void plant_restart_keeps_the_controller_clock_increasing(void **state)
+{
+    (void)state;
+    for (uint8_t k = 1U; k <= 5U; k++) {
+        feed(k, (uint32_t)k * 1000U, 0.0f, 0.5f, 0U);
+        (void)actuator_of_tick();
+    }
+    feed(1U, 0U, 0.0f, 0.5f, PROTO_FLAG_RESTART);
+    (void)actuator_of_tick();
+    assert_int_equal(app.restarts, 1);
+    assert_int_equal(app.controlled, 6);
+    assert_int_equal(app.ctl.count.rejected_time, 0); /* the controller saw increasing time */
+    /* 32-bit wrap of the plant time is not a restart */
+    feed(2U, 0xFFFFFC18U, 0.0f, 0.5f, 0U);
+    (void)actuator_of_tick();
+    feed(3U, 1000U, 0.0f, 0.5f, 0U);
+    (void)actuator_of_tick();
+    assert_int_equal(app.restarts, 1);
+    assert_int_equal(app.ctl.count.rejected_time, 0);
+}
+
+static void telemetry_every_divider_ticks(void **state)
+{
+    (void)state;
+    proto_frame_t out[APP_MAX_TX];
+    unsigned groups = 0U;
+    for (unsigned k = 1U; k <= 8U; k++) {
+        app_tick(&app);
+        const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
+        if (n > 1U) {
+            groups++;
+            assert_int_equal(n, 7U); /* actuator + 6 telemetry frames */
+            assert_int_equal(out[1].id, PROTO_ID_TLM_FIRST);
+            assert_int_equal(out[6].id, PROTO_ID_TLM_LAST);
+        }
+    }
+    assert_int_equal(groups, 2);
+}
+
+static void bad_configuration_is_rejected(void **state)
+{
+    (void)state;
+    app_config_t bad = cfg;
+    bad.stale_periods = 0U;
+    assert_int_not_equal(app_init(&app, &bad), CTL_OK);
+    bad = cfg;
+    bad.ctl.s_lim = 0.0f;
+    assert_int_equal(app_init(&app, &bad), CTL_ERR_S_LIM);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup(waits_safely_for_the_first_sample, setup),
+        cmocka_unit_test_setup(a_sample_is_controlled_with_the_reference, setup),
+        cmocka_unit_test_setup(stale_after_the_configured_periods_then_recovers, setup),
+        cmocka_unit_test_setup(plant_restart_keeps_the_controller_clock_increasing, setup),
+        cmocka_unit_test_setup(telemetry_every_divider_ticks, setup),
+        cmocka_unit_test_setup(bad_configuration_is_rejected, setup),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}

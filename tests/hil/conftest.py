@@ -1,0 +1,145 @@
+"""Fixtures for the HIL tests. They need a SocketCAN channel (RBFCTL_CAN, default vcan0):
+`make test-hil` runs them where vcan0 exists, in an emulated kernel if this one has none."""
+from __future__ import annotations
+
+import copy
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO))
+
+from host_sim import canbus, hil, scenario as scenario_mod  # noqa: E402
+from host_sim.runner import case_params  # noqa: E402
+
+CHANNEL = os.environ.get("RBFCTL_CAN", "vcan0")
+
+
+def _channel_exists(name: str) -> bool:
+    return subprocess.run(["ip", "link", "show", name], capture_output=True).returncode == 0
+
+
+@pytest.fixture(scope="session", autouse=True)
+def channel() -> str:
+    """The CAN channel; a clear failure (not a skip) when it is missing."""
+    subprocess.run(["make", "-s", "-C", str(REPO), "all"], check=True, stdout=subprocess.DEVNULL)
+    if not _channel_exists(CHANNEL):
+        pytest.fail(f"SocketCAN interface {CHANNEL} missing: run these tests with "
+                    "'make test-hil' (tools/with-vcan.sh), which provides one", pytrace=False)
+    return CHANNEL
+
+
+@pytest.fixture(scope="session")
+def paper() -> scenario_mod.Scenario:
+    return scenario_mod.load(REPO / "host_sim" / "scenarios" / "paper.toml")
+
+
+class Rig:
+    """A firmware process in lockstep plus a raw bus to talk to it frame by frame."""
+
+    def __init__(self, paper: scenario_mod.Scenario, tmp: Path, lockstep: bool = True,
+                 extra: list[str] | None = None, app: dict | None = None) -> None:
+        self.params = case_params(paper, paper.case("adapt"))
+        if app:
+            self.params["app"] = app
+        self.tmp = tmp
+        self.p_path = tmp / "params.json"
+        self.p_path.write_text(__import__("json").dumps(self.params))
+        self.bus = canbus.open_bus(CHANNEL)
+        self.fw = hil.Firmware(self.p_path, CHANNEL, lockstep, tmp / "fw.json", extra)
+        self.counter = 0
+        self.t_us = 0
+        self.wait_heartbeat()
+
+    def wait_heartbeat(self, timeout: float = 20.0) -> canbus.Actuator:
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            act = canbus.decode_actuator(self.bus.recv(timeout=0.2) or _none())
+            if act is not None:
+                return act
+        raise AssertionError("the firmware sent no FW_ACTUATOR heartbeat")
+
+    def sample(self, x=(0.0, 0.0), counter: int | None = None, flags: int = 0,
+               t_us: int | None = None) -> int:
+        if counter is None:
+            self.counter = (self.counter + 1) & 0xFF
+            counter = self.counter
+        if t_us is None:
+            self.t_us += 1000
+            t_us = self.t_us
+        for f in canbus.sample_frames(counter, t_us, list(x), flags | canbus.FLAG_LOCKSTEP):
+            self.bus.send(f)
+        return counter
+
+    def answer(self, counter: int, timeout: float = 3.0) -> canbus.Actuator | None:
+        """The FW_ACTUATOR echoing counter, or None if none comes in time."""
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            msg = self.bus.recv(timeout=max(end - time.monotonic(), 0.0))
+            act = canbus.decode_actuator(msg) if msg is not None else None
+            if act is not None and act.echo == counter and not act.has("stale"):
+                return act
+        return None
+
+    def drain(self, seconds: float) -> list[canbus.Actuator]:
+        out = []
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            msg = self.bus.recv(timeout=0.05)
+            act = canbus.decode_actuator(msg) if msg is not None else None
+            if act is not None:
+                out.append(act)
+        return out
+
+    def send_raw(self, frame_id: int, data: bytes) -> None:
+        import can
+        self.bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+
+    def stop(self) -> dict:
+        res = self.fw.stop()
+        self.bus.shutdown()
+        return res
+
+
+def _none():
+    import can
+    return can.Message(arbitration_id=0x7FF, data=b"")
+
+
+@pytest.fixture()
+def rig(paper, tmp_path):
+    r = Rig(paper, tmp_path)
+    yield r
+    if r.fw.proc.poll() is None:
+        r.stop()
+
+
+@pytest.fixture()
+def make_rig(paper, tmp_path):
+    made = []
+
+    def factory(**kw) -> Rig:
+        sub = tmp_path / f"rig{len(made)}"
+        sub.mkdir()
+        r = Rig(paper, sub, **kw)
+        made.append(r)
+        return r
+    yield factory
+    for r in made:
+        if r.fw.proc.poll() is None:
+            r.stop()
+
+
+@pytest.fixture()
+def short_pulse_scenario(paper):
+    """The paper scenario cut to 0.8 s with the switching pulse moved to 0.2-0.6 s."""
+    sc = copy.deepcopy(paper)
+    sc.duration_s = 0.8
+    case = sc.case("pulse_fixed_sw")
+    case.pulses = [{"start_s": 0.2, "end_s": 0.6, "amplitude": 60.0, "rise_s": 0.05}]
+    return sc
