@@ -101,7 +101,9 @@ test-hil: all
 	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
 
 hil: all
-	tools/with-vcan.sh $(PY) -m host_sim hil --compare-sil --out out/hil
+	tools/with-vcan.sh sh -c '$(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil && \
+	  $(PY) -m host_sim hil --mode realtime --steps 5000 --out out/hil'
+
 
 bench: all
 	$(BUILD)/ctl_bench host_sim/scenarios/paper_params.json
@@ -111,6 +113,7 @@ bench: all
 	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
 	else echo "bench: valgrind not installed, no instruction counts"; fi
 	$(PY) -m host_sim bench
+	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
 
 paper: all
 	$(PY) -m host_sim paper --out out/paper

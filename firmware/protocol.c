@@ -23,10 +23,16 @@ uint8_t proto_frame_crc(uint32_t id, const uint8_t data[8])
     return crc8_final(c);
 }
 
-static void seal(proto_frame_t *f, uint32_t id)
+/* Finish an 8-byte frame; seal() also writes the CRC of the frames that carry one. */
+static void finish(proto_frame_t *f, uint32_t id)
 {
     f->id = id;
     f->len = 8U;
+}
+
+static void seal(proto_frame_t *f, uint32_t id)
+{
+    finish(f, id);
     f->data[1] = proto_frame_crc(id, f->data);
 }
 
@@ -183,8 +189,7 @@ void proto_encode_tlm_metric(proto_frame_t *f, float s, float s_delta)
     m.s = s;
     m.s_delta = s_delta;
     (void)rbfctl_can_fw_tlm_metric_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_METRIC_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_METRIC_FRAME_ID);
 }
 
 void proto_encode_tlm_control(proto_frame_t *f, float u_c, float u_sw)
@@ -193,8 +198,7 @@ void proto_encode_tlm_control(proto_frame_t *f, float u_c, float u_sw)
     m.uc = u_c;
     m.usw = u_sw;
     (void)rbfctl_can_fw_tlm_control_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_CONTROL_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_CONTROL_FRAME_ID);
 }
 
 void proto_encode_tlm_theta(proto_frame_t *f, uint8_t net, uint8_t index, float value)
@@ -205,8 +209,7 @@ void proto_encode_tlm_theta(proto_frame_t *f, uint8_t net, uint8_t index, float 
     m.index = index;
     m.value = value;
     (void)rbfctl_can_fw_tlm_theta_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_THETA_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_THETA_FRAME_ID);
 }
 
 void proto_encode_tlm_counters(proto_frame_t *f, uint32_t rejected_inputs, uint32_t clamps,
@@ -218,8 +221,7 @@ void proto_encode_tlm_counters(proto_frame_t *f, uint32_t rejected_inputs, uint3
     m.deadline_misses = sat16(deadline_misses);
     m.stale_faults = sat16(stale_faults);
     (void)rbfctl_can_fw_tlm_counters_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_COUNTERS_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_COUNTERS_FRAME_ID);
 }
 
 void proto_encode_tlm_bus(proto_frame_t *f, const proto_rx_stats_t *s)
@@ -230,8 +232,7 @@ void proto_encode_tlm_bus(proto_frame_t *f, const proto_rx_stats_t *s)
     m.bad_length = sat16(s->bad_length);
     m.bad_value = sat16(s->bad_value);
     (void)rbfctl_can_fw_tlm_bus_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_BUS_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_BUS_FRAME_ID);
 }
 
 void proto_encode_tlm_health(proto_frame_t *f, uint8_t fault_state, uint32_t restarts,
@@ -244,8 +245,7 @@ void proto_encode_tlm_health(proto_frame_t *f, uint8_t fault_state, uint32_t res
     m.error_frames = sat16(error_frames);
     m.tx_dropped = sat16(tx_dropped);
     (void)rbfctl_can_fw_tlm_health_pack(f->data, &m, 8U);
-    f->id = RBFCTL_CAN_FW_TLM_HEALTH_FRAME_ID;
-    f->len = 8U;
+    finish(f, RBFCTL_CAN_FW_TLM_HEALTH_FRAME_ID);
 }
 
 void proto_encode_plant_time(proto_frame_t *f, uint8_t counter, uint32_t time_us,

@@ -69,7 +69,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
     import numpy as np
 
     from . import params, scenario
-    from .hil import run_hil, summary
+    from .hil import run_hil, summary, where_measured
     from .runner import run_case
     from .sil import SilController
     sc = scenario.load(a.scenario)
@@ -77,6 +77,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
     cases = [sc.case(n) for n in a.case] if a.case else [sc.case("adapt_sw")]
     out = Path(a.out)
     status = 0
+    print(f"measured on: {where_measured()}")
     for case in cases:
         for mode in a.mode:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)

@@ -104,21 +104,35 @@ class Firmware:
 
 
 class BusRecorder:
-    """Records every frame on the channel to candump .log and .asc files."""
+    """Records every frame on the channel with python-can's logger, in a process of its own
+    (so it never competes with the plant for the interpreter): a candump .log during the run,
+    converted to .asc with python-can's writers when it stops."""
 
     def __init__(self, channel: str, stem: Path) -> None:
-        self.bus = open_bus(channel)
         self.paths = [str(stem.with_suffix(".log")), str(stem.with_suffix(".asc"))]
-        self.writers = [can.CanutilsLogWriter(self.paths[0], channel=channel),
-                        can.ASCWriter(self.paths[1], channel=1)]
-        self.notifier = can.Notifier(self.bus, self.writers, timeout=0.1)
+        open_bus(channel).shutdown()  # a clear error now if the channel is missing
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "can.logger", "--interface", "socketcan", "--channel",
+             channel, "--file_name", self.paths[0]],
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 30.0  # the logger is up once it has created its file
+        while not Path(self.paths[0]).exists() and time.monotonic() < deadline:
+            if self.proc.poll() is not None:
+                raise RuntimeError(f"can.logger failed: {self.proc.stderr.read()}")
+            time.sleep(0.05)
 
     def close(self) -> None:
-        """Flush and close the files."""
-        self.notifier.stop()
-        for w in self.writers:
-            w.stop()
-        self.bus.shutdown()
+        """Stop the logger (SIGINT flushes its file) and write the .asc copy."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+        try:
+            self.proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait()
+        with can.ASCWriter(self.paths[1]) as asc:
+            for msg in can.LogReader(self.paths[0]):
+                asc.on_message_received(msg)
 
 
 class BusPlant:
@@ -314,6 +328,49 @@ def run_hil(scenario: Scenario, case: Case, channel: str, mode: str, out: Path,
     return res
 
 
+def where_measured() -> str:
+    """Where this process runs: the emulated kernel of tools/vm/run-in-vm.sh, or this host."""
+    import os
+    import platform
+    if os.environ.get("RBFCTL_IN_VM"):
+        return f"vcan in an emulated kernel (qemu tcg, Linux {platform.release()})"
+    return f"vcan on the host kernel (Linux {platform.release()})"
+
+
+def plot_result(r: HilResult, out: Path) -> Path:
+    """S against S_LIM, tracking, command and the g estimate (from telemetry) of a HIL run."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    s_lim = float(r.params["s_lim"])
+    fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    axes[0].plot(r.t, r.s(), lw=0.9)
+    for v in (s_lim, -s_lim):
+        axes[0].axhline(v, color="k", ls="--", lw=0.7)
+    axes[0].set_ylabel("S (plant side)")
+    axes[0].set_title(f"HIL {r.mode}, {r.case}: over {CHANNEL_NOTE}")
+    axes[1].plot(r.t, r.x[:, 0], lw=0.9, label="x1")
+    axes[1].plot(r.t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(r.t, r.u, lw=0.8)
+    axes[2].set_ylabel("u (FW_ACTUATOR)")
+    tg = [(m["t"], m["Value"]) for m in r.telemetry
+          if m["name"] == "FW_TLM_THETA" and m.get("Net") == 1 and m.get("Index") == 0]
+    if tg:
+        t0 = r.telemetry[0]["t"]
+        axes[3].plot([a - t0 for a, _ in tg], [b for _, b in tg], ".", ms=2)
+    axes[3].set_ylabel("theta_g (FW_TLM_THETA)")
+    axes[3].set_xlabel("t [s] (telemetry: wall time since its first frame)")
+    fig.tight_layout()
+    path = out / f"{r.case}_{r.mode}.png"
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+CHANNEL_NOTE = "SocketCAN"
+
+
 def save_result(r: HilResult, out: Path) -> None:
     """Write the signals CSV and a JSON summary of a HIL run."""
     n = r.x.shape[1]
@@ -323,6 +380,7 @@ def save_result(r: HilResult, out: Path) -> None:
     np.savetxt(out / f"{r.case}_{r.mode}.csv", data, delimiter=",", header=",".join(header),
                comments="", fmt="%.9g")
     (out / f"{r.case}_{r.mode}.json").write_text(json.dumps(summary(r), indent=1) + "\n")
+    plot_result(r, out)
 
 
 def summary(r: HilResult) -> dict[str, Any]:
@@ -332,7 +390,8 @@ def summary(r: HilResult) -> dict[str, Any]:
     s_lim = float(r.params["s_lim"])
     after = r.t >= 2.0
     return {
-        "case": r.case, "mode": r.mode, "steps": int(len(r.t)), "wall_s": r.wall_s,
+        "case": r.case, "mode": r.mode, "where": where_measured(), "steps": int(len(r.t)),
+        "wall_s": r.wall_s,
         "round_trips_per_s": len(r.t) / r.wall_s if r.wall_s > 0 else None,
         "rms_S": float(np.sqrt(np.mean(s[after] ** 2))) if np.any(after) else None,
         "peak_abs_S": float(np.max(np.abs(s[after]))) if np.any(after) else None,

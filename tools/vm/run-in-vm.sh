@@ -35,7 +35,9 @@ applets=$( [[ -x /bin/busybox ]] && /bin/busybox --list 2>/dev/null || true )
 
 # ---- kernel: Debian's linux-image-amd64, unpacked -----------------------------------------
 if [[ ! -f $VM/kernel.ready ]]; then
-  pkg=$(apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}')
+  resolve() { apt-cache depends linux-image-amd64 2>/dev/null | awk '/Depends: linux-image-[0-9]/{print $2; exit}'; }
+  pkg=$(resolve)
+  if [[ -z $pkg && $(id -u) -eq 0 ]]; then apt-get update -qq >/dev/null 2>&1 || true; pkg=$(resolve); fi
   [[ -n $pkg ]] || die "cannot resolve linux-image-amd64 (run apt-get update first)"
   echo "run-in-vm: fetching $pkg (first use only)" >&2
   rm -rf "$VM/deb" "$VM/kernel"; mkdir -p "$VM/deb"
