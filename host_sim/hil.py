@@ -388,7 +388,7 @@ def summary(r: HilResult) -> dict[str, Any]:
     lat = r.latency_s[np.isfinite(r.latency_s)]
     s = r.s()
     s_lim = float(r.params["s_lim"])
-    after = r.t >= 2.0
+    after = r.t >= (min(2.0, 0.5 * float(r.t[-1])) if len(r.t) else 0.0)
     return {
         "case": r.case, "mode": r.mode, "where": where_measured(), "steps": int(len(r.t)),
         "wall_s": r.wall_s,
