@@ -31,7 +31,16 @@ HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py test-hil cppcheck target-check bench paper hil clean help
+.PHONY: all test test-c test-py test-hil cppcheck target-check pil bench paper hil clean help
+
+# ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
+TGT       := build/target
+ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
+CORE_SRC  := $(addprefix firmware/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
+PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c \
+             $(TGT)/pil_vectors.c
+QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
+             -semihosting-config enable=on,target=native
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
      $(BUILD)/firmware $(TEST_BIN)
 
@@ -73,7 +82,7 @@ $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(BUILD)/libctl.a | $(BUILD)/tests
 $(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal:
 	mkdir -p $@
 
-test: all cppcheck target-check test-c test-py test-hil
+test: all cppcheck target-check pil test-c test-py test-hil
 
 test-c: $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
@@ -92,6 +101,19 @@ target-check: $(GEN)/rbfctl_can.h
 	      -mfloat-abi=hard -Ifirmware -I$(GEN) -c $$f -o /dev/null || exit 1; \
 	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
 	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
+
+# Processor in the loop: the control core on an emulated Cortex-M4F over recorded vectors,
+# compared with the host build's outputs (exit status checked).
+$(TGT)/pil_vectors.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
+                      host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
+	@mkdir -p $(TGT)
+	$(PY) tools/pil/make_vectors.py $@
+$(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) hal/stm32f4/stm32f405.ld
+	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal/stm32f4 -Itools/pil \
+	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
+	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
+pil: $(TGT)/pil.elf
+	timeout 300 $(QEMU_M4) -kernel $<
 
 test-py: all
 	$(PY) -m pytest -q tests/py

@@ -17,6 +17,7 @@ APT_PACKAGES=(
   python3 python3-venv python3-pip    # host_sim
   can-utils                           # candump/cansend against a running HIL
   qemu-system-x86 busybox-static kmod # tools/vm/run-in-vm.sh: a kernel with vcan
+  qemu-system-arm                     # make pil: the control core on an emulated Cortex-M4F
 )
 
 say() { printf '[setup] %s\n' "$*"; }

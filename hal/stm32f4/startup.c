@@ -1,0 +1,70 @@
+/**
+ * @file startup.c
+ * @brief STM32F4 start-up written for the project: vector table, reset handler (copy .data,
+ *        zero .bss, enable the FPU), and fault handlers that record the cause in RAM that
+ *        survives a reset (.noinit) before halting.
+ */
+#include <stdint.h>
+
+#include "startup.h"
+
+extern uint32_t _estack, _sidata, _sdata, _edata, _sbss, _ebss;
+int main(void);
+
+__attribute__((section(".noinit"))) volatile fault_record_t fault_record;
+
+#define SCB_CPACR (*(volatile uint32_t *)0xE000ED88U)
+#define SCB_CFSR (*(volatile uint32_t *)0xE000ED28U)
+#define SCB_HFSR (*(volatile uint32_t *)0xE000ED2CU)
+#define SCB_BFAR (*(volatile uint32_t *)0xE000ED38U)
+
+void Reset_Handler(void);
+void Default_Handler(void);
+void HardFault_Handler(void);
+void MemManage_Handler(void);
+void BusFault_Handler(void);
+void UsageFault_Handler(void);
+
+static void record_fault(uint32_t kind)
+{
+    fault_record.magic = FAULT_MAGIC;
+    fault_record.kind = kind;
+    fault_record.cfsr = SCB_CFSR;
+    fault_record.hfsr = SCB_HFSR;
+    fault_record.bfar = SCB_BFAR;
+    for (;;) {
+        __asm__ volatile("bkpt 0"); /* halt; the watchdog (when running) resets */
+    }
+}
+
+void HardFault_Handler(void) { record_fault(FAULT_HARD); }
+void MemManage_Handler(void) { record_fault(FAULT_MEMMANAGE); }
+void BusFault_Handler(void) { record_fault(FAULT_BUS); }
+void UsageFault_Handler(void) { record_fault(FAULT_USAGE); }
+void Default_Handler(void) { record_fault(FAULT_UNEXPECTED_IRQ); }
+
+void Reset_Handler(void)
+{
+    const uint32_t *src = &_sidata;
+    for (uint32_t *dst = &_sdata; dst < &_edata;) {
+        *dst++ = *src++;
+    }
+    for (uint32_t *dst = &_sbss; dst < &_ebss;) {
+        *dst++ = 0U;
+    }
+    SCB_CPACR |= (0xFU << 20U); /* CP10, CP11: full access to the FPU */
+    __asm__ volatile("dsb\n\tisb" ::: "memory");
+    (void)main();
+    for (;;) {
+        __asm__ volatile("wfi");
+    }
+}
+
+typedef void (*vector_t)(void);
+
+/* Cortex-M4 core vectors; the device interrupts of the full image come with the MCU HAL. */
+__attribute__((section(".isr_vector"), used)) static const vector_t vectors[16] = {
+    (vector_t)(uintptr_t)&_estack, Reset_Handler, Default_Handler, HardFault_Handler,
+    MemManage_Handler, BusFault_Handler, UsageFault_Handler, 0, 0, 0, 0, Default_Handler,
+    Default_Handler, 0, Default_Handler, Default_Handler,
+};
