@@ -43,14 +43,21 @@ void BusFault_Handler(void) { record_fault(FAULT_BUS); }
 void UsageFault_Handler(void) { record_fault(FAULT_USAGE); }
 void Default_Handler(void) { record_fault(FAULT_UNEXPECTED_IRQ); }
 
+/* Words between two linker symbols (addresses, not pointers into one object). */
+static uint32_t words_between(const volatile void *start, const volatile void *end)
+{
+    return (uint32_t)(((uintptr_t)end - (uintptr_t)start) / sizeof(uint32_t));
+}
+
 void Reset_Handler(void)
 {
-    const uint32_t *src = &_sidata;
-    for (uint32_t *dst = &_sdata; dst < &_edata;) {
-        *dst++ = *src++;
+    const uint32_t n_data = words_between(&_sdata, &_edata);
+    const uint32_t n_bss = words_between(&_sbss, &_ebss);
+    for (uint32_t i = 0U; i < n_data; i++) {
+        (&_sdata)[i] = (&_sidata)[i];
     }
-    for (uint32_t *dst = &_sbss; dst < &_ebss;) {
-        *dst++ = 0U;
+    for (uint32_t i = 0U; i < n_bss; i++) {
+        (&_sbss)[i] = 0U;
     }
     SCB_CPACR |= (0xFU << 20U); /* CP10, CP11: full access to the FPU */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
