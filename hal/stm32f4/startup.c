@@ -8,7 +8,8 @@
 
 #include "startup.h"
 
-extern uint32_t _estack, _sidata, _sdata, _edata, _sbss, _ebss;
+/* Linker-script symbols: the sections' bounds, as arrays of unknown size. */
+extern uint32_t _estack[], _sidata[], _sdata[], _edata[], _sbss[], _ebss[];
 int main(void);
 
 __attribute__((section(".noinit"))) volatile fault_record_t fault_record;
@@ -51,13 +52,13 @@ static uint32_t words_between(const volatile void *start, const volatile void *e
 
 void Reset_Handler(void)
 {
-    const uint32_t n_data = words_between(&_sdata, &_edata);
-    const uint32_t n_bss = words_between(&_sbss, &_ebss);
+    const uint32_t n_data = words_between(_sdata, _edata);
+    const uint32_t n_bss = words_between(_sbss, _ebss);
     for (uint32_t i = 0U; i < n_data; i++) {
-        (&_sdata)[i] = (&_sidata)[i];
+        _sdata[i] = _sidata[i];
     }
     for (uint32_t i = 0U; i < n_bss; i++) {
-        (&_sbss)[i] = 0U;
+        _sbss[i] = 0U;
     }
     SCB_CPACR |= (0xFU << 20U); /* CP10, CP11: full access to the FPU */
     __asm__ volatile("dsb\n\tisb" ::: "memory");
@@ -71,7 +72,7 @@ typedef void (*vector_t)(void);
 
 /* Cortex-M4 core vectors; the device interrupts of the full image come with the MCU HAL. */
 __attribute__((section(".isr_vector"), used)) static const vector_t vectors[16] = {
-    (vector_t)(uintptr_t)&_estack, Reset_Handler, Default_Handler, HardFault_Handler,
+    (vector_t)(uintptr_t)_estack, Reset_Handler, Default_Handler, HardFault_Handler,
     MemManage_Handler, BusFault_Handler, UsageFault_Handler, 0, 0, 0, 0, Default_Handler,
     Default_Handler, 0, Default_Handler, Default_Handler,
 };
