@@ -344,11 +344,11 @@ def plot_result(r: HilResult, out: Path) -> Path:
     import matplotlib.pyplot as plt
     s_lim = float(r.params["s_lim"])
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
+    from .plots import draw_s_lim
     axes[0].plot(r.t, r.s(), lw=0.9)
-    for v in (s_lim, -s_lim):
-        axes[0].axhline(v, color="k", ls="--", lw=0.7)
+    draw_s_lim(axes[0], s_lim)
     axes[0].set_ylabel("S (plant side)")
-    axes[0].set_title(f"HIL {r.mode}, {r.case}: over {CHANNEL_NOTE}")
+    axes[0].set_title(f"HIL {r.mode}, {r.case}: {r.firmware.get('where', where_measured())}")
     axes[1].plot(r.t, r.x[:, 0], lw=0.9, label="x1")
     axes[1].plot(r.t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
     axes[1].legend(fontsize=8)
@@ -366,9 +366,6 @@ def plot_result(r: HilResult, out: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
-
-
-CHANNEL_NOTE = "SocketCAN"
 
 
 def save_result(r: HilResult, out: Path) -> None:

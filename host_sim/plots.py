@@ -14,6 +14,12 @@ from .rbf_train import TrainingResult  # noqa: E402
 from .runner import RunResult  # noqa: E402
 
 
+def draw_s_lim(ax, s_lim: float) -> None:  # type: ignore[no-untyped-def]
+    """The dashed +-S_LIM lines of every S plot."""
+    for v in (s_lim, -s_lim):
+        ax.axhline(v, color="k", ls="--", lw=0.7)
+
+
 def fig_training(tr: TrainingResult, out: Path) -> list[Path]:
     """Fig. 1 (training data) and Fig. 2 (learned data, with the fitting error)."""
     xs, vs = np.meshgrid(tr.grid_axes[0], tr.grid_axes[1], indexing="ij")
@@ -56,8 +62,7 @@ def fig_tracking(runs: Sequence[RunResult], out: Path) -> Path:
         axes[0].plot(r.t, r.col("S"), lw=0.9, label=r.title)
         axes[1].plot(r.t, r.x[:, 0] - r.yd[:, 0], lw=0.9, label=r.title)
         axes[2].plot(r.t, r.x[:, 1] - r.yd[:, 1], lw=0.9, label=r.title)
-    for v in (s_lim, -s_lim):
-        axes[0].axhline(v, color="k", ls="--", lw=0.7)
+    draw_s_lim(axes[0], s_lim)
     axes[0].set_ylim(-0.12, 0.12)
     axes[0].set_ylabel("S")
     axes[0].set_title("Fig. 3: error metric (top) and tracking errors (middle, bottom); "
@@ -108,8 +113,7 @@ def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float])
         m = (r.t >= window[0]) & (r.t <= window[1])
         axes[0].plot(r.t[m], r.col("S")[m], lw=0.9, label=r.title)
         axes[1].plot(r.t[m], r.col("u")[m], lw=0.7, label=r.title)
-    for v in (s_lim, -s_lim):
-        axes[0].axhline(v, color="k", ls="--", lw=0.7)
+    draw_s_lim(axes[0], s_lim)
     axes[0].set_ylabel("S")
     axes[0].set_title("Disturbance pulse beyond D: the switching term holds |S| at S_LIM")
     axes[0].legend(fontsize=8)
@@ -127,8 +131,7 @@ def fig_single(r: RunResult, out: Path) -> Path:
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     s_lim = float(r.params["s_lim"])
     axes[0].plot(r.t, r.col("S"), lw=0.9)
-    for v in (s_lim, -s_lim):
-        axes[0].axhline(v, color="k", ls="--", lw=0.7)
+    draw_s_lim(axes[0], s_lim)
     axes[0].set_ylabel("S")
     axes[0].set_title(f"{r.scenario} / {r.case}: {r.title}")
     axes[1].plot(r.t, r.x[:, 0], lw=0.9, label="x1")
