@@ -108,7 +108,7 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
         rx->stats.bad_crc++;
         return false;
     }
-    tmp = rx->asm_sample;
+    memset(&tmp, 0, sizeof tmp); /* decode_part() fills the fields of its own part */
     const bool value_ok = decode_part(rx, id, data, &part, &counter, &tmp);
     const bool restart = (part == 0U) && value_ok && ((tmp.flags & PROTO_FLAG_RESTART) != 0U);
     if (restart) {
@@ -128,11 +128,6 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
         rx->asm_counter = counter;
         rx->asm_mask = 0U;
         memset(&rx->asm_sample, 0, sizeof rx->asm_sample);
-        tmp.counter = counter;
-        if (part != 0U) {
-            tmp.time_us = 0U;
-            tmp.flags = 0U;
-        }
     }
     const uint8_t bit = (uint8_t)(1U << part);
     if ((rx->asm_mask & bit) != 0U) {
