@@ -25,13 +25,16 @@ DBC      := firmware/protocol/rbfctl.dbc
 HOST_SRC := tools/c/params_json.c tools/c/ctl_record.c
 HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
 HAL_SRC  := $(sort $(wildcard hal/linux/*.c))
-HAL_OBJ  := $(patsubst hal/linux/%.c,$(BUILD)/hal/%.o,$(HAL_SRC))
+HAL_SHARED := hal/lateness.c hal/app_bridge.c
+HAL_OBJ  := $(patsubst hal/linux/%.c,$(BUILD)/hal/%.o,$(HAL_SRC)) \
+            $(patsubst hal/%.c,$(BUILD)/hal/%.o,$(HAL_SHARED))
 # The Linux HAL needs POSIX and SocketCAN declarations beyond C99; same warnings otherwise.
 HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py test-hil cppcheck target-check pil bench paper hil clean help
+.PHONY: all test test-c test-py test-hil cppcheck target-check target target-boot pil bench paper \
+        hil clean help
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
@@ -41,6 +44,18 @@ PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/
              $(TGT)/pil_vectors.c
 QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
              -semihosting-config enable=on,target=native
+# The full image: the firmware, the shared HAL glue and the STM32F4 backend, with the
+# configuration compiled in (TARGET_PARAMS: a PARAMS.json; default: the HIL's case adapt_sw).
+TGT_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c hal/lateness.c hal/app_bridge.c \
+             $(addprefix hal/stm32f4/,startup.c clock.c hal_status.c hal_timer.c hal_can.c \
+               bxcan_timing.c frame_queue.c iwdg.c console.c main.c) $(TGT)/fw_config.c
+TGT_OBJ   := $(addprefix $(TGT)/obj/,$(notdir $(TGT_SRC:.c=.o)))
+TGT_CFLAGS := $(WARN) -O2 -g -ffp-contract=off $(ARM_FLAGS) -ffunction-sections -fdata-sections \
+             -fstack-usage -Ifirmware -I$(GEN) -Ihal -Ihal/stm32f4
+TGT_LDFLAGS := $(ARM_FLAGS) -nostartfiles --specs=nano.specs --specs=nosys.specs \
+             -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections
+TARGET_PARAMS ?=
+vpath %.c firmware $(GEN) hal hal/stm32f4 $(TGT)
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
      $(BUILD)/firmware $(TEST_BIN)
 
@@ -65,6 +80,8 @@ $(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) $(GEN)/rbfctl_can.h | $(B
 	$(CC) $(CFLAGS) -c $< -o $@
 $(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
 	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
+	$(CC) $(CFLAGS) -Ihal -c $< -o $@
 $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
 $(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/libctl.a
@@ -113,7 +130,26 @@ $(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h
 	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
 	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
 pil: $(TGT)/pil.elf
-	timeout 300 $(QEMU_M4) -kernel $<
+	timeout 300 $(QEMU_M4) -icount shift=0 -kernel $<
+
+$(TGT)/fw_config.c: tools/target/make_config.py tools/target/cinit.py $(TARGET_PARAMS) \
+                    host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
+	@mkdir -p $(TGT)
+	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
+$(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
+	@mkdir -p $(TGT)/obj
+	$(ARM_CC) $(TGT_CFLAGS) -c $< -o $@
+$(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
+	$(ARM_CC) $(TGT_LDFLAGS) -Wl,-Map=$(TGT)/rbfctl.map $(TGT_OBJ) -lm -o $@
+$(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
+	arm-none-eabi-objcopy -O binary $< $@
+# The image, its size against the budget, the control path's stack depth and its freedom
+# from double-precision helpers (the report fails the build when a budget is broken).
+target: $(TGT)/rbfctl.bin
+	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj
+# The full image boots in qemu (no bxCAN there): the test checks the safe state.
+target-boot: $(TGT)/rbfctl.elf
+	$(PY) -m pytest -q tests/target
 
 test-py: all
 	$(PY) -m pytest -q tests/py

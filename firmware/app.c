@@ -12,13 +12,11 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
                !reference_valid(&cfg->ref)) {
         st = CTL_ERR_NONFINITE;
     } else {
-        static const app_t zero;
-        ctl_t ctl;
-        st = ctl_init(&ctl, &cfg->ctl);
+        st = ctl_validate(&cfg->ctl); /* before *a is touched: a rejected config leaves it */
         if (st == CTL_OK) {
-            *a = zero;
+            memset(a, 0, sizeof *a);
             a->cfg = *cfg;
-            a->ctl = ctl;
+            st = ctl_init(&a->ctl, &cfg->ctl);
             proto_rx_init(&a->rx, cfg->ctl.order);
             a->state = APP_WAITING;
             a->u = cfg->ctl.u_safe;

@@ -9,7 +9,8 @@
 
 void reference_derivatives(const reference_t *r, uint64_t t_us, unsigned order, float yd[])
 {
-    const float t = (float)(t_us / 1000000U) + (float)(t_us % 1000000U) * 1e-6f;
+    /* 32-bit conversions are single instructions on the FPU (whole seconds fit for 136 years) */
+    const float t = (float)(uint32_t)(t_us / 1000000U) + (float)(uint32_t)(t_us % 1000000U) * 1e-6f;
     for (unsigned k = 0U; k <= order; k++) {
         yd[k] = (k == 0U) ? r->offset : 0.0f;
     }

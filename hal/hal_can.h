@@ -1,7 +1,7 @@
 /**
  * @file hal_can.h
  * @brief HAL interface: one classic CAN channel. Implemented by hal/linux/hal_can.c
- *        (SocketCAN raw socket) and hal/stm32f4/hal_can.c (bxCAN, issue #4).
+ *        (SocketCAN raw socket) and hal/stm32f4/hal_can.c (register-level bxCAN, CAN1).
  *
  * All calls are non-blocking except hal_can_wait(). Error frames and dropped frames are
  * counted, never returned as data. Not reentrant: one caller (the main loop).
@@ -33,23 +33,29 @@ typedef struct {
     uint32_t error_frames; /**< error frames (bus errors, controller problems) */
     uint32_t bus_off;      /**< bus-off events */
     uint32_t tx_dropped;   /**< frames not queued: driver queue full (ENOBUFS) or error */
-    uint32_t rx_errors;    /**< failed reads */
+    uint32_t rx_errors;    /**< failed reads (MCU: frames the filters should not have let in) */
+    uint32_t rx_overruns;  /**< received frames lost to a full queue (MCU; 0 on Linux) */
+    uint8_t tx_error_counter; /**< the controller's TEC now (MCU; Linux: last error frame's) */
+    uint8_t rx_error_counter; /**< the controller's REC now (MCU; Linux: last error frame's) */
 } hal_can_stats_t;
 
 /**
  * Open the channel and receive only standard data frames that pass one of the filters.
  * @param channel  interface name (Linux: "vcan0", "can0"); ignored where there is one channel
- * @param filters  acceptance filters; n_filters 1..16
- * @return HAL_OK, HAL_ERR_NO_CAN (no CAN support), HAL_ERR_NO_INTERFACE, HAL_ERR_IO;
- *         hal_last_error() then says what to do
+ * @param filters  acceptance filters; n_filters 1..16 (Linux), 1..14 (bxCAN)
+ * @return HAL_OK, HAL_ERR_ARG, HAL_ERR_NO_CAN (no CAN support), HAL_ERR_NO_INTERFACE,
+ *         HAL_ERR_IO, HAL_ERR_TIMEOUT (MCU: the controller did not acknowledge a mode change
+ *         within 10 ms); hal_last_error() then says what to do
  */
 hal_status_t hal_can_open(const char *channel, const hal_can_filter_t filters[],
                           unsigned n_filters);
 
-/** Take one received data frame: 1 = *f filled, 0 = none waiting, < 0 = hal_status_t error. */
+/** Take one received data frame: 1 = *f filled, 0 = none waiting, < 0 = hal_status_t error
+ *  (HAL_ERR_IO when the channel is not open). */
 int hal_can_receive(hal_can_frame_t *f);
 
-/** Queue one frame: HAL_OK, or HAL_ERR_TX_FULL (counted in tx_dropped), HAL_ERR_IO. */
+/** Queue one frame: HAL_OK, or HAL_ERR_TX_FULL, HAL_ERR_ARG (id > 0x7FF, len > 8), HAL_ERR_IO
+ *  (not open); every failure is counted in tx_dropped. */
 hal_status_t hal_can_send(const hal_can_frame_t *f);
 
 /** Wait until a frame can be read or timeout_us passes: HAL_OK or HAL_ERR_TIMEOUT. */

@@ -1,7 +1,9 @@
 /**
  * @file hal_timer.h
  * @brief HAL interface: the periodic control loop's clock. Implemented by
- *        hal/linux/hal_timer.c (CLOCK_MONOTONIC, absolute deadlines) and the STM32F4 timer.
+ *        hal/linux/hal_timer.c (CLOCK_MONOTONIC, absolute deadlines, the tick runs in the
+ *        thread that calls hal_timer_wait()) and hal/stm32f4/hal_timer.c (TIM2 update
+ *        interrupt per period, the tick runs in that interrupt; TIM5 as the 1 MHz time base).
  */
 #ifndef HAL_TIMER_H
 #define HAL_TIMER_H
@@ -19,16 +21,33 @@ typedef struct {
     uint32_t late_max_us;   /**< largest */
 } hal_timer_stats_t;
 
-/** Monotonic time in microseconds since an arbitrary start. */
+/** A function run once per period, right after the deadline. */
+typedef void (*hal_tick_fn_t)(void *ctx);
+
+/** Monotonic time in microseconds since an arbitrary start. Any context (ISR-safe). */
 uint64_t hal_time_us(void);
 
-/** Start periodic deadlines every period_us from now. */
+/**
+ * Have fn(ctx) called once per period: from the timer interrupt (MCU), or from
+ * hal_timer_wait() after it wakes (Linux). Call before hal_timer_start(); NULL: no tick.
+ * An MCU tick that outlasts its period counts as an overrun, and the missed period is not
+ * run late.
+ */
+void hal_timer_on_tick(hal_tick_fn_t fn, void *ctx);
+
+/**
+ * Start periodic deadlines every period_us from now.
+ * @return HAL_OK, HAL_ERR_ARG (period_us 0, or beyond what the timer can count), or
+ *         HAL_ERR_IO (MCU: the timer did not start)
+ */
 hal_status_t hal_timer_start(uint32_t period_us);
 
 /**
  * Sleep until the next deadline (absolute: no drift). A deadline already past counts as an
  * overrun and the schedule skips ahead to the next future deadline.
- * @return HAL_OK, or HAL_ERR_IO when interrupted by a signal (the caller checks its stop flag)
+ * @return HAL_OK; HAL_ERR_IO when interrupted by a signal (Linux: the caller checks its stop
+ *         flag); HAL_ERR_TIMEOUT when no period ended within two periods (MCU: the timer
+ *         has stopped)
  */
 hal_status_t hal_timer_wait(void);
 
@@ -37,7 +56,8 @@ void hal_timer_stats(hal_timer_stats_t *s);
 
 /**
  * Ask for real-time scheduling and locked memory. Returns HAL_OK, or HAL_ERR_NOT_PERMITTED
- * with hal_last_error() saying what is missing; the loop runs either way.
+ * with hal_last_error() saying what is missing; the loop runs either way. On the MCU there
+ * is nothing to ask for: HAL_OK.
  */
 hal_status_t hal_realtime_setup(int priority);
 

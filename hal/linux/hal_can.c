@@ -112,6 +112,10 @@ int hal_can_receive(hal_can_frame_t *f)
             if ((fr.can_id & CAN_ERR_BUSOFF) != 0U) {
                 stats.bus_off++;
             }
+            if ((fr.can_id & CAN_ERR_CNT) != 0U) {
+                stats.tx_error_counter = fr.data[6];
+                stats.rx_error_counter = fr.data[7];
+            }
             continue;
         }
         f->id = fr.can_id & CAN_SFF_MASK;

@@ -12,13 +12,23 @@
 #include <time.h>
 
 #include "hal_linux.h"
+#include "lateness.h"
 
 #define HIST_BINS 20000U /* 1 us bins up to 20 ms; later wake-ups land in the last bin */
 
 static struct timespec next;
 static uint32_t period;
 static hal_timer_stats_t stats;
-static uint32_t hist[HIST_BINS];
+static uint32_t bins[HIST_BINS];
+static lateness_hist_t hist;
+static hal_tick_fn_t tick_fn;
+static void *tick_ctx;
+
+void hal_timer_on_tick(hal_tick_fn_t fn, void *ctx)
+{
+    tick_fn = fn;
+    tick_ctx = ctx;
+}
 
 uint64_t hal_time_us(void)
 {
@@ -50,7 +60,7 @@ hal_status_t hal_timer_start(uint32_t period_us)
     }
     period = period_us;
     memset(&stats, 0, sizeof stats);
-    memset(hist, 0, sizeof hist);
+    lateness_init(&hist, bins, HIST_BINS);
     (void)clock_gettime(CLOCK_MONOTONIC, &next);
     advance(&next, period);
     return HAL_OK;
@@ -69,35 +79,21 @@ hal_status_t hal_timer_wait(void)
         return HAL_ERR_IO;
     }
     (void)clock_gettime(CLOCK_MONOTONIC, &now);
-    const int64_t late = diff_us(&now, &next);
-    const uint32_t bin = (late < 0) ? 0U : ((late >= (int64_t)HIST_BINS) ? HIST_BINS - 1U : (uint32_t)late);
-    hist[bin]++;
-    if (bin > stats.late_max_us) {
-        stats.late_max_us = bin;
-    }
+    lateness_add(&hist, diff_us(&now, &next));
     stats.periods++;
     advance(&next, period);
-    return HAL_OK;
-}
-
-static uint32_t percentile(uint32_t total, double q)
-{
-    const double want = q * (double)total;
-    double acc = 0.0;
-    for (uint32_t i = 0U; i < HIST_BINS; i++) {
-        acc += (double)hist[i];
-        if ((acc >= want) && (acc > 0.0)) {
-            return i;
-        }
+    if (tick_fn != NULL) {
+        tick_fn(tick_ctx);
     }
-    return 0U;
+    return HAL_OK;
 }
 
 void hal_timer_stats(hal_timer_stats_t *s)
 {
     *s = stats;
-    s->late_p50_us = percentile(stats.periods, 0.50);
-    s->late_p99_us = percentile(stats.periods, 0.99);
+    s->late_max_us = hist.max_us;
+    s->late_p50_us = lateness_percentile(&hist, 500U);
+    s->late_p99_us = lateness_percentile(&hist, 990U);
 }
 
 hal_status_t hal_realtime_setup(int priority)

@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "app.h"
+#include "app_bridge.h"
 #include "hal_can.h"
 #include "hal_timer.h"
 #include "params_json.h"
@@ -110,45 +111,6 @@ static int parse_args(int argc, char **argv, options_t *o)
     return 1;
 }
 
-static void send_queued(app_t *app)
-{
-    proto_frame_t out[APP_MAX_TX];
-    const unsigned n = app_take_tx(app, out, APP_MAX_TX);
-    for (unsigned i = 0U; i < n; i++) {
-        hal_can_frame_t f;
-        f.id = out[i].id;
-        f.len = out[i].len;
-        memcpy(f.data, out[i].data, 8U);
-        (void)hal_can_send(&f); /* a full queue is counted by the driver */
-    }
-}
-
-static void update_hal_stats(app_t *app)
-{
-    hal_can_stats_t cs;
-    hal_timer_stats_t ts;
-    hal_can_stats(&cs);
-    hal_timer_stats(&ts);
-    app->hal.deadline_misses = ts.overruns;
-    app->hal.error_frames = cs.error_frames;
-    app->hal.tx_dropped = cs.tx_dropped;
-}
-
-/* Read every waiting frame; in lockstep tick on each completed sample. */
-static int drain(app_t *app, int lockstep)
-{
-    hal_can_frame_t f;
-    int r;
-    while ((r = hal_can_receive(&f)) == 1) {
-        if (app_on_frame(app, f.id, f.len, f.data) && lockstep) {
-            update_hal_stats(app);
-            app_tick(app);
-            send_queued(app);
-        }
-    }
-    return r;
-}
-
 static void summary(const app_t *app, const options_t *o, double run_s, const char *why)
 {
     hal_can_stats_t cs;
@@ -208,6 +170,25 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
     }
 }
 
+/* What the real-time tick works on (hal_timer_on_tick). */
+typedef struct {
+    app_t *app;
+    int read_failed;
+} tick_ctx_t;
+
+/* Real time: runs from hal_timer_wait() after each deadline. */
+static void realtime_tick(void *p)
+{
+    tick_ctx_t *c = (tick_ctx_t *)p;
+    if (app_bridge_drain(c->app, false) < 0) {
+        c->read_failed = 1;
+        return;
+    }
+    app_bridge_hal_stats(c->app);
+    app_tick(c->app);
+    app_bridge_send(c->app);
+}
+
 int main(int argc, char **argv)
 {
     static app_config_t cfg;
@@ -254,27 +235,28 @@ int main(int argc, char **argv)
     const uint64_t t0 = hal_time_us();
     const uint64_t end = (o.duration_s > 0.0) ? t0 + (uint64_t)(o.duration_s * 1e6) : 0U;
     const char *why = "signal";
+    tick_ctx_t tick = {&app, 0};
+    if (!o.lockstep) {
+        hal_timer_on_tick(realtime_tick, &tick);
+    }
     (void)hal_timer_start(period_us);
     while (stop_signal == 0) {
         if (o.lockstep) {
             if (hal_can_wait((uint32_t)(o.lockstep_timeout_ms * 1000.0)) == HAL_ERR_TIMEOUT) {
-                update_hal_stats(&app);
+                app_bridge_hal_stats(&app);
                 app_tick(&app);
-                send_queued(&app);
+                app_bridge_send(&app);
             }
-            if (drain(&app, 1) < 0) {
+            if (app_bridge_drain(&app, true) < 0) {
                 why = "CAN read error";
                 break;
             }
         } else {
-            (void)hal_timer_wait();
-            if (drain(&app, 0) < 0) {
+            (void)hal_timer_wait(); /* runs realtime_tick() */
+            if (tick.read_failed) {
                 why = "CAN read error";
                 break;
             }
-            update_hal_stats(&app);
-            app_tick(&app);
-            send_queued(&app);
         }
         if ((end != 0U) && (hal_time_us() >= end)) {
             why = "duration";

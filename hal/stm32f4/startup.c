@@ -1,6 +1,7 @@
 /**
  * @file startup.c
- * @brief STM32F4 start-up written for the project: vector table, reset handler (copy .data,
+ * @brief STM32F4 start-up written for the project: vector table (core and device
+ *        interrupts), reset handler (copy .data,
  *        zero .bss, enable the FPU), and fault handlers that record the cause in RAM that
  *        survives a reset (.noinit) before halting.
  */
@@ -70,9 +71,27 @@ void Reset_Handler(void)
 
 typedef void (*vector_t)(void);
 
-/* Cortex-M4 core vectors; the device interrupts of the full image come with the MCU HAL. */
-__attribute__((section(".isr_vector"), used)) static const vector_t vectors[16] = {
-    (vector_t)(uintptr_t)_estack, Reset_Handler, Default_Handler, HardFault_Handler,
-    MemManage_Handler, BusFault_Handler, UsageFault_Handler, 0, 0, 0, 0, Default_Handler,
-    Default_Handler, 0, Default_Handler, Default_Handler,
+/* The device interrupts the HAL serves; an image without that driver (PIL) gets the default. */
+void CAN1_RX0_IRQHandler(void) __attribute__((weak, alias("Default_Handler")));
+void CAN1_SCE_IRQHandler(void) __attribute__((weak, alias("Default_Handler")));
+void SysTick_Handler(void) __attribute__((weak, alias("Default_Handler")));
+
+#define D Default_Handler
+/* Cortex-M4 core vectors, then the STM32F405/407's 82 device interrupts (RM0090 table 61). */
+__attribute__((section(".isr_vector"), used)) static const vector_t vectors[16 + 82] = {
+    (vector_t)(uintptr_t)_estack, Reset_Handler, D, HardFault_Handler, MemManage_Handler,
+    BusFault_Handler, UsageFault_Handler, 0, 0, 0, 0, D /* SVC */, D /* debug monitor */, 0,
+    D /* PendSV */, SysTick_Handler,
+    /*  0 */ D, D, D, D, D, D, D, D,
+    /*  8 */ D, D, D, D, D, D, D, D,
+    /* 16 */ D, D, D, D, CAN1_RX0_IRQHandler, D, CAN1_SCE_IRQHandler, D,
+    /* 24 */ D, D, D, D, D, D, D, D,
+    /* 32 */ D, D, D, D, D, D, D, D,
+    /* 40 */ D, D, D, D, D, D, D, D,
+    /* 48 */ D, D, D, D, D, D, D, D,
+    /* 56 */ D, D, D, D, D, D, D, D,
+    /* 64 */ D, D, D, D, D, D, D, D,
+    /* 72 */ D, D, D, D, D, D, D, D,
+    /* 80 */ D, D,
 };
+#undef D
