@@ -61,7 +61,13 @@ all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_b
 
 help:
 	@echo "make            build host artefacts into $(BUILD)/"
-	@echo "make test       C unit tests (cmocka), cppcheck, firmware cross-compile check, pytest"
+	@echo "make test       everything: C unit tests (cmocka), cppcheck, the MCU image and its"
+	@echo "                report, PIL and boot under qemu, pytest, HIL over vcan"
+	@echo "make target     the STM32F405/407 image build/target/rbfctl.{elf,bin,map}, with the"
+	@echo "                size, stack and double-precision report (fails over budget)"
+	@echo "                TARGET_PARAMS=FILE.json compiles another configuration in"
+	@echo "make pil        the control core on an emulated Cortex-M4F over recorded vectors"
+	@echo "make target-boot  boot the image in qemu: safe state without a bxCAN model"
 	@echo "make bench      benchmarks: controller step, SIL run, numpy comparison"
 	@echo "make paper      reproduce the paper's Section 4 into out/paper/ (SIL)"
 	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
@@ -94,12 +100,16 @@ $(BUILD)/libctl_sil.so: $(BUILD)/tools/ctl_sil.o $(HOST_OBJ) $(FW_OBJ)
 	$(CC) -shared $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/ctl_bench: $(BUILD)/tools/ctl_bench.o $(HOST_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
-$(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(BUILD)/libctl.a | $(BUILD)/tests
-	$(CC) $(CFLAGS) $^ -lcmocka -lcjson $(LDLIBS) -o $@
-$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal:
+# The MCU backend's pure parts (bit timing, the receive queue) are tested on the host too.
+MCU_PURE := $(BUILD)/mcu/bxcan_timing.o $(BUILD)/mcu/frame_queue.o $(BUILD)/hal/lateness.o
+$(BUILD)/mcu/%.o: hal/stm32f4/%.c $(wildcard hal/*.h hal/stm32f4/*.h) | $(BUILD)/mcu
+	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 -c $< -o $@
+$(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $^ -lcmocka -lcjson $(LDLIBS) -o $@
+$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
 	mkdir -p $@
 
-test: all cppcheck target-check pil test-c test-py test-hil
+test: all cppcheck target-check target pil target-boot test-c test-py test-hil
 
 test-c: $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
@@ -126,7 +136,7 @@ $(TGT)/pil_vectors.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/lib
 	@mkdir -p $(TGT)
 	$(PY) tools/pil/make_vectors.py $@
 $(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) hal/stm32f4/stm32f405.ld
-	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal/stm32f4 -Itools/pil \
+	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal -Ihal/stm32f4 -Itools/pil \
 	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
 	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
 pil: $(TGT)/pil.elf
@@ -146,7 +156,8 @@ $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
 # The image, its size against the budget, the control path's stack depth and its freedom
 # from double-precision helpers (the report fails the build when a budget is broken).
 target: $(TGT)/rbfctl.bin
-	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj
+	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
+	  --indirect SysTick_Handler=control_tick --json $(TGT)/report.json
 # The full image boots in qemu (no bxCAN there): the test checks the safe state.
 target-boot: $(TGT)/rbfctl.elf
 	$(PY) -m pytest -q tests/target
@@ -171,10 +182,12 @@ bench: all
 	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
 	else echo "bench: valgrind not installed, no instruction counts"; fi
 	$(PY) -m host_sim bench
+	@$(MAKE) -s target | sed -n '2,5p'
+	@$(MAKE) -s pil | grep -E 'calibration|instructions per'
 	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
 
 paper: all
 	$(PY) -m host_sim paper --out out/paper
 
 clean:
-	rm -rf build/host build/gen out
+	rm -rf build/host build/gen build/target out

@@ -5,6 +5,12 @@
  *        build's outputs for the same vectors. Prints the result by semihosting and exits
  *        0 (all within tolerance), 1 (a mismatch) or 2 (the parameters were rejected).
  *
+ * Instructions per step: run under qemu's -icount shift=0, the virtual clock advances 1 ns
+ * per guest instruction, and qemu's TIM5 counts 1 per ns with prescaler 0 (qemu clocks the
+ * STM32 timers at 1 GHz). TIM5 read before and after each ctl_step() therefore counts the
+ * step's instructions; a calibration loop of known length checks that, and prints what one
+ * count is worth. (On a board TIM5 would count APB1 timer cycles instead.)
+ *
  * Tolerance: |target - host| <= 1e-4 * (|host| + scale), scale = the column's largest |host|
  * value. Both builds use single precision with -ffp-contract=off, but expf() comes from
  * newlib here and glibc on the host and may differ by an ulp, which the adaptation carries on.
@@ -15,6 +21,28 @@
 #include "ctl.h"
 #include "pil_vectors.h"
 #include "semihost.h"
+#include "stm32f4.h"
+
+/* TIM5 free-running at the timer clock (qemu: 1 count per instruction under -icount 0). */
+static void counter_start(void)
+{
+    RCC->APB1ENR |= RCC_APB1ENR_TIM5;
+    TIM5->PSC = 0U;
+    TIM5->ARR = 0xFFFFFFFFUL;
+    TIM5->EGR = TIM_EGR_UG;
+    TIM5->CR1 = TIM_CR1_CEN;
+}
+
+/* Counts of a loop of 1 + 2 n instructions (mov, then subs/bne per pass), less the cost of
+ * the two counter reads. */
+static uint32_t calibrate(uint32_t n)
+{
+    const uint32_t t0 = TIM5->CNT;
+    const uint32_t t1 = TIM5->CNT;
+    __asm__ volatile("mov r0, %0\n1:\n\tsubs r0, #1\n\tbne 1b" ::"r"(n) : "r0", "cc");
+    const uint32_t t2 = TIM5->CNT;
+    return (t2 - t1) - (t1 - t0);
+}
 
 #define N_COLS 6U
 static const char *const names[N_COLS] = {"u", "u_c", "u_sw", "S", "theta_f", "theta_g"};
@@ -49,9 +77,24 @@ int main(void)
             }
         }
     }
+    counter_start();
+    const uint32_t cal_n = 10000U;
+    const uint32_t cal = calibrate(cal_n);
+    const uint32_t t_a = TIM5->CNT;
+    const uint32_t t_b = TIM5->CNT;
+    const uint32_t read_cost = t_b - t_a;
+    uint32_t step_min = UINT32_MAX;
+    uint32_t step_max = 0U;
+    uint64_t step_sum = 0U;
     for (unsigned k = 0U; k < pil_steps; k++) {
         ctl_output_t o;
+        const uint32_t t0 = TIM5->CNT;
         (void)ctl_step(&ctl, pil_in[k].t_us, pil_in[k].x, pil_in[k].yd, &o);
+        const uint32_t t1 = TIM5->CNT;
+        const uint32_t d = (t1 - t0) - read_cost;
+        step_min = (d < step_min) ? d : step_min;
+        step_max = (d > step_max) ? d : step_max;
+        step_sum += d;
         pil_out_t got;
         got.u = o.u;
         got.u_c = o.u_c;
@@ -88,5 +131,12 @@ int main(void)
                        "%.3g)\n", names[c], (double)worst[c], (double)scale[c]);
         semihost_write(line);
     }
+    (void)snprintf(line, sizeof line, "pil: calibration: a loop of %u instructions counted %u\n",
+                   (unsigned)(1U + 2U * cal_n), (unsigned)cal);
+    semihost_write(line);
+    (void)snprintf(line, sizeof line, "pil: instructions per ctl_step (qemu -icount): min %u, "
+                   "mean %u, max %u over %u steps\n", (unsigned)step_min,
+                   (unsigned)(step_sum / pil_steps), (unsigned)step_max, pil_steps);
+    semihost_write(line);
     semihost_exit((bad == 0U) ? 0 : 1);
 }
