@@ -5,25 +5,25 @@
 #include "hal_stm32f4.h"
 #include "stm32f4.h"
 
-#define PLL_M (BOARD_HSE_HZ / 1000000UL) /* 1 MHz into the VCO */
-#define PLL_N 336UL
-#define PLL_P 2UL /* see the PLLCFGR write */
-CTL_STATIC_ASSERT(PLL_P == 2UL, pll_p_encoded_as_zero);
-#define PLL_Q 7UL
-CTL_STATIC_ASSERT((BOARD_HSE_HZ % 1000000UL) == 0UL, hse_whole_mhz);
-CTL_STATIC_ASSERT((PLL_M >= 2UL) && (PLL_M <= 63UL), pll_m_range);
+#define PLL_M (BOARD_HSE_HZ / 1000000U) /* 1 MHz into the VCO */
+#define PLL_N 336U
+#define PLL_P 2U /* see the PLLCFGR write */
+CTL_STATIC_ASSERT(PLL_P == 2U, pll_p_encoded_as_zero);
+#define PLL_Q 7U
+CTL_STATIC_ASSERT((BOARD_HSE_HZ % 1000000U) == 0U, hse_whole_mhz);
+CTL_STATIC_ASSERT((PLL_M >= 2U) && (PLL_M <= 63U), pll_m_range);
 
 /* At 16 MHz one poll takes at least 4 cycles: 400,000 polls is over 100 ms, ST's HSE
  * start-up allowance; the PLL locks in well under 1 ms. */
-#define HSE_POLLS 400000UL
-#define PLL_POLLS 100000UL
+#define HSE_POLLS 400000U
+#define PLL_POLLS 100000U
 
 static void fallback(clock_tree_t *t)
 {
-    t->sysclk_hz = 16000000UL;
-    t->pclk1_hz = 16000000UL;
-    t->pclk2_hz = 16000000UL;
-    t->tim_apb1_hz = 16000000UL;
+    t->sysclk_hz = 16000000U;
+    t->pclk1_hz = 16000000U;
+    t->pclk2_hz = 16000000U;
+    t->tim_apb1_hz = 16000000U;
     t->from_hse = 0U;
 }
 
@@ -57,10 +57,10 @@ hal_status_t clock_init(clock_tree_t *t)
                       "running on the 16 MHz HSI");
         return HAL_ERR_TIMEOUT;
     }
-    t->sysclk_hz = 168000000UL;
-    t->pclk1_hz = 42000000UL;
-    t->pclk2_hz = 84000000UL;
-    t->tim_apb1_hz = 84000000UL;
+    t->sysclk_hz = 168000000U;
+    t->pclk1_hz = 42000000U;
+    t->pclk2_hz = 84000000U;
+    t->tim_apb1_hz = 84000000U;
     t->from_hse = 1U;
     return HAL_OK;
 }

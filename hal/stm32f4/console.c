@@ -19,8 +19,8 @@ void console_init(uint32_t pclk2_hz)
     const uint32_t pin = BOARD_CONSOLE_TX_PIN;
     RCC->AHB1ENR |= BOARD_CONSOLE_GPIO_EN;
     RCC->APB2ENR |= RCC_APB2ENR_USART1;
-    g->MODER = (g->MODER & ~(3UL << (2U * pin))) | (2UL << (2U * pin));
-    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFUL << (4U * (pin & 7U)))) |
+    g->MODER = (g->MODER & ~(3U << (2U * pin))) | (2U << (2U * pin));
+    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFU << (4U * (pin & 7U)))) |
                         ((uint32_t)BOARD_CONSOLE_AF << (4U * (pin & 7U)));
     USART1->CR1 = 0U;
     USART1->BRR = (pclk2_hz + BOARD_CONSOLE_BAUD / 2U) / BOARD_CONSOLE_BAUD; /* oversampling 16 */

@@ -39,9 +39,9 @@ void CAN1_SCE_IRQHandler(void);
 
 static void pin_af(gpio_regs_t *g, uint32_t pin, uint32_t af)
 {
-    g->MODER = (g->MODER & ~(3UL << (2U * pin))) | (2UL << (2U * pin));
-    g->OSPEEDR |= 3UL << (2U * pin);
-    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFUL << (4U * (pin & 7U)))) |
+    g->MODER = (g->MODER & ~(3U << (2U * pin))) | (2U << (2U * pin));
+    g->OSPEEDR |= 3U << (2U * pin);
+    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFU << (4U * (pin & 7U)))) |
                         (af << (4U * (pin & 7U)));
 }
 
@@ -56,13 +56,13 @@ static void set_filters(const hal_can_filter_t filters[], unsigned n)
     CAN1->FMR |= CAN_FMR_FINIT;
     CAN1->FA1R = 0U;
     CAN1->FM1R = 0U;                           /* mask mode */
-    CAN1->FS1R = (1UL << CAN_FILTER_BANKS) - 1U; /* 32-bit scale */
+    CAN1->FS1R = (1U << CAN_FILTER_BANKS) - 1U; /* 32-bit scale */
     CAN1->FFA1R = 0U;                          /* FIFO 0 */
     for (unsigned i = 0U; i < n; i++) {
         CAN1->FB[i].FR1 = std_id_bits(filters[i].id);
         CAN1->FB[i].FR2 = std_id_bits(filters[i].mask) | CAN_RIR_IDE | CAN_RIR_RTR;
     }
-    CAN1->FA1R = (1UL << n) - 1U;
+    CAN1->FA1R = (1U << n) - 1U;
     CAN1->FMR &= ~CAN_FMR_FINIT;
 }
 
@@ -156,7 +156,7 @@ void CAN1_SCE_IRQHandler(void)
     const bool bus_off = (esr & CAN_ESR_BOFF) != 0U;
     if ((lec != 0U) && (lec != 7U)) {
         stats.error_frames++;
-        CAN1->ESR = 7UL << CAN_ESR_LEC_SHIFT; /* "set by software": the next error shows */
+        CAN1->ESR = 7U << CAN_ESR_LEC_SHIFT; /* "set by software": the next error shows */
     }
     if (bus_off && !was_bus_off) {
         stats.bus_off++;

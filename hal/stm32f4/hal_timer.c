@@ -38,8 +38,8 @@ void hal_stm32f4_init(const clock_tree_t *t)
     clk = t;
     RCC->APB1ENR |= RCC_APB1ENR_TIM5;
     TIM5->CR1 = 0U;
-    TIM5->PSC = (t->tim_apb1_hz / 1000000UL) - 1UL; /* 1 MHz on every clock tree */
-    TIM5->ARR = 0xFFFFFFFFUL;
+    TIM5->PSC = (t->tim_apb1_hz / 1000000U) - 1U; /* 1 MHz on every clock tree */
+    TIM5->ARR = 0xFFFFFFFFU;
     TIM5->EGR = TIM_EGR_UG; /* load the prescaler now */
     TIM5->SR = 0U;
     time_hi = 0U;
@@ -73,7 +73,7 @@ void hal_timer_on_tick(hal_tick_fn_t fn, void *ctx)
 
 hal_status_t hal_timer_start(uint32_t period_us)
 {
-    cycles_per_us = clk->sysclk_hz / 1000000UL;
+    cycles_per_us = clk->sysclk_hz / 1000000U;
     const uint64_t reload = (uint64_t)period_us * cycles_per_us;
     if ((period_us == 0U) || (reload - 1U > SYSTICK_LOAD_MAX)) {
         hal_set_error("timer: the period does not fit the SysTick (24 bits of HCLK)");
@@ -86,7 +86,7 @@ hal_status_t hal_timer_start(uint32_t period_us)
     lateness_init(&hist, bins, LATE_BINS);
     SYSTICK->LOAD = (uint32_t)reload - 1U;
     SYSTICK->VAL = 0U;
-    SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFUL) | ((uint32_t)(TICK_PRIORITY << 4U) << 24U);
+    SCB_SHPR3 = (SCB_SHPR3 & 0x00FFFFFFU) | ((uint32_t)(TICK_PRIORITY << 4U) << 24U);
     SYSTICK->CTRL = SYSTICK_CTRL_CLKSOURCE | SYSTICK_CTRL_TICKINT | SYSTICK_CTRL_ENABLE;
     if ((SYSTICK->CTRL & SYSTICK_CTRL_ENABLE) == 0U) {
         hal_set_error("timer: the SysTick did not start (CTRL.ENABLE reads 0)");
