@@ -104,10 +104,17 @@ $(BUILD)/ctl_bench: $(BUILD)/tools/ctl_bench.o $(HOST_OBJ) $(BUILD)/libctl.a
 MCU_PURE := $(BUILD)/mcu/bxcan_timing.o $(BUILD)/mcu/frame_queue.o $(BUILD)/hal/lateness.o
 $(BUILD)/mcu/%.o: hal/stm32f4/%.c $(wildcard hal/*.h hal/stm32f4/*.h) | $(BUILD)/mcu
 	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 -c $< -o $@
-# The bxCAN driver against RAM standing in for its registers (qemu has no bxCAN model).
-$(BUILD)/tests/test_bxcan_driver: tests/c/test_bxcan_driver.c hal/stm32f4/hal_can.c \
-    hal/stm32f4/hal_status.c $(MCU_PURE) $(BUILD)/libctl.a $(wildcard hal/*.h hal/stm32f4/*.h) | $(BUILD)/tests
-	$(CC) $(CFLAGS) -DSTM32F4_TEST_REGS -Ihal -Ihal/stm32f4 $(filter %.c %.o %.a,$^) -lcmocka $(LDLIBS) -o $@
+# Drivers against RAM standing in for their registers (qemu models neither the bxCAN, the
+# RCC nor the IWDG): built with STM32F4_TEST_REGS, see hal/stm32f4/stm32f4.h.
+FAKE_DEPS := tests/c/stm32f4_fake.c hal/stm32f4/hal_status.c $(MCU_PURE) $(BUILD)/libctl.a \
+             $(wildcard hal/*.h hal/stm32f4/*.h tests/c/*.h)
+FAKE_CC = $(CC) $(CFLAGS) -DSTM32F4_TEST_REGS -Ihal -Ihal/stm32f4 $(filter %.c %.o %.a,$^) \
+          -lcmocka $(LDLIBS) -o $@
+$(BUILD)/tests/test_bxcan_driver: tests/c/test_bxcan_driver.c hal/stm32f4/hal_can.c $(FAKE_DEPS) | $(BUILD)/tests
+	$(FAKE_CC)
+$(BUILD)/tests/test_stm32f4_setup: tests/c/test_stm32f4_setup.c hal/stm32f4/clock.c \
+    hal/stm32f4/iwdg.c $(FAKE_DEPS) | $(BUILD)/tests
+	$(FAKE_CC)
 $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $^ -lcmocka -lcjson $(LDLIBS) -o $@
 $(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
