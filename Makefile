@@ -48,7 +48,7 @@ QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial n
 # configuration compiled in (TARGET_PARAMS: a PARAMS.json; default: the HIL's case adapt_sw).
 TGT_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c hal/lateness.c hal/app_bridge.c \
              $(addprefix hal/stm32f4/,startup.c clock.c hal_status.c hal_timer.c hal_can.c \
-               bxcan_timing.c frame_queue.c iwdg.c console.c main.c) $(TGT)/fw_config.c
+               bxcan_timing.c frame_queue.c gpio.c iwdg.c console.c main.c) $(TGT)/fw_config.c
 TGT_OBJ   := $(addprefix $(TGT)/obj/,$(notdir $(TGT_SRC:.c=.o)))
 TGT_CFLAGS := $(WARN) -O2 -g -ffp-contract=off $(ARM_FLAGS) -ffunction-sections -fdata-sections \
              -fstack-usage -Ifirmware -I$(GEN) -Ihal -Ihal/stm32f4
@@ -106,7 +106,7 @@ $(BUILD)/mcu/%.o: hal/stm32f4/%.c $(wildcard hal/*.h hal/stm32f4/*.h) | $(BUILD)
 	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 -c $< -o $@
 # Drivers against RAM standing in for their registers (qemu models neither the bxCAN, the
 # RCC nor the IWDG): built with STM32F4_TEST_REGS, see hal/stm32f4/stm32f4.h.
-FAKE_DEPS := tests/c/stm32f4_fake.c hal/stm32f4/hal_status.c $(MCU_PURE) $(BUILD)/libctl.a \
+FAKE_DEPS := tests/c/stm32f4_fake.c hal/stm32f4/hal_status.c hal/stm32f4/gpio.c $(MCU_PURE) $(BUILD)/libctl.a \
              $(wildcard hal/*.h hal/stm32f4/*.h tests/c/*.h)
 FAKE_CC = $(CC) $(CFLAGS) -DSTM32F4_TEST_REGS -Ihal -Ihal/stm32f4 $(filter %.c %.o %.a,$^) \
           -lcmocka $(LDLIBS) -o $@

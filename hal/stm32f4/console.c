@@ -15,13 +15,9 @@ static bool line_lost;
 
 void console_init(uint32_t pclk2_hz)
 {
-    gpio_regs_t *g = BOARD_CONSOLE_GPIO;
-    const uint32_t pin = BOARD_CONSOLE_TX_PIN;
     RCC->AHB1ENR |= BOARD_CONSOLE_GPIO_EN;
     RCC->APB2ENR |= RCC_APB2ENR_USART1;
-    g->MODER = (g->MODER & ~(3U << (2U * pin))) | (2U << (2U * pin));
-    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFU << (4U * (pin & 7U)))) |
-                        ((uint32_t)BOARD_CONSOLE_AF << (4U * (pin & 7U)));
+    gpio_alternate(BOARD_CONSOLE_GPIO, BOARD_CONSOLE_TX_PIN, BOARD_CONSOLE_AF);
     USART1->CR1 = 0U;
     USART1->BRR = (pclk2_hz + BOARD_CONSOLE_BAUD / 2U) / BOARD_CONSOLE_BAUD; /* oversampling 16 */
     USART1->CR1 = USART_CR1_UE | USART_CR1_TE;

@@ -37,14 +37,6 @@ static bool was_bus_off;
 void CAN1_RX0_IRQHandler(void);
 void CAN1_SCE_IRQHandler(void);
 
-static void pin_af(gpio_regs_t *g, uint32_t pin, uint32_t af)
-{
-    g->MODER = (g->MODER & ~(3U << (2U * pin))) | (2U << (2U * pin));
-    g->OSPEEDR |= 3U << (2U * pin);
-    g->AFR[pin >> 3U] = (g->AFR[pin >> 3U] & ~(0xFU << (4U * (pin & 7U)))) |
-                        (af << (4U * (pin & 7U)));
-}
-
 /* The identifier register layout of a standard data frame (RM0090 figure 341). */
 static uint32_t std_id_bits(uint32_t id)
 {
@@ -89,8 +81,8 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t filters[],
     }
     RCC->AHB1ENR |= BOARD_CAN_GPIO_EN;
     RCC->APB1ENR |= RCC_APB1ENR_CAN1;
-    pin_af(BOARD_CAN_GPIO, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
-    pin_af(BOARD_CAN_GPIO, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
+    gpio_alternate(BOARD_CAN_GPIO, BOARD_CAN_RX_PIN, BOARD_CAN_AF);
+    gpio_alternate(BOARD_CAN_GPIO, BOARD_CAN_TX_PIN, BOARD_CAN_AF);
 
     CAN1->MCR = CAN_MCR_INRQ; /* leave sleep, request initialization */
     if (hal_wait_bits_us(&CAN1->MSR, CAN_MSR_INAK | CAN_MSR_SLAK, CAN_MSR_INAK, CAN_WAIT_US) !=

@@ -29,6 +29,9 @@ hal_status_t hal_poll_bits(const reg32_t *reg, uint32_t mask, uint32_t want, uin
 hal_status_t hal_wait_bits_us(const reg32_t *reg, uint32_t mask, uint32_t want,
                               uint32_t timeout_us);
 
+/** Put pin 0..15 of a port into alternate function af 0..15, very high speed. */
+void gpio_alternate(gpio_regs_t *g, uint32_t pin, uint32_t af);
+
 /**
  * Tell the backend what the clock tree runs at (after clock_init()) and start the 1 MHz
  * time base (TIM5) that hal_time_us() and hal_wait_bits_us() read. Call once, before any
