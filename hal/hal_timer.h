@@ -2,7 +2,7 @@
  * @file hal_timer.h
  * @brief HAL interface: the periodic control loop's clock. Implemented by
  *        hal/linux/hal_timer.c (CLOCK_MONOTONIC, absolute deadlines, the tick runs in the
- *        thread that calls hal_timer_wait()) and hal/stm32f4/hal_timer.c (TIM2 update
+ *        thread that calls hal_timer_wait()) and hal/stm32f4/hal_timer.c (SysTick
  *        interrupt per period, the tick runs in that interrupt; TIM5 as the 1 MHz time base).
  */
 #ifndef HAL_TIMER_H
@@ -44,10 +44,10 @@ hal_status_t hal_timer_start(uint32_t period_us);
 
 /**
  * Sleep until the next deadline (absolute: no drift). A deadline already past counts as an
- * overrun and the schedule skips ahead to the next future deadline.
+ * overrun and the schedule skips ahead to the next future deadline (Linux; on the MCU the
+ * interrupt does that bookkeeping and this waits for the next tick to have run).
  * @return HAL_OK; HAL_ERR_IO when interrupted by a signal (Linux: the caller checks its stop
- *         flag); HAL_ERR_TIMEOUT when no period ended within two periods (MCU: the timer
- *         has stopped)
+ *         flag); HAL_ERR_TIMEOUT when the timer is not running (MCU: SysTick disabled)
  */
 hal_status_t hal_timer_wait(void);
 

@@ -1,7 +1,7 @@
 /**
  * @file main.c
  * @brief The firmware on the STM32F405/407: clock tree, console, watchdog, the control tick
- *        in the TIM2 interrupt, CAN through the bxCAN driver, and a main loop that feeds the
+ *        in the SysTick interrupt, CAN through the bxCAN driver, and a main loop that feeds the
  *        watchdog, prints a status line per second and brings the CAN back when it is down.
  *
  * Safe state: whenever no fresh plant sample arrives (CAN down, bus silent, bad frames) the
@@ -28,7 +28,7 @@
 static app_t app;
 static clock_tree_t clk;
 
-/* The control tick, in the TIM2 interrupt: frames in, one period of the application, frames
+/* The control tick, in the SysTick interrupt: frames in, one period of the application, frames
  * out. A closed CAN channel only means no frames: the application then goes to u_safe. */
 static void control_tick(void *ctx)
 {
