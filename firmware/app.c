@@ -15,7 +15,9 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
         st = ctl_validate(&cfg->ctl); /* before *a is touched: a rejected config leaves it */
         if (st == CTL_OK) {
             memset(a, 0, sizeof *a);
-            a->cfg = *cfg;
+            a->ref = cfg->ref;
+            a->stale_periods = cfg->stale_periods;
+            a->telemetry_divider = cfg->telemetry_divider;
             st = ctl_init(&a->ctl, &cfg->ctl);
             proto_rx_init(&a->rx, cfg->ctl.order);
             a->state = APP_WAITING;
@@ -74,11 +76,11 @@ static uint8_t status_of(const ctl_output_t *o)
 
 static void control_fresh_sample(app_t *a)
 {
-    const unsigned n = a->cfg.ctl.order;
+    const unsigned n = a->ctl.p.order;
     float yd[CTL_MAX_ORDER + 1];
     uint64_t t_plant = 0U;
     const uint64_t t_ctl = sample_time(a, &a->latest, &t_plant);
-    reference_derivatives(&a->cfg.ref, t_plant, n, yd);
+    reference_derivatives(&a->ref, t_plant, n, yd);
     (void)ctl_step(&a->ctl, t_ctl, a->latest.x, yd, &a->out);
     a->t_ctl_us = t_ctl;
     a->u = a->out.u;
@@ -140,13 +142,13 @@ void app_tick(app_t *a)
         a->status = PROTO_STATUS_SAFE;
     } else {
         a->missing++;
-        if (a->missing >= (uint32_t)a->cfg.stale_periods) {
+        if (a->missing >= (uint32_t)a->stale_periods) {
             if (a->state != APP_STALE) {
                 a->state = APP_STALE;
                 a->stale_faults++;
                 proto_rx_resync(&a->rx);
             }
-            a->u = a->cfg.ctl.u_safe;
+            a->u = a->ctl.p.u_safe;
             ctl_force_output(&a->ctl, a->u);
             a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE);
         }
@@ -154,7 +156,7 @@ void app_tick(app_t *a)
     proto_encode_actuator(&f, a->tx_counter, a->u, a->status, a->echo);
     a->tx_counter++;
     queue(a, &f);
-    if ((a->ticks % a->cfg.telemetry_divider) == 0U) {
+    if ((a->ticks % a->telemetry_divider) == 0U) {
         queue_telemetry(a);
         a->tlm_count++;
     }

@@ -53,8 +53,10 @@ typedef struct {
 
 /** Application state (caller-owned). */
 typedef struct {
-    app_config_t cfg;
-    ctl_t ctl;
+    reference_t ref;            /**< from the configuration */
+    uint16_t stale_periods;     /**< from the configuration */
+    uint16_t telemetry_divider; /**< from the configuration */
+    ctl_t ctl;                  /**< the controller; its parameters live in ctl.p only */
     proto_rx_t rx;
     proto_sample_t latest;   /**< last complete sample */
     bool fresh;              /**< latest not yet controlled */
