@@ -26,7 +26,7 @@ typedef struct {
     uint32_t mask; /**< 0x7FF: exactly id */
 } hal_can_filter_t;
 
-/** Driver counters (only increase). */
+/** Driver counters: they only increase, across close and re-open too. */
 typedef struct {
     uint32_t rx_frames;    /**< data frames received and returned */
     uint32_t tx_frames;    /**< frames queued for transmission */

@@ -33,7 +33,6 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], uns
         return HAL_ERR_ARG;
     }
     hal_can_close();
-    memset(&stats, 0, sizeof stats);
     sock = socket(PF_CAN, SOCK_RAW, CAN_RAW);
     if (sock < 0) {
         hal_set_error("this kernel has no SocketCAN (socket(PF_CAN, SOCK_RAW): %s). Load the "
