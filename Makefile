@@ -194,7 +194,7 @@ bench: all
 	else echo "bench: valgrind not installed, no instruction counts"; fi
 	$(PY) -m host_sim bench
 	@$(MAKE) -s target | sed -n '2,5p'
-	@$(MAKE) -s pil | grep -E 'calibration|instructions per'
+	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
 	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
 
 paper: all
