@@ -34,7 +34,7 @@ TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
 .PHONY: all test test-c test-py test-hil cppcheck target-check target target-boot pil bench paper \
-        hil clean help
+        hil clean help FORCE
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
@@ -153,10 +153,15 @@ $(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h
 pil: $(TGT)/pil.elf
 	timeout 300 $(QEMU_M4) -icount shift=0 -kernel $<
 
-$(TGT)/fw_config.c: tools/target/make_config.py tools/target/cinit.py $(TARGET_PARAMS) \
-                    host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
+# Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an
+# older file) regenerates fw_config.c.
+$(TGT)/fw_config.source: FORCE
 	@mkdir -p $(TGT)
+	@echo '$(abspath $(TARGET_PARAMS))' | cmp -s - $@ || echo '$(abspath $(TARGET_PARAMS))' > $@
+$(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/target/cinit.py \
+                    $(TARGET_PARAMS) host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
 	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
+FORCE:
 $(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
 	@mkdir -p $(TGT)/obj
 	$(ARM_CC) $(TGT_CFLAGS) -c $< -o $@
