@@ -101,6 +101,7 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t filters[],
     CAN1->MCR = CAN_MCR_ABOM | CAN_MCR_TXFP; /* normal mode: joins after 11 recessive bits */
     if (hal_wait_bits_us(&CAN1->MSR, CAN_MSR_INAK, 0U, CAN_WAIT_US) != HAL_OK) {
         stop_interrupts();
+        CAN1->MCR = CAN_MCR_INRQ; /* stay off the bus: no acknowledging frames nobody reads */
         hal_set_error("bxCAN: did not leave initialization mode (CAN_MSR.INAK still set after "
                       "10 ms): the bus is not recessive (no transceiver, CAN_RX not connected, "
                       "or the bus is held dominant)");

@@ -108,6 +108,7 @@ static void a_bus_held_dominant_times_out_leaving_initialization(void **state)
     assert_int_equal(hal_can_open("can1", plant_block, 1U), HAL_ERR_TIMEOUT);
     assert_non_null(strstr(hal_last_error(), "did not leave initialization mode"));
     assert_int_equal(fake_hw.can.IER, 0U); /* no interrupts left enabled */
+    assert_int_equal(fake_hw.can.MCR, CAN_MCR_INRQ); /* and it does not join the bus later */
 }
 
 static void bad_arguments_are_refused(void **state)
