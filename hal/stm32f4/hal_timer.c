@@ -22,7 +22,6 @@
 static const clock_tree_t *clk;
 static uint32_t time_hi;
 static uint32_t time_last;
-static uint32_t period;
 static uint32_t cycles_per_us;
 static volatile uint32_t periods;
 static volatile uint32_t overruns;
@@ -80,7 +79,6 @@ hal_status_t hal_timer_start(uint32_t period_us)
         return HAL_ERR_ARG;
     }
     SYSTICK->CTRL = 0U;
-    period = period_us;
     periods = 0U;
     overruns = 0U;
     lateness_init(&hist, bins, LATE_BINS);

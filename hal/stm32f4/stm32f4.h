@@ -3,7 +3,7 @@
  * @brief The STM32F405/407 registers this backend uses, written from the reference manual
  *        RM0090 (no vendor headers). Offsets are checked at compile time.
  *
- * Only the blocks the HAL touches are described: RCC, FLASH, PWR, GPIO, USART, TIM2/TIM5,
+ * Only the blocks the HAL touches are described: RCC, FLASH, PWR, GPIO, USART, TIM5, SysTick,
  * IWDG, bxCAN (CAN1) and the Cortex-M4 NVIC. Every register is volatile.
  */
 #ifndef STM32F4_H
@@ -51,7 +51,6 @@ CTL_STATIC_ASSERT(offsetof(rcc_regs_t, CSR) == 0x74U, rcc_csr_offset);
 #define RCC_CFGR_PPRE2_DIV2 (0x4U << 13)
 #define RCC_AHB1ENR_GPIOA (1U << 0)
 #define RCC_AHB1ENR_GPIOB (1U << 1)
-#define RCC_APB1ENR_TIM2 (1U << 0)
 #define RCC_APB1ENR_TIM5 (1U << 3)
 #define RCC_APB1ENR_CAN1 (1U << 25)
 #define RCC_APB1ENR_PWR (1U << 28)
@@ -88,17 +87,13 @@ typedef struct {
 #define USART_CR1_TE (1U << 3)
 #define USART_CR1_UE (1U << 13)
 
-/* ---- General-purpose timers TIM2..TIM5 (section 18.4) ---- */
+/* ---- General-purpose timer TIM5 (section 18.4; same layout as TIM2..TIM4) ---- */
 typedef struct {
     reg32_t CR1, CR2, SMCR, DIER, SR, EGR, CCMR1, CCMR2, CCER, CNT, PSC, ARR;
 } tim_regs_t;
 CTL_STATIC_ASSERT(offsetof(tim_regs_t, ARR) == 0x2CU, tim_arr_offset);
-#define TIM2 STM32F4_ADDR(tim_regs_t, 0x40000000U)
 #define TIM5 STM32F4_ADDR(tim_regs_t, 0x40000C00U)
 #define TIM_CR1_CEN (1U << 0)
-#define TIM_CR1_URS (1U << 2)
-#define TIM_DIER_UIE (1U << 0)
-#define TIM_SR_UIF (1U << 0)
 #define TIM_EGR_UG (1U << 0)
 
 /* ---- Independent watchdog (section 21.4) ---- */
@@ -168,15 +163,10 @@ CTL_STATIC_ASSERT(offsetof(can_regs_t, FB) == 0x240U, can_fb_offset);
 /* ---- Interrupt numbers (device vectors, table 61) ---- */
 #define IRQ_CAN1_RX0 20U
 #define IRQ_CAN1_SCE 22U
-#define IRQ_TIM2 28U
-#define IRQ_USART1 37U
-#define IRQ_TIM5 50U
-#define IRQ_COUNT 82U
 
 /* ---- Cortex-M4 NVIC ---- */
 #define NVIC_ISER STM32F4_ADDR(reg32_t, 0xE000E100U)
 #define NVIC_ICER STM32F4_ADDR(reg32_t, 0xE000E180U)
-#define NVIC_ICPR STM32F4_ADDR(reg32_t, 0xE000E280U)
 #define NVIC_IPR STM32F4_ADDR(volatile uint8_t, 0xE000E400U)
 
 /** Enable a device interrupt at a priority (0 highest; the top 4 bits are implemented). */
@@ -205,12 +195,6 @@ typedef struct {
 #define SCB_ICSR (*STM32F4_ADDR(reg32_t, 0xE000ED04U))
 #define SCB_ICSR_PENDSTCLR (1U << 25)
 #define SCB_SHPR3 (*STM32F4_ADDR(reg32_t, 0xE000ED20U)) /* bits 31:24: SysTick priority */
-
-/** Forget a pending device interrupt. */
-static inline void nvic_clear_pending(uint32_t irq)
-{
-    NVIC_ICPR[irq >> 5U] = 1U << (irq & 31U);
-}
 
 /* ---- Debug MCU: freeze the watchdog while a debugger halts the core ---- */
 #define DBGMCU_APB1_FZ (*STM32F4_ADDR(reg32_t, 0xE0042008U))

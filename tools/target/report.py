@@ -247,11 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     dis = subprocess.run([a.tool_prefix + "objdump", "-d", str(a.elf)], capture_output=True,
                          text=True, check=True).stdout
     funcs = parse_disassembly(dis)
-    su: dict[str, tuple[int, str]] = {}
-    for f in su_files:
-        for k, v in parse_su(f.read_text()).items():
-            if k not in su or v[0] > su[k][0]:
-                su[k] = v
+    su = parse_su("\n".join(f.read_text() for f in su_files))
 
     tick = worst_stack(a.tick, funcs, su, indirect)
     isrs = [worst_stack(r, funcs, su, indirect) for r in can_isrs]
