@@ -44,11 +44,11 @@ def test_disassembly_calls_tail_calls_indirect_and_prologue() -> None:
     f = report.parse_disassembly(DIS)
     assert f["tick"].calls == {"step"}
     assert f["tick"].indirect                       # blx r3
-    assert f["tick"].prologue_bytes == 8 + 8 + 8    # push 2 regs, vpush d8, sub sp #8
+    assert f["tick"].frame_bytes == 8 + 8 + 8    # push 2 regs, vpush d8, sub sp #8
     assert f["step"].calls == {"leaf", "__aeabi_dmul"}  # b.w to another function = tail call
     assert "step" not in f["step"].calls            # beq inside itself is no call
-    assert f["step"].prologue_bytes == 36
-    assert f["leaf"].prologue_bytes == 1028
+    assert f["step"].frame_bytes == 36
+    assert f["leaf"].frame_bytes == 1028
     assert not f["leaf"].indirect                   # bx lr is a return
 
 
@@ -59,7 +59,7 @@ def test_su_frames_win_over_prologue_and_the_deepest_path_is_found() -> None:
     r = report.worst_stack("tick", f, su, {"tick": ["step"]})
     assert [p[0] for p in r.path] == ["tick", "step", "leaf"]
     assert r.bytes == 40 + 48 + 1028
-    assert r.path[2][2] == "prologue" and r.path[0][2] == "su"
+    assert r.path[2][2] == "disassembly" and r.path[0][2] == "su"
     assert r.problems == []
 
 

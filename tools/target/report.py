@@ -7,7 +7,7 @@ usage: python tools/target/report.py --elf IMAGE.elf --su-dir OBJDIR [--json OUT
   .noinit (the stack is reserved separately by the linker script).
 - Stack: the call graph comes from the image's disassembly (what was really linked, after
   inlining and garbage collection); each function's frame from gcc's -fstack-usage (.su files),
-  or, for library code built without it, from its prologue (push, vpush, sub sp). Indirect
+  or, for library code built without it, from every push, vpush and sub sp it holds. Indirect
   calls must be resolved with --indirect, or the report fails. An interrupt adds the
   exception frame with the FPU context (26 words).
 - Double precision: no function reachable from the control tick may call a soft-float
@@ -43,7 +43,7 @@ class Function:
     name: str
     calls: set[str] = field(default_factory=set)
     indirect: bool = False
-    prologue_bytes: int = 0
+    frame_bytes: int = 0
 
 
 def _reglist_words(text: str) -> int:
@@ -83,9 +83,9 @@ def parse_disassembly(text: str) -> dict[str, Function]:
         op, args = m.group(2), m.group(3).split("@")[0].strip()
         target = _TARGET.match(args)
         if op in ("push", "push.w", "vpush") or (op == "stmdb" and args.startswith("sp!")):
-            cur.prologue_bytes += 4 * _reglist_words(args)
+            cur.frame_bytes += 4 * _reglist_words(args)
         elif op in ("sub", "sub.w", "subw") and args.startswith("sp,") and "#" in args:
-            cur.prologue_bytes += int(args.split("#")[1].split()[0], 0)
+            cur.frame_bytes += int(args.split("#")[1].split()[0], 0)
         elif op in ("bl", "blx") and target:
             cur.calls.add(target.group(1))
         elif op == "blx" or (op == "bx" and args != "lr"):
@@ -134,7 +134,7 @@ def worst_stack(root: str, funcs: dict[str, Function], su: dict[str, tuple[int, 
                 problems.append(f"{name}: stack usage is {qual} (-fstack-usage)")
             return size, "su"
         f = funcs.get(name)
-        return (f.prologue_bytes if f else 0), "prologue"
+        return (f.frame_bytes if f else 0), "disassembly"
 
     def visit(name: str, stack: tuple[str, ...]) -> tuple[int, list[tuple[str, int, str]]]:
         if name in stack:
@@ -204,7 +204,7 @@ def section_sizes(elf: Path, size_tool: str) -> dict[str, int]:
 
 
 def _fmt_path(r: StackResult) -> str:
-    return " > ".join(f"{n} {b}{'*' if s == 'prologue' else ''}" for n, b, s in r.path)
+    return " > ".join(f"{n} {b}{'*' if s == 'disassembly' else ''}" for n, b, s in r.path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -282,7 +282,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  static RAM {ram:6d} B of {a.ram_max} ({pct(ram, a.ram_max)})  "
           + ", ".join(f"{s} {sizes[s]}" for s in RAM_SECTIONS if s in sizes)
           + f"; stack reserve {a.stack_reserve} B")
-    print("stack (frames from -fstack-usage; * = from the disassembled prologue)")
+    print("stack (frames from -fstack-usage; * = from the disassembly (push, vpush, sub sp))")
     print(f"  control tick {tick_total:5d} B of {a.stack_max} ({pct(tick_total, a.stack_max)}): "
           f"{tick.bytes} B of calls + {EXC_FRAME_FP} B exception frame")
     print(f"    {_fmt_path(tick)}")
