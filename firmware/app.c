@@ -8,9 +8,10 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
     ctl_status_t st = CTL_OK;
     if ((a == NULL) || (cfg == NULL)) {
         st = CTL_ERR_NULL;
-    } else if ((cfg->stale_periods < 1U) || (cfg->telemetry_divider < 1U) ||
-               !reference_valid(&cfg->ref)) {
-        st = CTL_ERR_NONFINITE;
+    } else if ((cfg->stale_periods < 1U) || (cfg->telemetry_divider < 1U)) {
+        st = CTL_ERR_APP_CONFIG;
+    } else if (!reference_valid(&cfg->ref, cfg->ctl.order)) {
+        st = CTL_ERR_REFERENCE;
     } else {
         st = ctl_validate(&cfg->ctl); /* before *a is touched: a rejected config leaves it */
         if (st == CTL_OK) {

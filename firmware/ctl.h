@@ -40,7 +40,7 @@ typedef enum {
     CTL_ERR_NULL = -1,         /**< a pointer argument was NULL */
     CTL_ERR_NONFINITE = -2,    /**< a parameter is NaN or infinite */
     CTL_ERR_ORDER = -3,        /**< order outside 1..CTL_MAX_ORDER */
-    CTL_ERR_PERIOD = -4,       /**< ts_s <= 0 */
+    CTL_ERR_PERIOD = -4,       /**< ts_s outside [CTL_TS_MIN_S, CTL_TS_MAX_S] */
     CTL_ERR_GAIN = -5,         /**< lambda < 0 or k_s <= 0 */
     CTL_ERR_PHI = -6,          /**< phi <= 0 */
     CTL_ERR_S_LIM = -7,        /**< s_lim <= phi (Theorem 1 needs S_LIM > Phi) */
@@ -54,10 +54,24 @@ typedef enum {
     CTL_ERR_G_BOX_ZERO = -15,  /**< a g-box whose Omega_delta contains zero (A7) */
     CTL_ERR_ACTUATOR = -16,    /**< u_max <= 0, slew_per_s <= 0 or unknown anti-windup */
     CTL_ERR_SAFE_OUTPUT = -17, /**< |u_safe| > u_max */
+    CTL_ERR_OMEGA_OVERFLOW = -30,  /**< lower - delta or upper + delta is not a finite float */
+    CTL_ERR_SWITCH_OVERFLOW = -31, /**< sum M_i, or D_f sum M_f / g_m, or D_g sum M_g / g_m of
+                                        (19) is not a finite float */
+    CTL_ERR_LAMBDA_OVERFLOW = -32, /**< binom(n-1, i) lambda^i (the metric's coefficients) or
+                                        lambda^n overflows */
+    CTL_ERR_SLEW_STEP = -33,       /**< slew_per_s * ts_s, the largest step per period, is
+                                        below FLT_MIN (a denormal, or 0) or overflows */
+    CTL_ERR_REFERENCE = -34,       /**< app_init: the reference has a non-finite field, or
+                                        it or one of its n derivatives can overflow */
+    CTL_ERR_APP_CONFIG = -35,      /**< app_init: stale_periods or telemetry_divider is 0 */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
     CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
 } ctl_status_t;
+
+/** Shortest and longest control period accepted: time is counted in microseconds. */
+#define CTL_TS_MIN_S 1e-6f
+#define CTL_TS_MAX_S 3600.0f
 
 /** What the adaptation does while an actuator limit is active. */
 typedef enum {
@@ -151,10 +165,26 @@ typedef struct {
     ctl_counters_t count;      /**< event counters */
 } ctl_t;
 
+/** Where ctl_validate_at() found its fault, named as in PARAMS.json ("f.lower[3]"). */
+typedef struct {
+    char net;          /**< 'f' or 'g' for a field of a network, 0 for any other field */
+    const char *field; /**< field name ("lower", "sigma", "ts_s", "actuator.u_max"), never NULL;
+                            "" when no field is at fault */
+    int index;         /**< element (the neuron, for centres and sigma), -1 for a scalar */
+    int col;           /**< state index within a centre or width, else -1 */
+} ctl_where_t;
+
 /**
- * Check every parameter without touching any controller.
- * @return CTL_OK or the first CTL_ERR_* found (checked in the order of the enum)
+ * Check every parameter, and the quantities the step derives from them (Omega_delta, the
+ * metric's coefficients, the switching gain, the slew step), without touching any controller.
+ * Checks run in this order: scalars, network sizes, finiteness, widths, f box, g box (each:
+ * order, theta0 inside, delta, gamma, Omega_delta), g sign, actuator, derived quantities.
+ * @param where  out, may be NULL: the field at fault
+ * @return CTL_OK or the first CTL_ERR_* found
  */
+ctl_status_t ctl_validate_at(const ctl_params_t *p, ctl_where_t *where);
+
+/** ctl_validate_at() without the location. */
 ctl_status_t ctl_validate(const ctl_params_t *p);
 
 /**

@@ -15,13 +15,15 @@ void correction_vector(const float theta_g[], const float xi_g[], float g_m, uns
     }
 }
 
-/* theta_g^T (xi_g + C), the denominator of (18) */
-float control_denominator(const float theta_g[], const float xi_g[], const float c[],
-                          unsigned count)
+/* theta_g^T (xi_g + C), the denominator of (18). Each corrected term theta_gi (xi_gi + C_i)
+ * equals g_m exactly, so it is summed as g_m: computed as theta_gi (xi_gi + C_i) in float, the
+ * cancellation in xi_gi + C_i can make it 0 or negative. */
+float control_denominator(const float theta_g[], const float xi_g[], float g_m, unsigned count)
 {
     float den = 0.0f;
     for (unsigned i = 0U; i < count; i++) {
-        den += theta_g[i] * (xi_g[i] + c[i]);
+        const float term = theta_g[i] * xi_g[i];
+        den += (term > g_m) ? term : g_m;
     }
     return den;
 }

@@ -22,9 +22,12 @@
 void correction_vector(const float theta_g[], const float xi_g[], float g_m, unsigned count,
                        float c[]);
 
-/** Denominator of u_c in (18): theta_g^T (xi_g + C); >= g_m when C comes from (20). */
-float control_denominator(const float theta_g[], const float xi_g[], const float c[],
-                          unsigned count);
+/**
+ * Denominator of u_c in (18): theta_g^T (xi_g + C) with C from (20), evaluated as
+ * sum_i max(theta_gi xi_gi, g_m) (the same value in exact arithmetic). Every term is >= g_m,
+ * so the result is >= g_m > 0 in floating point too (or +Inf on overflow), for any count >= 1.
+ */
+float control_denominator(const float theta_g[], const float xi_g[], float g_m, unsigned count);
 
 /**
  * Adaptive control term u_c, eq. (18) with the erratum applied (D sat(S/Phi) in the numerator):

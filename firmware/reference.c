@@ -25,12 +25,25 @@ void reference_derivatives(const reference_t *r, uint64_t t_us, unsigned order, 
     }
 }
 
-int reference_valid(const reference_t *r)
+int reference_valid(const reference_t *r, unsigned order)
 {
-    int ok = (r->n_sines <= REF_MAX_SINES) && ctl_is_finite(r->offset);
+    int ok = (r->n_sines <= REF_MAX_SINES) && ctl_is_finite(r->offset) &&
+             (order <= (unsigned)CTL_MAX_ORDER);
     for (unsigned j = 0U; ok && (j < (unsigned)r->n_sines); j++) {
         ok = ctl_is_finite(r->amplitude[j]) && ctl_is_finite(r->omega_rad_s[j]) &&
              ctl_is_finite(r->phase_rad[j]);
+    }
+    /* the bound |offset| + sum_j |A_j| |w_j|^k on |y_d^(k)| must be finite for k = 0..order */
+    for (unsigned k = 0U; ok && (k <= order); k++) {
+        float bound = (k == 0U) ? fabsf(r->offset) : 0.0f;
+        for (unsigned j = 0U; j < (unsigned)r->n_sines; j++) {
+            float term = fabsf(r->amplitude[j]);
+            for (unsigned i = 0U; i < k; i++) {
+                term *= fabsf(r->omega_rad_s[j]);
+            }
+            bound += term;
+        }
+        ok = ctl_is_finite(bound);
     }
     return ok;
 }

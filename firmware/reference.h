@@ -34,7 +34,11 @@ typedef struct {
  */
 void reference_derivatives(const reference_t *r, uint64_t t_us, unsigned order, float yd[]);
 
-/** True when every field is finite and n_sines <= REF_MAX_SINES. */
-int reference_valid(const reference_t *r);
+/**
+ * True when n_sines <= REF_MAX_SINES, every field is finite, and so is the bound
+ * |offset| + sum_j |A_j| |w_j|^k of each derivative k = 0..order (so no y_d^(k) overflows).
+ * @param order  plant order n, 0..CTL_MAX_ORDER
+ */
+int reference_valid(const reference_t *r, unsigned order);
 
 #endif /* REFERENCE_H */

@@ -30,8 +30,56 @@ static void correction_vector_keeps_denominator_above_g_m(void **state)
                          (double)xi[i], (double)c[i], (double)term);
             }
         }
-        assert_true(control_denominator(th, xi, c, 6U) >= g_m * (1.0f - 1e-3f));
+        assert_true(control_denominator(th, xi, g_m, 6U) >= g_m);
     }
+}
+
+/* Property: den >= g_m exactly, for random g boxes of either sign (A7), estimates anywhere in
+ * Omega_delta, Gaussian regressors in [0, 1] and a bias, and g_m down to 1e-8. Summed as
+ * theta_gi (xi_gi + C_i), the g box [-2, -0.5] with g_m = 1e-8 gave den = 0, and |theta_g| up
+ * to 100 with g_m = 1e-6 gave den <= 0 in about 10% of the states. */
+static void denominator_is_at_least_g_m_for_any_box_and_state(void **state)
+{
+    (void)state;
+    uint32_t rng = 2024U;
+    unsigned old_form_failures = 0U;
+    for (unsigned k = 0U; k < 200000U; k++) {
+        const unsigned count = 1U + (k % CTL_MAX_THETA);
+        const float g_m = powf(10.0f, test_rand_uniform(&rng, -8.0f, 0.0f));
+        float th[CTL_MAX_THETA];
+        float xi[CTL_MAX_THETA];
+        float c[CTL_MAX_THETA];
+        for (unsigned i = 0U; i < count; i++) {
+            const float lo = test_rand_uniform(&rng, 1e-3f, 100.0f);
+            const float hi = lo + test_rand_uniform(&rng, 0.0f, 100.0f - lo);
+            const float mag = test_rand_uniform(&rng, lo, hi);
+            th[i] = (test_rand_uniform(&rng, 0.0f, 1.0f) < 0.5f) ? -mag : mag;
+            xi[i] = (i + 1U == count) ? 1.0f : expf(-test_rand_uniform(&rng, 0.0f, 20.0f));
+        }
+        correction_vector(th, xi, g_m, count, c);
+        const float den = control_denominator(th, xi, g_m, count);
+        if (!(den >= g_m)) {
+            fail_msg("case %u: den %g < g_m %g", k, (double)den, (double)g_m);
+        }
+        float old_form = 0.0f;
+        for (unsigned i = 0U; i < count; i++) {
+            old_form += th[i] * (xi[i] + c[i]);
+        }
+        old_form_failures += (old_form >= g_m) ? 0U : 1U;
+    }
+    /* the cases drawn do reach the cancellation the old evaluation suffered from */
+    assert_true(old_form_failures > 1000U);
+}
+
+static void denominator_of_a_negative_box_with_tiny_g_m(void **state)
+{
+    (void)state;
+    const float th[1] = {-2.0f};
+    const float xi[1] = {1.0f};
+    float c[1];
+    correction_vector(th, xi, 1e-8f, 1U, c);
+    assert_true(control_denominator(th, xi, 1e-8f, 1U) >= 1e-8f);
+    assert_near(control_denominator(th, xi, 1e-8f, 1U), 1e-8f, 0.0f);
 }
 
 static void correction_is_zero_when_the_term_is_large(void **state)
@@ -97,6 +145,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(correction_vector_keeps_denominator_above_g_m),
+        cmocka_unit_test(denominator_is_at_least_g_m_for_any_box_and_state),
+        cmocka_unit_test(denominator_of_a_negative_box_with_tiny_g_m),
         cmocka_unit_test(correction_is_zero_when_the_term_is_large),
         cmocka_unit_test(adaptive_control_formula),
         cmocka_unit_test(switching_term_formula_and_sign),

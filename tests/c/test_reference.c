@@ -57,12 +57,25 @@ static void validity(void **state)
     (void)state;
     reference_t r;
     memset(&r, 0, sizeof r);
-    assert_true(reference_valid(&r));
+    assert_true(reference_valid(&r, 2U));
     r.n_sines = REF_MAX_SINES + 1U;
-    assert_false(reference_valid(&r));
+    assert_false(reference_valid(&r, 2U));
     r.n_sines = 1U;
     r.omega_rad_s[0] = NAN;
-    assert_false(reference_valid(&r));
+    assert_false(reference_valid(&r, 2U));
+    /* finite fields whose derivatives overflow: A w^4 = 1e3 * (1e10)^4 */
+    r.amplitude[0] = 1e3f;
+    r.omega_rad_s[0] = 1e10f;
+    r.phase_rad[0] = 0.0f;
+    assert_true(reference_valid(&r, 1U));
+    assert_false(reference_valid(&r, 4U));
+    /* an amplitude sum that overflows */
+    r.n_sines = 2U;
+    r.omega_rad_s[0] = 1.0f;
+    r.amplitude[0] = 3e38f;
+    r.amplitude[1] = 3e38f;
+    r.omega_rad_s[1] = 1.0f;
+    assert_false(reference_valid(&r, 0U));
 }
 
 int main(void)

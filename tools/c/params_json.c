@@ -366,6 +366,18 @@ static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
            parse_net(ec, root, "f", n, &p->f) && parse_net(ec, root, "g", n, &p->g);
 }
 
+void params_format_where(const ctl_where_t *w, char *out, size_t len)
+{
+    int n = (w->net != 0) ? snprintf(out, len, "%c.%s", w->net, w->field)
+                          : snprintf(out, len, "%s", w->field);
+    if ((w->index >= 0) && (n >= 0) && ((size_t)n < len)) {
+        n += snprintf(out + n, len - (size_t)n, "[%d]", w->index);
+    }
+    if ((w->col >= 0) && (n >= 0) && ((size_t)n < len)) {
+        (void)snprintf(out + n, len - (size_t)n, "[%d]", w->col);
+    }
+}
+
 bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen)
 {
     errctx_t ec = {err, errlen, false};
@@ -386,9 +398,12 @@ bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t err
                     parse_app(&ec, root, &tmp);
     cJSON_Delete(root);
     if (ok) {
-        const ctl_status_t st = ctl_validate(&tmp.ctl);
+        ctl_where_t where;
+        const ctl_status_t st = ctl_validate_at(&tmp.ctl, &where);
         if (st != CTL_OK) {
-            fail(&ec, "rejected by ctl_validate: %s (code %d)", ctl_status_str(st), (int)st);
+            char field[64];
+            params_format_where(&where, field, sizeof field);
+            fail(&ec, "%s: %s (ctl_validate code %d)", field, ctl_status_str(st), (int)st);
             return false;
         }
         *cfg = tmp;

@@ -22,6 +22,12 @@
  */
 bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen);
 
+/**
+ * The field a ctl_where_t names, as PARAMS.json spells it: "f.sigma[2][0]", "g.lower[0]",
+ * "actuator.u_max", "ts_s". Always NUL-terminates out (len > 0).
+ */
+void params_format_where(const ctl_where_t *w, char *out, size_t len);
+
 /** Read and parse a file. On failure returns false and writes a message (with the path). */
 bool params_load_file(const char *path, app_config_t *cfg, char *err, size_t errlen);
 
