@@ -22,7 +22,7 @@ LDLIBS := -lm
 FW_SRC   := $(sort $(wildcard firmware/*.c))
 FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC)) $(BUILD)/fw/rbfctl_can.o
 DBC      := firmware/protocol/rbfctl.dbc
-HOST_SRC := tools/c/params_json.c tools/c/ctl_record.c
+HOST_SRC := tools/c/params_json.c tools/c/json_strict.c tools/c/ctl_record.c
 HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
 HAL_SRC  := $(sort $(wildcard hal/linux/*.c))
 HAL_SHARED := hal/lateness.c hal/app_bridge.c
@@ -90,7 +90,7 @@ $(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h firmware/*.h) $(GEN)/rbfctl_can.h |
 	$(CC) $(CFLAGS) -Ihal -c $< -o $@
 $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
-$(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/libctl.a
+$(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/tools/json_strict.o $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
@@ -115,6 +115,9 @@ $(BUILD)/tests/test_bxcan_driver: tests/c/test_bxcan_driver.c hal/stm32f4/hal_ca
 $(BUILD)/tests/test_stm32f4_setup: tests/c/test_stm32f4_setup.c hal/stm32f4/clock.c \
     hal/stm32f4/iwdg.c $(FAKE_DEPS) | $(BUILD)/tests
 	$(FAKE_CC)
+$(BUILD)/tests/test_app_bridge: tests/c/test_app_bridge.c $(BUILD)/hal/app_bridge.o $(HOST_OBJ) \
+    $(BUILD)/libctl.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) -Ihal $^ -lcmocka -lcjson $(LDLIBS) -o $@
 $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $^ -lcmocka -lcjson $(LDLIBS) -o $@
 $(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:

@@ -80,10 +80,14 @@ static bool decode_part(const proto_rx_t *rx, uint32_t id, const uint8_t data[],
     return ok;
 }
 
+/* A restart frame may carry any counter; so may the other frames of its sample, and only
+ * those: the counter history changes only when the restarted sample completes. */
 static bool counter_acceptable(const proto_rx_t *rx, uint8_t counter, bool restart)
 {
     const uint8_t ahead = (uint8_t)(counter - rx->last_counter);
-    return rx->resync || restart || !rx->have_last || ((ahead >= 1U) && (ahead <= 127U));
+    const bool of_restart = rx->assembling && rx->asm_restart && (counter == rx->asm_counter);
+    return rx->resync || restart || of_restart || !rx->have_last ||
+           ((ahead >= 1U) && (ahead <= 127U));
 }
 
 bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data[],
@@ -111,9 +115,6 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
     memset(&tmp, 0, sizeof tmp); /* decode_part() fills the fields of its own part */
     const bool value_ok = decode_part(rx, id, data, &part, &counter, &tmp);
     const bool restart = (part == 0U) && value_ok && ((tmp.flags & PROTO_FLAG_RESTART) != 0U);
-    if (restart) {
-        rx->have_last = false; /* a new run: its counters start afresh, for every part */
-    }
     if (!counter_acceptable(rx, counter, restart)) {
         rx->stats.bad_counter++;
         return false;
@@ -126,6 +127,7 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
         rx->assembling = true;
         rx->asm_bad = false;
         rx->asm_counter = counter;
+        rx->asm_restart = false;
         rx->asm_mask = 0U;
         memset(&rx->asm_sample, 0, sizeof rx->asm_sample);
     }
@@ -139,6 +141,7 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
         rx->asm_bad = true;
     }
     rx->asm_mask |= bit;
+    rx->asm_restart = rx->asm_restart || restart;
     if (value_ok) {
         if (part == 0U) {
             rx->asm_sample.time_us = tmp.time_us;

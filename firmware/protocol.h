@@ -13,7 +13,10 @@
  * - the CRC-8 covers the id (low, high byte) and every payload byte but byte 1 (bad_crc);
  * - the counter of a new sample must be ahead of the last accepted one by 1..127 (mod 256);
  *   the same counter again, or one behind, is a repeated or stale frame (bad_counter),
- *   except after proto_rx_resync() or in a PLANT_TIME frame with the restart flag;
+ *   except after proto_rx_resync() or in a sample whose PLANT_TIME frame has the restart
+ *   flag (a new plant run). A restart takes effect only when its sample completes valid:
+ *   until then the old counter history stands, so a lone restart frame cannot open the
+ *   door to a replayed old sample;
  * - a NaN, infinite or out-of-range value (the DBC's ranges), or NStates != order, spoils
  *   the whole sample (bad_value);
  * - a sample whose frames did not all arrive before the next counter is counted incomplete.
@@ -81,6 +84,7 @@ typedef struct {
     uint8_t last_counter;
     bool assembling;
     bool asm_bad;
+    bool asm_restart; /**< the sample being assembled has a restart PLANT_TIME frame */
     uint8_t asm_counter;
     uint8_t asm_mask;
     proto_sample_t asm_sample;

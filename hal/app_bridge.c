@@ -30,16 +30,20 @@ void app_bridge_hal_stats(app_t *a)
     a->hal.tx_dropped = cs.tx_dropped;
 }
 
-int app_bridge_drain(app_t *a, bool tick_on_sample)
+int app_bridge_drain(app_t *a, bool tick_on_sample, unsigned max_frames)
 {
     hal_can_frame_t f;
-    int r;
-    while ((r = hal_can_receive(&f)) == 1) {
+    int r = 0;
+    for (unsigned n = 0U; n < max_frames; n++) {
+        r = hal_can_receive(&f);
+        if (r != 1) {
+            break;
+        }
         if (app_on_frame(a, f.id, f.len, f.data) && tick_on_sample) {
             app_bridge_hal_stats(a);
             app_tick(a);
             app_bridge_send(a);
         }
     }
-    return r;
+    return (r < 0) ? r : 0;
 }

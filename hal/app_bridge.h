@@ -12,6 +12,12 @@
 
 #include "app.h"
 
+/* Frames handed to the application per tick at most: a sample is order + 1 <= 5 frames, so
+ * this leaves room for bursts, yet a flood can never keep the tick, the stale fault or a
+ * signal from running. What waits is read in the next period (or lost in the receive queue,
+ * which the driver counts in rx_overruns). */
+#define APP_BRIDGE_FRAMES_PER_TICK 64U
+
 /** Send every frame the application has queued; a full driver queue is counted there. */
 void app_bridge_send(app_t *a);
 
@@ -19,10 +25,11 @@ void app_bridge_send(app_t *a);
 void app_bridge_hal_stats(app_t *a);
 
 /**
- * Hand every waiting frame to the application. With tick_on_sample (lockstep) each frame
+ * Hand waiting frames to the application, at most max_frames of them, so that a flood of
+ * frames cannot starve the tick that calls this. With tick_on_sample (lockstep) each frame
  * that completes a fresh sample runs app_tick() and sends at once.
- * @return 0 when the receive queue is empty, or the hal_can_receive() error (< 0)
+ * @return 0 (the queue is empty, or max_frames were taken), or the hal_can_receive() error (< 0)
  */
-int app_bridge_drain(app_t *a, bool tick_on_sample);
+int app_bridge_drain(app_t *a, bool tick_on_sample, unsigned max_frames);
 
 #endif /* APP_BRIDGE_H */

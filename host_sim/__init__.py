@@ -15,4 +15,4 @@ Modules:
     paper        the paper's Section 4 reproduced
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"  # firmware/version.h says the same

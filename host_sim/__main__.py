@@ -11,7 +11,7 @@ from . import __version__
 
 def _cmd_train(a: argparse.Namespace) -> int:
     from . import params, plots, rbf_train
-    tr = rbf_train.train(rbf_train.load_training_file(a.training_file))
+    tr = rbf_train.train(rbf_train.load_training_file(a.training_file), a.training_file)
     params.save(tr.params, a.output)
     print(f"wrote {a.output}: f network {len(tr.params['f']['centres'])} neurons + bias, "
           f"fit RMS error {tr.rms_error:.4f} (max {tr.max_error:.4f})")

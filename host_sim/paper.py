@@ -62,7 +62,7 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
             print(msg, file=sys.stderr, flush=True)
 
     say(f"training the f network from {training_path}")
-    tr = rbf_train.train(rbf_train.load_training_file(training_path))
+    tr = rbf_train.train(rbf_train.load_training_file(training_path), training_path)
     params_path = out / "params.json"
     params_mod.save(tr.params, params_path)
     sc = scenario.load(scenario_path)

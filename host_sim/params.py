@@ -11,28 +11,55 @@ import json
 from pathlib import Path
 from typing import Any
 
-FORMAT = "rbfctl-params/1"
+from .atomic import write_text_atomic
+from .schemas import common as schema
+from .schemas import params as params_schema
+
+FORMAT = params_schema.FORMAT
 OVERRIDABLE = ("adapt", "switching", "k_s", "lambda", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
                "ts_s", "u_safe")
 
 
-def load(path: str | Path) -> dict[str, Any]:
-    """Read a PARAMS.json file; raises ValueError with the path on a bad file."""
-    path = Path(path)
+def read_bytes(path: Path, what: str = "parameter file") -> bytes:
+    """A file's bytes, with errors that say what the path is instead (ValueError)."""
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        return path.read_bytes()
     except FileNotFoundError:
-        raise ValueError(f"{path}: no such parameter file") from None
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not valid JSON: {exc}") from None
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
-        raise ValueError(f"{path}: not a {FORMAT} parameter file (field 'format')")
-    return data
+        raise ValueError(f"{path}: no such {what}") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path}: is a directory, not a file") from None
+    except PermissionError:
+        raise ValueError(f"{path}: permission denied") from None
+
+
+def parse(data: bytes, source: str | Path, firmware_check: bool = True) -> dict[str, Any]:
+    """Check PARAMS.json bytes: strict JSON, the schema, then (firmware_check) the firmware's
+    own loader and ctl_validate() through the SIL library. ValueError names source and the
+    field; the result is the parsed tree."""
+    try:
+        tree = params_schema.parse_json(data)
+    except ValueError as exc:
+        raise ValueError(f"{source}: {exc}") from None
+    if not isinstance(tree, dict) or tree.get("format") != FORMAT:
+        raise ValueError(f"{source}: not a {FORMAT} parameter file (field 'format')")
+    schema.validate(params_schema.ParamsFile, tree, source)
+    if firmware_check:
+        from .sil import firmware_verdict
+        verdict = firmware_verdict(data)
+        if verdict is not None:
+            raise ValueError(f"{source}: {verdict}")
+    return tree
+
+
+def load(path: str | Path, firmware_check: bool = True) -> dict[str, Any]:
+    """Read and check a PARAMS.json file (see parse()); ValueError names the path."""
+    path = Path(path)
+    return parse(read_bytes(path), path, firmware_check)
 
 
 def save(params: dict[str, Any], path: str | Path) -> None:
-    """Write a PARAMS.json file (stable key order, one value per line where short)."""
-    Path(path).write_text(json.dumps(params, indent=1) + "\n", encoding="utf-8")
+    """Write a PARAMS.json file atomically (stable key order, one value per line where short)."""
+    write_text_atomic(Path(path), json.dumps(params, indent=1, allow_nan=False) + "\n")
 
 
 def with_overrides(params: dict[str, Any], overrides: dict[str, Any]) -> dict[str, Any]:

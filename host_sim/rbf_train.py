@@ -26,6 +26,8 @@ import numpy as np
 
 from . import params as params_mod
 from .plant import MassSpringDamper
+from .schemas import common as schema
+from .schemas import training as training_schema
 
 PHYS = ("m", "b", "k0", "k1", "k")
 
@@ -92,51 +94,38 @@ def _msd(values: dict[str, float]) -> MassSpringDamper:
                             k=values.get("k", 1.0))
 
 
-def _require(table: dict[str, Any], key: str, where: str) -> Any:
-    if key not in table:
-        raise ValueError(f"training file: [{where}] needs '{key}'")
-    return table[key]
+def train(config: dict[str, Any], source: str | Path = "training file") -> TrainingResult:
+    """Train from a parsed training file (see host_sim/scenarios/paper_train.toml).
 
-
-def train(config: dict[str, Any]) -> TrainingResult:
-    """Train from a parsed training file (see host_sim/scenarios/paper_train.toml)."""
-    model_cfg = _require(config, "model", "top level")
-    if model_cfg.get("type", "msd") != "msd":
-        raise ValueError("training file: [model] type must be 'msd' (the paper's plant)")
-    ranges = _require(config, "ranges", "top level")
-    net = _require(config, "network", "top level")
-    ctl = _require(config, "controller", "top level")
-    init_vals = {k: float(_require(model_cfg, k, "model")) for k in ("m", "b", "k0", "k1")}
-    init_vals["k"] = float(model_cfg.get("k", 1.0))
+    config is checked against the training schema first; ValueError names source, the
+    table and the key of each problem."""
+    config = training_schema.as_dict(schema.validate(training_schema.TrainingFile, config, source))
+    model_cfg = config["model"]
+    ranges = config["ranges"]
+    net = config["network"]
+    ctl = config["controller"]
+    init_vals = {k: float(model_cfg[k]) for k in PHYS}
     rng_vals: dict[str, tuple[float, float]] = {}
     for k in PHYS:
         lo, hi = (float(v) for v in ranges.get(k, [init_vals[k], init_vals[k]]))
         if not lo <= init_vals[k] <= hi:
-            raise ValueError(f"training file: [ranges] {k} = [{lo}, {hi}] does not contain the "
+            raise ValueError(f"{source}: ranges.{k} = [{lo}, {hi}] does not contain the "
                              f"initial model's {k} = {init_vals[k]}")
-        if k in ("m", "k") and not lo > 0:
-            raise ValueError(f"training file: [ranges] {k} must be > 0, got [{lo}, {hi}]")
         rng_vals[k] = (lo, hi)
 
-    domain = np.array(_require(net, "domain", "network"), dtype=float)
-    if domain.shape != (2, 2) or np.any(domain[:, 1] <= domain[:, 0]):
-        raise ValueError("training file: [network] domain must be [[x_lo, x_hi], [v_lo, v_hi]]")
-    samples_n = [int(v) for v in net.get("samples", [41, 41])]
+    domain = np.array(net["domain"], dtype=float)
+    samples_n = [int(v) for v in net["samples"]]
     axes = [np.linspace(lo, hi, s) for (lo, hi), s in zip(domain, samples_n)]
     mesh = np.meshgrid(*axes, indexing="ij")
     x = np.stack([m.ravel() for m in mesh], axis=1)
 
-    placement = net.get("centres", "grid")
+    placement = net["centres"]
     if placement == "grid":
-        centres, widths = grid_centres(domain, [int(v) for v in _require(net, "grid", "network")])
-    elif placement == "kmeans":
-        centres, widths = kmeans_centres(x, int(_require(net, "n_neurons", "network")),
-                                         int(net.get("seed", 0)))
+        centres, widths = grid_centres(domain, [int(v) for v in net["grid"]])
     else:
-        raise ValueError(f"training file: [network] centres must be 'grid' or 'kmeans', "
-                         f"got {placement!r}")
-    widths = widths * float(net.get("width_factor", 1.0))
-    ridge = float(net.get("ridge", 1e-9))
+        centres, widths = kmeans_centres(x, int(net["n_neurons"]), int(net["seed"]))
+    widths = widths * float(net["width_factor"])
+    ridge = float(net["ridge"])
     phi = regressor_matrix(x, centres, widths)
 
     def fit(vals: dict[str, float]) -> np.ndarray:
@@ -147,11 +136,11 @@ def train(config: dict[str, Any]) -> TrainingResult:
     f_fit = phi @ theta_f0
     corners = [fit(dict(zip(PHYS, combo))) for combo in itertools.product(*(rng_vals[k] for k in PHYS))]
     corners_arr = np.array(corners)
-    margin = float(net.get("box_margin", 0.1))
+    margin = float(net["box_margin"])
     lo_f, hi_f = corners_arr.min(axis=0), corners_arr.max(axis=0)
     span = hi_f - lo_f
     lower_f, upper_f = lo_f - margin * span, hi_f + margin * span
-    delta_fraction = float(net.get("delta_fraction", 0.1))
+    delta_fraction = float(net["delta_fraction"])
     delta_f = delta_fraction * float(np.median(upper_f - lower_f))
 
     g_lo = rng_vals["k"][0] / rng_vals["m"][1]
@@ -161,20 +150,22 @@ def train(config: dict[str, Any]) -> TrainingResult:
     upper_g = g_hi * (1.0 + margin)
     delta_g = min(delta_fraction * (upper_g - lower_g), 0.5 * lower_g)
 
-    gam_f = ctl.get("gamma_f", 1.0)
-    gam_g = ctl.get("gamma_g", 1.0)
-    actuator = dict(_require(ctl, "actuator", "controller"))
+    gam_f = ctl["gamma_f"]
+    gam_g = ctl["gamma_g"]
+    actuator = dict(ctl["actuator"])
     params: dict[str, Any] = {
         "format": params_mod.FORMAT,
         "comment": "Generated by 'python -m host_sim train'; edit the training file, not this.",
         "order": 2,
     }
     for key in ("ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g"):
-        params[key] = float(_require(ctl, key, "controller"))
-    params["adapt"] = bool(ctl.get("adapt", True))
-    params["switching"] = bool(ctl.get("switching", True))
-    params["u_safe"] = float(ctl.get("u_safe", 0.0))
+        params[key] = float(ctl[key])
+    params["adapt"] = bool(ctl["adapt"])
+    params["switching"] = bool(ctl["switching"])
+    params["u_safe"] = float(ctl["u_safe"])
     params["actuator"] = actuator
+    ref = config["reference"]
+    params["reference"] = {k: ref[k] for k in ("amplitude", "omega_rad_s", "phase_rad", "offset")}
     params["f"] = {
         "centres": centres.round(9).tolist(),
         "sigma": widths.round(9).tolist(),
@@ -207,8 +198,8 @@ def load_training_file(path: str | Path) -> dict[str, Any]:
     """Parse a training TOML file with a message naming the file on errors."""
     path = Path(path)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such training file") from None
+        return tomllib.loads(params_mod.read_bytes(path, "training file").decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None

@@ -11,11 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from . import params as params_mod
-
-KNOWN_TOP = {"name", "description", "duration_s", "substeps", "params", "transient_s",
-             "plant", "reference", "disturbance", "cases"}
-KNOWN_CASE = {"name", "title", "overrides", "pulses", "adapt", "switching"}
-
+from .schemas import common as schema
+from .schemas import scenario as scenario_schema
 
 @dataclass
 class Case:
@@ -60,43 +57,24 @@ def load(path: str | Path) -> Scenario:
     """Read and check a scenario file; ValueError names the file and the field."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such scenario file") from None
+        data = tomllib.loads(params_mod.read_bytes(path, "scenario file").decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not UTF-8 text (byte {exc.start})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
-    unknown = set(data) - KNOWN_TOP
-    if unknown:
-        raise ValueError(f"{path}: unknown top-level field(s) {sorted(unknown)}")
-    for key in ("duration_s", "params", "plant", "reference"):
-        if key not in data:
-            raise ValueError(f"{path}: missing field '{key}'")
-    duration = float(data["duration_s"])
-    substeps = int(data.get("substeps", 4))
-    if not duration > 0:
-        raise ValueError(f"{path}: duration_s must be > 0, got {duration}")
-    if substeps < 1:
-        raise ValueError(f"{path}: substeps must be >= 1, got {substeps}")
+    sc = schema.validate(scenario_schema.ScenarioFile, data, path)
     cases = []
-    for i, c in enumerate(data.get("cases", [{"name": "default"}])):
-        unknown = set(c) - KNOWN_CASE
-        if unknown:
-            raise ValueError(f"{path}: cases[{i}]: unknown field(s) {sorted(unknown)}")
-        if "name" not in c:
-            raise ValueError(f"{path}: cases[{i}]: missing field 'name'")
-        overrides = dict(c.get("overrides", {}))
+    for c in sc.cases:
+        overrides = dict(c.overrides)
         for key in ("adapt", "switching"):
-            if key in c:
-                overrides[key] = bool(c[key])
-        cases.append(Case(name=str(c["name"]), title=str(c.get("title", c["name"])),
-                          overrides=overrides, pulses=list(c.get("pulses", []))))
-    names = [c.name for c in cases]
-    if len(set(names)) != len(names):
-        raise ValueError(f"{path}: case names must be unique, got {names}")
-    params_path = (path.parent / str(data["params"])).resolve()
-    return Scenario(path=path, name=str(data.get("name", path.stem)),
-                    description=str(data.get("description", "")), duration_s=duration,
-                    substeps=substeps, transient_s=float(data.get("transient_s", 0.0)),
-                    params_path=params_path, plant=dict(data["plant"]),
-                    reference=dict(data["reference"]),
-                    disturbance=dict(data.get("disturbance", {})), cases=cases)
+            value = getattr(c, key)
+            if value is not None:
+                overrides[key] = value
+        cases.append(Case(name=c.name, title=c.title or c.name, overrides=overrides,
+                          pulses=[p.model_dump() for p in c.pulses]))
+    params_path = (path.parent / sc.params).resolve()
+    return Scenario(path=path, name=sc.name or path.stem, description=sc.description,
+                    duration_s=sc.duration_s, substeps=sc.substeps, transient_s=sc.transient_s,
+                    params_path=params_path, plant=sc.plant.model_dump(exclude_none=True),
+                    reference=sc.reference.model_dump(exclude={"comment"}),
+                    disturbance=sc.disturbance.model_dump(), cases=cases)

@@ -34,7 +34,7 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
                                 "the repository first")
     lib = ctypes.CDLL(str(lib_path))
     lib.sil_open.restype = ctypes.c_void_p
-    lib.sil_open.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_size_t]
+    lib.sil_open.argtypes = [ctypes.c_char_p, ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t]
     lib.sil_close.argtypes = [ctypes.c_void_p]
     lib.sil_order.argtypes = [ctypes.c_void_p]
     lib.sil_columns.argtypes = [ctypes.c_void_p]
@@ -52,14 +52,27 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
     return lib
 
 
+def firmware_verdict(data: bytes) -> str | None:
+    """What the firmware's C loader and ctl_validate() say of PARAMS.json bytes: None when
+    accepted, else the message naming the field."""
+    lib = load_library()
+    err = ctypes.create_string_buffer(512)
+    handle = lib.sil_open(data, len(data), err, len(err))
+    if not handle:
+        return err.value.decode(errors="replace")
+    lib.sil_close(handle)
+    return None
+
+
 class SilController:
     """One firmware controller instance, configured from a PARAMS dict (or JSON text)."""
 
     def __init__(self, params: dict[str, Any] | str, lib_path: str | Path | None = None) -> None:
         self._lib = load_library(lib_path)
         text = params if isinstance(params, str) else json.dumps(params)
+        data = text.encode("utf-8", errors="surrogatepass")
         err = ctypes.create_string_buffer(512)
-        handle = self._lib.sil_open(text.encode(), err, len(err))
+        handle = self._lib.sil_open(data, len(data), err, len(err))
         if not handle:
             raise ValueError(f"controller parameters rejected: {err.value.decode()}")
         self._h = ctypes.c_void_p(handle)

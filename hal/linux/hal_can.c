@@ -21,6 +21,7 @@
 
 static int sock = -1;
 static hal_can_stats_t stats;
+static uint32_t overruns_at_open; /* rx_overruns before this socket: the count persists */
 
 hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], unsigned n_ids)
 {
@@ -62,10 +63,13 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], uns
         filters[i].can_mask = (ids[i].mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }
     const can_err_mask_t err_mask = CAN_ERR_MASK;
+    const int one = 1;
     if ((setsockopt(sock, SOL_CAN_RAW, CAN_RAW_FILTER, filters,
                     (socklen_t)(n_ids * sizeof filters[0])) < 0) ||
-        (setsockopt(sock, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0)) {
-        hal_set_error("setsockopt(CAN_RAW_FILTER): %s", strerror(errno));
+        (setsockopt(sock, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) ||
+        (setsockopt(sock, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0)) {
+        hal_set_error("setsockopt(CAN_RAW_FILTER, CAN_RAW_ERR_FILTER, SO_RXQ_OVFL): %s",
+                      strerror(errno));
         hal_can_close();
         return HAL_ERR_IO;
     }
@@ -83,14 +87,38 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], uns
         hal_can_close();
         return HAL_ERR_IO;
     }
+    overruns_at_open = stats.rx_overruns;
     return HAL_OK;
+}
+
+/* The kernel's count of frames this socket lost to a full receive queue (SO_RXQ_OVFL). */
+static void take_drop_count(struct msghdr *msg)
+{
+    for (struct cmsghdr *c = CMSG_FIRSTHDR(msg); c != NULL; c = CMSG_NXTHDR(msg, c)) {
+        if ((c->cmsg_level == SOL_SOCKET) && (c->cmsg_type == SO_RXQ_OVFL)) {
+            uint32_t dropped = 0U;
+            memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
+            stats.rx_overruns = overruns_at_open + dropped;
+        }
+    }
 }
 
 int hal_can_receive(hal_can_frame_t *f)
 {
     struct can_frame fr;
     for (;;) {
-        const ssize_t n = read(sock, &fr, sizeof fr);
+        union {
+            char buf[CMSG_SPACE(sizeof(uint32_t))];
+            struct cmsghdr align;
+        } control;
+        struct iovec iov = {&fr, sizeof fr};
+        struct msghdr msg;
+        memset(&msg, 0, sizeof msg);
+        msg.msg_iov = &iov;
+        msg.msg_iovlen = 1U;
+        msg.msg_control = control.buf;
+        msg.msg_controllen = sizeof control.buf;
+        const ssize_t n = recvmsg(sock, &msg, 0);
         if (n < 0) {
             if ((errno == EAGAIN) || (errno == EWOULDBLOCK)) {
                 return 0;
@@ -102,6 +130,7 @@ int hal_can_receive(hal_can_frame_t *f)
             hal_set_error("read from CAN socket: %s", strerror(errno));
             return (int)HAL_ERR_IO;
         }
+        take_drop_count(&msg);
         if ((size_t)n != sizeof fr) {
             stats.rx_errors++;
             continue;

@@ -10,6 +10,8 @@
  * SIGINT/SIGTERM stop the loop cleanly and print a summary (also as JSON with --summary).
  */
 #include <errno.h>
+#include <getopt.h>
+#include <math.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,6 +22,7 @@
 #include "hal_can.h"
 #include "hal_timer.h"
 #include "params_json.h"
+#include "version.h"
 
 static volatile sig_atomic_t stop_signal = 0;
 
@@ -29,13 +32,15 @@ static void on_signal(int sig)
 }
 
 typedef struct {
-    const char *can;
+    const char *channel;
     const char *params;
     const char *summary;
     int lockstep;
+    int check_only;
     double rate_hz;
     double lockstep_timeout_ms;
     double duration_s;
+    double bitrate;
     int quiet;
     int no_rt;
 } options_t;
@@ -43,72 +48,137 @@ typedef struct {
 static void usage(FILE *to)
 {
     fprintf(to,
-            "usage: firmware --can IF --params PARAMS.json [--lockstep] [--rate HZ]\n"
+            "usage: firmware -c CHANNEL --params PARAMS.json [--lockstep] [--rate HZ]\n"
             "                [--lockstep-timeout-ms MS] [--duration S] [--summary FILE]\n"
-            "                [--no-rt] [--quiet]\n"
+            "                [-i socketcan] [-b BITRATE] [--no-rt] [--quiet]\n"
+            "       firmware --check --params PARAMS.json\n"
+            "       firmware --version | --help\n"
             "\n"
             "Runs the controller firmware on Linux, talking the rbfctl CAN protocol\n"
-            "(firmware/protocol/rbfctl.dbc) on a SocketCAN interface.\n"
+            "(firmware/protocol/rbfctl.dbc) on a SocketCAN interface. Options may be written\n"
+            "--opt VALUE or --opt=VALUE.\n"
             "\n"
-            "  --can IF        SocketCAN interface, e.g. vcan0 (create one: ip link add dev\n"
-            "                  vcan0 type vcan && ip link set up vcan0)\n"
-            "  --params FILE   controller configuration (PARAMS.json, see README)\n"
-            "  --lockstep      tick on each complete plant sample instead of a timer\n"
-            "  --rate HZ       control rate in real-time mode (default 1/ts_s of PARAMS)\n"
-            "  --lockstep-timeout-ms MS  in lockstep, a period without a sample after which\n"
-            "                  a tick counts towards the stale fault (default 50)\n"
-            "  --duration S    stop after S seconds (default: run until SIGINT/SIGTERM)\n"
-            "  --summary FILE  write the exit summary as JSON too\n"
-            "  --no-rt         do not ask for SCHED_FIFO and mlockall\n"
-            "  --quiet         no start-up lines\n"
+            "  -c, --channel IF   SocketCAN interface, e.g. vcan0 (create one: ip link add dev\n"
+            "                     vcan0 type vcan && ip link set up vcan0); --can is an alias\n"
+            "  -i, --interface I  python-can's name of the CAN backend: only socketcan here\n"
+            "  -b, --bitrate N    bit/s, 10000..1000000; SocketCAN interfaces take theirs from\n"
+            "                     'ip link set IF type can bitrate N', so this is only checked\n"
+            "                     and reported (vcan has none)\n"
+            "  -p, --params FILE  controller configuration (PARAMS.json, see README)\n"
+            "      --check        load and validate --params, print the verdict, exit\n"
+            "      --lockstep     tick on each complete plant sample instead of a timer\n"
+            "      --rate HZ      control rate in real-time mode, (0, 100000], whole\n"
+            "                     microseconds per period (default 1/ts_s of PARAMS)\n"
+            "      --lockstep-timeout-ms MS  in lockstep, a time without a complete sample\n"
+            "                     after which a tick counts towards the stale fault,\n"
+            "                     (0, 60000] (default 50)\n"
+            "      --duration S   stop after S seconds, [0, 1e9] (default 0: run until\n"
+            "                     SIGINT/SIGTERM)\n"
+            "      --summary FILE write the exit summary as JSON too\n"
+            "      --no-rt        do not ask for SCHED_FIFO and mlockall\n"
+            "  -q, --quiet        no start-up lines\n"
+            "  -V, --version      print the version and exit\n"
+            "  -h, --help         this text\n"
             "\n"
-            "Exit status: 0 after a clean stop, 1 bad parameters, 2 bad usage, 3 no CAN.\n");
+            "Exit status: 0 after a clean stop (or --check accepted), 1 bad parameters,\n"
+            "2 bad usage, 3 no CAN or a CAN read error, 4 the timer could not start.\n");
 }
+
+/* A number from the whole of text, finite, in [lo, hi] (lo excluded when lo_open). */
+static int parse_number(const char *name, const char *text, double lo, double hi, int lo_open,
+                        double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const double v = strtod(text, &end);
+    const int whole = (end != text) && (*end == '\0');
+    const int in_range = lo_open ? ((v > lo) && (v <= hi)) : ((v >= lo) && (v <= hi));
+    if (!whole || (errno == ERANGE) || !isfinite(v) || !in_range) {
+        fprintf(stderr, "firmware: %s '%s': expected a number in %s%g, %g]\n", name, text,
+                lo_open ? "(" : "[", lo, hi);
+        return 0;
+    }
+    *out = v;
+    return 1;
+}
+
+enum { OPT_LOCKSTEP = 256, OPT_RATE, OPT_TIMEOUT, OPT_DURATION, OPT_SUMMARY, OPT_NO_RT,
+       OPT_CHECK };
 
 static int parse_args(int argc, char **argv, options_t *o)
 {
+    static const struct option longs[] = {
+        {"channel", required_argument, NULL, 'c'},
+        {"can", required_argument, NULL, 'c'},
+        {"interface", required_argument, NULL, 'i'},
+        {"bitrate", required_argument, NULL, 'b'},
+        {"params", required_argument, NULL, 'p'},
+        {"check", no_argument, NULL, OPT_CHECK},
+        {"lockstep", no_argument, NULL, OPT_LOCKSTEP},
+        {"rate", required_argument, NULL, OPT_RATE},
+        {"lockstep-timeout-ms", required_argument, NULL, OPT_TIMEOUT},
+        {"duration", required_argument, NULL, OPT_DURATION},
+        {"summary", required_argument, NULL, OPT_SUMMARY},
+        {"no-rt", no_argument, NULL, OPT_NO_RT},
+        {"quiet", no_argument, NULL, 'q'},
+        {"version", no_argument, NULL, 'V'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0}};
+    int ok = 1;
+    int c;
     memset(o, 0, sizeof *o);
     o->lockstep_timeout_ms = 50.0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        const int has_val = (i + 1) < argc;
-        if ((strcmp(a, "--help") == 0) || (strcmp(a, "-h") == 0)) {
-            usage(stdout);
-            exit(0);
-        } else if ((strcmp(a, "--can") == 0) && has_val) {
-            o->can = argv[++i];
-        } else if ((strcmp(a, "--params") == 0) && has_val) {
-            o->params = argv[++i];
-        } else if ((strcmp(a, "--summary") == 0) && has_val) {
-            o->summary = argv[++i];
-        } else if ((strcmp(a, "--rate") == 0) && has_val) {
-            o->rate_hz = strtod(argv[++i], NULL);
-        } else if ((strcmp(a, "--lockstep-timeout-ms") == 0) && has_val) {
-            o->lockstep_timeout_ms = strtod(argv[++i], NULL);
-        } else if ((strcmp(a, "--duration") == 0) && has_val) {
-            o->duration_s = strtod(argv[++i], NULL);
-        } else if (strcmp(a, "--lockstep") == 0) {
-            o->lockstep = 1;
-        } else if (strcmp(a, "--quiet") == 0) {
-            o->quiet = 1;
-        } else if (strcmp(a, "--no-rt") == 0) {
-            o->no_rt = 1;
-        } else {
-            fprintf(stderr, "firmware: unknown or incomplete option '%s'\n", a);
-            return 0;
+    opterr = 0;
+    while (ok && ((c = getopt_long(argc, argv, ":c:i:b:p:qVh", longs, NULL)) != -1)) {
+        switch (c) {
+        case 'c': o->channel = optarg; break;
+        case 'p': o->params = optarg; break;
+        case 'i':
+            if (strcmp(optarg, "socketcan") != 0) {
+                fprintf(stderr, "firmware: --interface '%s': this build speaks SocketCAN only "
+                                "(-i socketcan)\n", optarg);
+                ok = 0;
+            }
+            break;
+        case 'b': ok = parse_number("--bitrate", optarg, 10000.0, 1000000.0, 0, &o->bitrate); break;
+        case OPT_CHECK: o->check_only = 1; break;
+        case OPT_LOCKSTEP: o->lockstep = 1; break;
+        case OPT_RATE: ok = parse_number("--rate", optarg, 0.0, 100000.0, 1, &o->rate_hz); break;
+        case OPT_TIMEOUT:
+            ok = parse_number("--lockstep-timeout-ms", optarg, 0.0, 60000.0, 1,
+                              &o->lockstep_timeout_ms);
+            break;
+        case OPT_DURATION:
+            ok = parse_number("--duration", optarg, 0.0, 1e9, 0, &o->duration_s);
+            break;
+        case OPT_SUMMARY: o->summary = optarg; break;
+        case OPT_NO_RT: o->no_rt = 1; break;
+        case 'q': o->quiet = 1; break;
+        case 'V': printf("firmware (rbfctl) %s\n", RBFCTL_VERSION); exit(0);
+        case 'h': usage(stdout); exit(0);
+        case ':':
+            fprintf(stderr, "firmware: option '%s' needs a value\n", argv[optind - 1]);
+            ok = 0;
+            break;
+        default:
+            fprintf(stderr, "firmware: unknown option '%s'\n", argv[optind - 1]);
+            ok = 0;
+            break;
         }
     }
-    if ((o->can == NULL) || (o->params == NULL)) {
-        fprintf(stderr, "firmware: --can and --params are required\n");
-        return 0;
+    if (ok && (optind < argc)) {
+        fprintf(stderr, "firmware: unexpected argument '%s'\n", argv[optind]);
+        ok = 0;
     }
-    if ((o->rate_hz < 0.0) || (o->rate_hz > 100000.0) || (o->lockstep_timeout_ms <= 0.0) ||
-        (o->duration_s < 0.0)) {
-        fprintf(stderr, "firmware: --rate must be in (0, 100000], --lockstep-timeout-ms > 0, "
-                        "--duration >= 0\n");
-        return 0;
+    if (ok && (o->params == NULL)) {
+        fprintf(stderr, "firmware: --params is required\n");
+        ok = 0;
     }
-    return 1;
+    if (ok && !o->check_only && (o->channel == NULL)) {
+        fprintf(stderr, "firmware: -c/--channel is required (for example -c vcan0)\n");
+        ok = 0;
+    }
+    return ok;
 }
 
 static void summary(const app_t *app, const options_t *o, double run_s, const char *why)
@@ -123,28 +193,32 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
             "firmware: stopped (%s) after %.1f s: %u ticks, %u samples controlled, state %d\n"
             "  faults: stale %u (recovered %u), plant restarts %u\n"
             "  frames: rx %u tx %u; rejected: crc %u, counter %u, length %u, value %u, "
-            "unknown id %u, incomplete samples %u; error frames %u, bus-off %u, tx dropped %u\n"
+            "unknown id %u, incomplete samples %u; lost in the receive queue %u; error frames "
+            "%u, bus-off %u, tx dropped %u\n"
             "  controller: rejected inputs %u, clamps %u, switching steps %u, limited %u\n",
             why, run_s, (unsigned)app->ticks, (unsigned)app->controlled, (int)app->state,
             (unsigned)app->stale_faults, (unsigned)app->recoveries, (unsigned)app->restarts,
             (unsigned)cs.rx_frames, (unsigned)cs.tx_frames, (unsigned)rx->bad_crc,
             (unsigned)rx->bad_counter, (unsigned)rx->bad_length, (unsigned)rx->bad_value,
-            (unsigned)rx->unknown_id, (unsigned)rx->incomplete, (unsigned)cs.error_frames,
-            (unsigned)cs.bus_off, (unsigned)cs.tx_dropped,
+            (unsigned)rx->unknown_id, (unsigned)rx->incomplete, (unsigned)cs.rx_overruns,
+            (unsigned)cs.error_frames, (unsigned)cs.bus_off, (unsigned)cs.tx_dropped,
             (unsigned)(c->rejected_nonfinite + c->rejected_time + c->numeric_faults),
             (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
             (unsigned)(c->mag_limited_steps + c->slew_limited_steps));
     if (!o->lockstep) {
         fprintf(stderr,
-                "  loop: %u periods, %u deadline misses, wake-up lateness p50 %u us, "
-                "p99 %u us, max %u us\n",
+                "  loop: %u ticks on time, %u periods skipped (their deadline had passed "
+                "when the loop waited), wake-up lateness p50 %u us, p99 %u us, max %u us\n",
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
                 (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us);
     }
     if (o->summary != NULL) {
-        FILE *f = fopen(o->summary, "w");
+        /* written under a temporary name, then renamed: a reader never sees half a file */
+        char tmp[4096];
+        (void)snprintf(tmp, sizeof tmp, "%s.part", o->summary);
+        FILE *f = fopen(tmp, "w");
         if (f == NULL) {
-            fprintf(stderr, "firmware: cannot write %s: %s\n", o->summary, strerror(errno));
+            fprintf(stderr, "firmware: cannot write %s: %s\n", tmp, strerror(errno));
             return;
         }
         fprintf(f,
@@ -152,7 +226,8 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 "\"controlled\": %u, \"state\": %d, \"stale_faults\": %u, \"recoveries\": %u, "
                 "\"restarts\": %u, \"rx_frames\": %u, \"tx_frames\": %u, \"bad_crc\": %u, "
                 "\"bad_counter\": %u, \"bad_length\": %u, \"bad_value\": %u, \"unknown_id\": %u, "
-                "\"incomplete\": %u, \"error_frames\": %u, \"tx_dropped\": %u, "
+                "\"incomplete\": %u, \"rx_queue_lost\": %u, \"error_frames\": %u, "
+                "\"tx_dropped\": %u, "
                 "\"rejected_inputs\": %u, \"clamps\": %u, \"switching_steps\": %u, "
                 "\"periods\": %u, \"deadline_misses\": %u, \"late_p50_us\": %u, "
                 "\"late_p99_us\": %u, \"late_max_us\": %u}\n",
@@ -161,12 +236,17 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 (unsigned)app->recoveries, (unsigned)app->restarts, (unsigned)cs.rx_frames,
                 (unsigned)cs.tx_frames, (unsigned)rx->bad_crc, (unsigned)rx->bad_counter,
                 (unsigned)rx->bad_length, (unsigned)rx->bad_value, (unsigned)rx->unknown_id,
-                (unsigned)rx->incomplete, (unsigned)cs.error_frames, (unsigned)cs.tx_dropped,
+                (unsigned)rx->incomplete, (unsigned)cs.rx_overruns, (unsigned)cs.error_frames,
+                (unsigned)cs.tx_dropped,
                 (unsigned)(c->rejected_nonfinite + c->rejected_time + c->numeric_faults),
                 (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
                 (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us);
-        (void)fclose(f);
+        const int bad = ferror(f) | fclose(f);
+        if ((bad != 0) || (rename(tmp, o->summary) != 0)) {
+            fprintf(stderr, "firmware: cannot write %s: %s\n", o->summary, strerror(errno));
+            (void)remove(tmp);
+        }
     }
 }
 
@@ -180,7 +260,7 @@ typedef struct {
 static void realtime_tick(void *p)
 {
     tick_ctx_t *c = (tick_ctx_t *)p;
-    if (app_bridge_drain(c->app, false) < 0) {
+    if (app_bridge_drain(c->app, false, APP_BRIDGE_FRAMES_PER_TICK) < 0) {
         c->read_failed = 1;
         return;
     }
@@ -189,17 +269,64 @@ static void realtime_tick(void *p)
     app_bridge_send(c->app);
 }
 
+/* Lockstep: a tick per complete sample; a tick without one when none came for the time-out
+ * (counted towards the stale fault), even while other frames keep arriving. */
+static const char *run_lockstep(app_t *app, const options_t *o, uint64_t end)
+{
+    const uint64_t timeout_us = (uint64_t)(o->lockstep_timeout_ms * 1000.0 + 0.5);
+    uint64_t last_tick = hal_time_us();
+    while (stop_signal == 0) {
+        const uint64_t now = hal_time_us();
+        if (now - last_tick >= timeout_us) {
+            app_bridge_hal_stats(app);
+            app_tick(app);
+            app_bridge_send(app);
+            last_tick = now;
+        } else {
+            (void)hal_can_wait((uint32_t)(timeout_us - (now - last_tick)));
+        }
+        const uint32_t ticks = app->ticks;
+        if (app_bridge_drain(app, true, APP_BRIDGE_FRAMES_PER_TICK) < 0) {
+            return "CAN read error";
+        }
+        if (app->ticks != ticks) {
+            last_tick = hal_time_us();
+        }
+        if ((end != 0U) && (hal_time_us() >= end)) {
+            return "duration";
+        }
+    }
+    return "signal";
+}
+
+static const char *run_realtime(app_t *app, uint64_t end)
+{
+    tick_ctx_t tick = {app, 0};
+    hal_timer_on_tick(realtime_tick, &tick);
+    while (stop_signal == 0) {
+        (void)hal_timer_wait(); /* runs realtime_tick(); returns early on a signal */
+        if (tick.read_failed) {
+            return "CAN read error";
+        }
+        if ((end != 0U) && (hal_time_us() >= end)) {
+            return "duration";
+        }
+    }
+    return "signal";
+}
+
 int main(int argc, char **argv)
 {
     static app_config_t cfg;
     static app_t app;
     options_t o;
     char err[512];
-    /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there. */
+    /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there;
+     * frames outside the block never pass the kernel's filter and are not counted. */
     const hal_can_filter_t filters[1] = {{PROTO_ID_PLANT_TIME, 0x780U}};
 
     if (!parse_args(argc, argv, &o)) {
-        usage(stderr);
+        fprintf(stderr, "firmware: see firmware --help\n");
         return 2;
     }
     if (!params_load_file(o.params, &cfg, err, sizeof err)) {
@@ -211,7 +338,21 @@ int main(int argc, char **argv)
         fprintf(stderr, "firmware: %s: %s\n", o.params, ctl_status_str(st));
         return 1;
     }
-    if (hal_can_open(o.can, filters, 1U) != HAL_OK) {
+    if (o.check_only) {
+        printf("%s: accepted: order %u, f %u + 1 and g %u + 1 estimates, ts_s %g s\n", o.params,
+               (unsigned)cfg.ctl.order, (unsigned)cfg.ctl.f.n_neurons,
+               (unsigned)cfg.ctl.g.n_neurons, (double)cfg.ctl.ts_s);
+        return 0;
+    }
+    const double rate = (o.rate_hz > 0.0) ? o.rate_hz : (1.0 / (double)cfg.ctl.ts_s);
+    const double period = floor(1e6 / rate + 0.5);
+    if (!o.lockstep && !((period >= 1.0) && (period <= 4294967295.0))) {
+        fprintf(stderr, "firmware: a period of %g us cannot be timed (rate %g Hz): the loop "
+                        "counts whole microseconds\n", 1e6 / rate, rate);
+        return 2;
+    }
+    const uint32_t period_us = (uint32_t)period;
+    if (hal_can_open(o.channel, filters, 1U) != HAL_OK) {
         fprintf(stderr, "firmware: %s\n", hal_last_error());
         return 3;
     }
@@ -220,51 +361,32 @@ int main(int argc, char **argv)
     sa.sa_handler = on_signal;
     (void)sigaction(SIGINT, &sa, NULL);
     (void)sigaction(SIGTERM, &sa, NULL);
+    (void)sigaction(SIGHUP, &sa, NULL);
     if (!o.no_rt && (hal_realtime_setup(50) != HAL_OK) && !o.quiet) {
         fprintf(stderr, "firmware: note: %s\n", hal_last_error());
     }
-    const double rate = (o.rate_hz > 0.0) ? o.rate_hz : (1.0 / (double)cfg.ctl.ts_s);
-    const uint32_t period_us = (uint32_t)(1e6 / rate + 0.5);
     if (!o.quiet) {
-        fprintf(stderr, "firmware: %s, order %u, %s, %s %u us, stale after %u periods\n", o.can,
-                (unsigned)cfg.ctl.order, o.lockstep ? "lockstep" : "real time",
+        fprintf(stderr, "firmware %s: %s, order %u, %s, %s %u us, stale after %u periods\n",
+                RBFCTL_VERSION, o.channel, (unsigned)cfg.ctl.order,
+                o.lockstep ? "lockstep" : "real time",
                 o.lockstep ? "lockstep time-out" : "period",
-                o.lockstep ? (unsigned)(o.lockstep_timeout_ms * 1000.0) : (unsigned)period_us,
+                o.lockstep ? (unsigned)(o.lockstep_timeout_ms * 1000.0 + 0.5) : (unsigned)period_us,
                 (unsigned)cfg.stale_periods);
+        if (o.bitrate > 0.0) {
+            fprintf(stderr, "firmware: note: --bitrate %.0f is not applied: a SocketCAN "
+                            "interface has the bitrate 'ip link' gave it\n", o.bitrate);
+        }
     }
     const uint64_t t0 = hal_time_us();
     const uint64_t end = (o.duration_s > 0.0) ? t0 + (uint64_t)(o.duration_s * 1e6) : 0U;
-    const char *why = "signal";
-    tick_ctx_t tick = {&app, 0};
-    if (!o.lockstep) {
-        hal_timer_on_tick(realtime_tick, &tick);
+    if (!o.lockstep && (hal_timer_start(period_us) != HAL_OK)) {
+        fprintf(stderr, "firmware: %s\n", hal_last_error());
+        hal_can_close();
+        return 4;
     }
-    (void)hal_timer_start(period_us);
-    while (stop_signal == 0) {
-        if (o.lockstep) {
-            if (hal_can_wait((uint32_t)(o.lockstep_timeout_ms * 1000.0)) == HAL_ERR_TIMEOUT) {
-                app_bridge_hal_stats(&app);
-                app_tick(&app);
-                app_bridge_send(&app);
-            }
-            if (app_bridge_drain(&app, true) < 0) {
-                why = "CAN read error";
-                break;
-            }
-        } else {
-            (void)hal_timer_wait(); /* runs realtime_tick() */
-            if (tick.read_failed) {
-                why = "CAN read error";
-                break;
-            }
-        }
-        if ((end != 0U) && (hal_time_us() >= end)) {
-            why = "duration";
-            break;
-        }
-    }
+    const char *why = o.lockstep ? run_lockstep(&app, &o, end) : run_realtime(&app, end);
     if (stop_signal != 0) {
-        why = (stop_signal == SIGINT) ? "SIGINT" : "SIGTERM";
+        why = (stop_signal == SIGINT) ? "SIGINT" : (stop_signal == SIGTERM) ? "SIGTERM" : "SIGHUP";
     }
     summary(&app, &o, (double)(hal_time_us() - t0) * 1e-6, why);
     hal_can_close();

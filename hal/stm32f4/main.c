@@ -33,7 +33,7 @@ static clock_tree_t clk;
 static void control_tick(void *ctx)
 {
     app_t *a = (app_t *)ctx;
-    (void)app_bridge_drain(a, false);
+    (void)app_bridge_drain(a, false, APP_BRIDGE_FRAMES_PER_TICK);
     app_bridge_hal_stats(a);
     app_tick(a);
     app_bridge_send(a);

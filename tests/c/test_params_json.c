@@ -5,7 +5,9 @@
 
 #include "params_json.h"
 
-#define GOOD_HEAD                                                                                \
+#define GOOD_REF " \"reference\": {\"amplitude\": [], \"omega_rad_s\": [], \"phase_rad\": [], \"offset\": 0},"
+#define GOOD_HEAD GOOD_HEAD_NOREF GOOD_REF
+#define GOOD_HEAD_NOREF                                                                          \
     "{\"format\": \"rbfctl-params/1\", \"order\": 2, \"ts_s\": 0.001, \"lambda\": 10,"            \
     " \"k_s\": 20, \"phi\": 0.01, \"s_lim\": 0.1, \"g_m\": 0.05, \"d\": 0.01, \"d_f\": 0.01,"     \
     " \"d_g\": 1e-4, \"adapt\": true, \"switching\": true, \"u_safe\": 0,"                        \
@@ -23,7 +25,7 @@ static void good_text_loads(void **state)
     (void)state;
     static app_config_t cfg;
     char err[256] = "";
-    const bool ok = params_from_json(GOOD_HEAD GOOD_F GOOD_G, &cfg, err, sizeof err);
+    const bool ok = params_from_json(GOOD_HEAD GOOD_F GOOD_G, strlen(GOOD_HEAD GOOD_F GOOD_G), &cfg, err, sizeof err);
     const ctl_params_t p = cfg.ctl;
     if (!ok) {
         fail_msg("rejected: %s", err);
@@ -56,7 +58,7 @@ static void expect_error(const char *text, const char *needle)
 {
     static app_config_t p;
     char err[256] = "";
-    if (params_from_json(text, &p, err, sizeof err)) {
+    if (params_from_json(text, strlen(text), &p, err, sizeof err)) {
         fail_msg("accepted, expected an error naming '%s'", needle);
     }
     if (strstr(err, needle) == NULL) {
@@ -70,12 +72,12 @@ static void reference_and_app_sections(void **state)
     static app_config_t cfg;
     char err[256] = "";
     char buf[2048];
-    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD_NOREF GOOD_F,
                    " \"reference\": {\"amplitude\": [0.5, 0.1], \"omega_rad_s\": [1, 3],"
                    " \"phase_rad\": [0, 1], \"offset\": 0.2},"
                    " \"app\": {\"stale_periods\": 3, \"telemetry_divider\": 20},",
                    GOOD_G);
-    if (!params_from_json(buf, &cfg, err, sizeof err)) {
+    if (!params_from_json(buf, strlen(buf), &cfg, err, sizeof err)) {
         fail_msg("rejected: %s", err);
     }
     assert_int_equal(cfg.ref.n_sines, 2);
@@ -83,14 +85,72 @@ static void reference_and_app_sections(void **state)
     assert_near(cfg.ref.offset, 0.2f, 1e-7f);
     assert_int_equal(cfg.stale_periods, 3);
     assert_int_equal(cfg.telemetry_divider, 20);
-    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD_NOREF GOOD_F,
                    " \"reference\": {\"amplitude\": [0.5], \"omega_rad_s\": [1, 2],"
                    " \"phase_rad\": [0]},", GOOD_G);
     expect_error(buf, "reference.omega_rad_s: expected an array of 1 numbers");
-    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD GOOD_F,
-                   " \"app\": {\"stale_periods\": 0},", GOOD_G);
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD_NOREF GOOD_F,
+                   GOOD_REF " \"app\": {\"stale_periods\": 0},", GOOD_G);
     expect_error(buf, "app.stale_periods");
+    /* no reference: an error, not a silent y_d = 0 */
+    expect_error(GOOD_HEAD_NOREF GOOD_F GOOD_G, "reference: missing field");
+    /* a reference whose third derivative overflows a float (order 2 needs y_d'') */
+    (void)snprintf(buf, sizeof buf, "%s%s%s", GOOD_HEAD_NOREF GOOD_F,
+                   " \"reference\": {\"amplitude\": [1e30], \"omega_rad_s\": [1e5],"
+                   " \"phase_rad\": [0], \"offset\": 0},", GOOD_G);
+    expect_error(buf, "reference: the reference is not finite");
 }
+
+/* What cJSON alone accepts and Python's json rejects, rejected here too. */
+static void strict_json_rules(void **state)
+{
+    (void)state;
+    static app_config_t p;
+    char err[256] = "";
+    char buf[2048];
+    const char *good = GOOD_HEAD GOOD_F GOOD_G;
+    (void)snprintf(buf, sizeof buf, "\xEF\xBB\xBF%s", good);
+    expect_error(buf, "byte-order mark");
+    (void)snprintf(buf, sizeof buf, "%s", good);
+    char *order = strstr(buf, "\"order\": 2");
+    assert_non_null(order);
+    memcpy(order, "\"order\": 02", 11U);
+    expect_error(buf, "'02' is not a JSON number");
+    memcpy(order, "\"order\": 2.", 11U);
+    expect_error(buf, "'2.' is not a JSON number");
+    /* a duplicated key, at the top and inside a network */
+    (void)snprintf(buf, sizeof buf, "{\"order\": 3,%s", good + 1);
+    expect_error(buf, "order: duplicate key");
+    (void)snprintf(buf, sizeof buf, "%s", good);
+    char *delta = strstr(buf, "\"delta\": 0.1}");
+    assert_non_null(delta);
+    memcpy(delta, "\"lower\": 1  }", 13U);
+    expect_error(buf, "f.lower: duplicate key");
+    /* a key with an escaped NUL would read as "order" */
+    (void)snprintf(buf, sizeof buf, "{\"order\\u0000x\": 2,%s", good + 1);
+    expect_error(buf, "\\u0000");
+    /* content after a NUL byte is not ignored: the length is what counts */
+    const size_t n = strlen(good);
+    memcpy(buf, good, n);
+    buf[n] = '\0';
+    memcpy(buf + n + 1U, "garbage", 8U);
+    assert_false(params_from_json(buf, n + 8U, &p, err, sizeof err));
+    assert_non_null(strstr(err, "NUL byte"));
+    assert_true(params_from_json(buf, n, &p, err, sizeof err));
+    /* not UTF-8, raw control characters, lone surrogates */
+    (void)snprintf(buf, sizeof buf, "{\"comment\": \"\xC3\x28\",%s", good + 1);
+    expect_error(buf, "not valid UTF-8");
+    (void)snprintf(buf, sizeof buf, "{\"comment\": \"a\tb\",%s", good + 1);
+    expect_error(buf, "raw control character");
+    (void)snprintf(buf, sizeof buf, "{\"comment\": \"\\ud800\",%s", good + 1);
+    expect_error(buf, "surrogate");
+    (void)snprintf(buf, sizeof buf, "{\"comment\": \"\\ud83d\\ude00 ok\",%s", good + 1);
+    if (!params_from_json(buf, strlen(buf), &p, err, sizeof err)) {
+        fail_msg("a surrogate pair was rejected: %s", err);
+    }
+}
+
+
 
 static void bad_texts_name_the_field(void **state)
 {
@@ -156,6 +216,7 @@ int main(void)
         cmocka_unit_test(shipped_paper_params_load),
         cmocka_unit_test(reference_and_app_sections),
         cmocka_unit_test(bad_texts_name_the_field),
+        cmocka_unit_test(strict_json_rules),
         cmocka_unit_test(missing_file_says_so),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -88,6 +88,33 @@ static void counters_must_advance(void **state)
     assert_true(send_sample(200U, 1U, 0.0f, 0.0f, PROTO_FLAG_RESTART, &s));
 }
 
+/* Sample 11, sample 12, a lone restart frame, sample 11 again: the replayed old sample must not
+ * reach the controller (the restart took effect with its first frame, before the fix). */
+static void a_lone_restart_frame_does_not_admit_an_old_sample(void **state)
+{
+    (void)state;
+    proto_sample_t s;
+    proto_frame_t f;
+    assert_true(send_sample(11U, 11000U, 0.0f, 0.0f, 0U, &s));
+    assert_true(send_sample(12U, 12000U, 0.0f, 0.0f, 0U, &s));
+    proto_encode_plant_time(&f, 0U, 0U, 2U, PROTO_FLAG_RESTART);
+    assert_false(proto_rx_frame(&rx, f.id, 8U, f.data, &s));
+    const uint32_t bad_before = rx.stats.bad_counter;
+    assert_false(send_sample(11U, 11000U, 0.0f, 0.0f, 0U, &s));
+    assert_int_equal(rx.stats.bad_counter, bad_before + 3U);
+    assert_int_equal(rx.stats.samples, 2);
+    /* the x frames of the restart sample with a stale counter are not accepted alone either */
+    proto_encode_plant_x(&f, 0U, 0U, 1.0f);
+    assert_false(proto_rx_frame(&rx, f.id, 8U, f.data, &s));
+    /* a complete restart sample does take effect, and from then on its counters count */
+    assert_true(send_sample(0U, 0U, 0.0f, 0.0f, PROTO_FLAG_RESTART, &s));
+    assert_true(send_sample(1U, 1000U, 0.0f, 0.0f, 0U, &s));
+    /* a restart sample spoilt by a bad value leaves the history as it was */
+    assert_false(send_sample(50U, 0U, NAN, 0.0f, PROTO_FLAG_RESTART, &s));
+    assert_false(send_sample(1U, 1000U, 0.0f, 0.0f, 0U, &s)); /* the same counter as the last */
+    assert_true(send_sample(2U, 2000U, 0.0f, 0.0f, 0U, &s));
+}
+
 static void bad_values_spoil_the_sample(void **state)
 {
     (void)state;
@@ -139,6 +166,7 @@ int main(void)
         cmocka_unit_test_setup(a_good_sample_is_assembled, setup),
         cmocka_unit_test_setup(crc_length_and_id_are_checked, setup),
         cmocka_unit_test_setup(counters_must_advance, setup),
+        cmocka_unit_test_setup(a_lone_restart_frame_does_not_admit_an_old_sample, setup),
         cmocka_unit_test_setup(bad_values_spoil_the_sample, setup),
         cmocka_unit_test_setup(incomplete_samples_are_counted, setup),
         cmocka_unit_test(actuator_frame_layout),

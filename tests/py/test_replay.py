@@ -70,6 +70,10 @@ def test_nan_rows_are_rejected_by_the_controller_and_counted() -> None:
      "line 3, column x1: 'abc' is not a number"),
     ("t,x1,x2,yd0,yd1,yd2\n-1,0,0,0,0,0\n", 2, "line 2, column t"),
     ("t,x1,x2,yd0,yd1,yd2\nnan,0,0,0,0,0\n", 2, "line 2, column t"),
+    # beyond 9.22e12 s, t * 1e6 overflowed llround(): such rows reached the controller as
+    # 2^63 us, were rejected as "time not after previous", and the run exited 0
+    ("t,x1,x2,yd0,yd1,yd2\n0,0,0,0,0,0\n1e13,0,0,0,0,0\n", 2,
+     "line 3, column t: '1e13' is not a time in seconds from 0 to 9e+12"),
 ])
 def test_bad_csv_names_the_line(text: str, code: int, message: str) -> None:
     proc = _replay(str(PAPER_PARAMS), text)

@@ -91,7 +91,18 @@ def test_kmeans_centres(config: dict) -> None:
     (lambda c: c["ranges"].update({"m": [0.0, 1.5]}), "must be > 0"),
     (lambda c: c["network"].update({"centres": "random"}), "'grid' or 'kmeans'"),
     (lambda c: c["network"].update({"domain": [[1, -1], [0, 1]]}), "domain"),
-    (lambda c: c.pop("controller"), "needs 'controller'"),
+    (lambda c: c.pop("controller"), "controller: missing"),
+    (lambda c: c.pop("reference"), "reference: missing"),
+    # typos in a sub-table are errors that name the closest key (they used to pass silently)
+    (lambda c: c["ranges"].update({"kl": [0.5, 6.0]}),
+     r"ranges: unknown key 'kl'; did you mean 'k1'\?"),
+    (lambda c: c["controller"].update({"gama_f": 2000.0}),
+     r"controller: unknown key 'gama_f'; did you mean 'gamma_f'\?"),
+    (lambda c: c["network"].update({"widthfactor": 1.5}),
+     r"network: unknown key 'widthfactor'; did you mean 'width_factor'\?"),
+    # a reversed range says so (it used to say the range missed the initial model)
+    (lambda c: c["ranges"].update({"b": [0.6, 0.05]}), r"ranges\.b: range \[0\.6, 0\.05\] is reversed"),
+    (lambda c: c["model"].update({"m": "1 kg"}), r"model\.m: Input should be a valid number"),
 ])
 def test_bad_training_files_say_what_is_wrong(config: dict, mutate, message: str) -> None:
     cfg = copy.deepcopy(config)

@@ -16,6 +16,9 @@
 
 #include "ctl.h"
 #include "ctl_record.h"
+
+/* The latest time a row may have, s: 9e18 us is below 2^63 us. */
+#define REPLAY_T_MAX_S 9.0e12
 #include "params_json.h"
 
 #define MAX_LINE 16384
@@ -186,9 +189,11 @@ int main(int argc, char **argv)
         double v = 0.0;
         float x[CTL_MAX_ORDER];
         float yd[CTL_MAX_ORDER + 1];
-        if (!parse_number(fields[col_t], &t) || !isfinite(t) || (t < 0.0) || (t > 1.8e13)) {
-            fprintf(stderr, "ctl_replay: line %lu, column t: '%s' is not a time in seconds >= 0\n",
-                    line_no, fields[col_t]);
+        /* t_us = round(t * 1e6) must fit the int64 of llround(): t <= REPLAY_T_MAX_S */
+        if (!parse_number(fields[col_t], &t) || !isfinite(t) || (t < 0.0) ||
+            (t > REPLAY_T_MAX_S)) {
+            fprintf(stderr, "ctl_replay: line %lu, column t: '%s' is not a time in seconds "
+                            "from 0 to %g\n", line_no, fields[col_t], REPLAY_T_MAX_S);
             return 2;
         }
         for (unsigned i = 0U; i < n; i++) {

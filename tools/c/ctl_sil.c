@@ -21,7 +21,7 @@ typedef struct {
     char names[CTL_RECORD_MAX_COLUMNS][24];
 } sil_t;
 
-void *sil_open(const char *json_text, char *err, size_t errlen);
+void *sil_open(const char *json_text, size_t len, char *err, size_t errlen);
 void sil_close(void *h);
 int sil_order(const void *h);
 int sil_columns(const void *h);
@@ -32,10 +32,10 @@ const char *sil_status_str(int status);
 int sil_reference(const void *h, unsigned long long t_us, double *yd);
 
 /** Create a controller from PARAMS.json text; NULL with a message in err on failure. */
-void *sil_open(const char *json_text, char *err, size_t errlen)
+void *sil_open(const char *json_text, size_t len, char *err, size_t errlen)
 {
     static app_config_t cfg; /* host shim: one open at a time is all the callers need */
-    if (!params_from_json(json_text, &cfg, err, errlen)) {
+    if (!params_from_json(json_text, len, &cfg, err, errlen)) {
         return NULL;
     }
     const ctl_params_t p = cfg.ctl;

@@ -1,6 +1,8 @@
 /** @file params_json.c @brief PARAMS.json loader, see params_json.h. */
 #include "params_json.h"
 
+#include "json_strict.h"
+
 #include <cjson/cJSON.h>
 #include <float.h>
 #include <math.h>
@@ -251,7 +253,8 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
     return true;
 }
 
-/* Optional "reference": {"amplitude": [..], "omega_rad_s": [..], "phase_rad": [..], "offset"} */
+/* Required "reference": {"amplitude": [..], "omega_rad_s": [..], "phase_rad": [..], "offset"}:
+ * a file without one would make the firmware track y_d = 0 without saying so. */
 static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
 {
     static const char *const allowed[] = {"amplitude", "omega_rad_s", "phase_rad", "offset",
@@ -259,7 +262,10 @@ static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
     const cJSON *ref = cJSON_GetObjectItemCaseSensitive(root, "reference");
     memset(r, 0, sizeof *r);
     if (ref == NULL) {
-        return true;
+        fail(ec, "reference: missing field (the trajectory y_d the controller tracks; write "
+                 "{\"amplitude\": [], \"omega_rad_s\": [], \"phase_rad\": [], \"offset\": 0} "
+                 "for a constant set point)");
+        return false;
     }
     if (!cJSON_IsObject(ref)) {
         fail(ec, "reference: expected an object");
@@ -270,7 +276,11 @@ static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
     }
     const cJSON *amp = cJSON_GetObjectItemCaseSensitive(ref, "amplitude");
     int n = 0;
-    if (amp != NULL) {
+    if (amp == NULL) {
+        fail(ec, "reference.amplitude: missing field ([] for no sine)");
+        return false;
+    }
+    {
         if (!cJSON_IsArray(amp) || (cJSON_GetArraySize(amp) > REF_MAX_SINES)) {
             fail(ec, "reference.amplitude: expected an array of at most %d numbers", REF_MAX_SINES);
             return false;
@@ -282,6 +292,10 @@ static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
     if ((nu > 0U) && (!get_vector(ec, ref, "reference.", "amplitude", r->amplitude, nu, false) ||
                       !get_vector(ec, ref, "reference.", "omega_rad_s", r->omega_rad_s, nu, false) ||
                       !get_vector(ec, ref, "reference.", "phase_rad", r->phase_rad, nu, false))) {
+        return false;
+    }
+    if ((nu == 0U) && (!get_vector(ec, ref, "reference.", "omega_rad_s", r->omega_rad_s, 0U, false) ||
+                       !get_vector(ec, ref, "reference.", "phase_rad", r->phase_rad, 0U, false))) {
         return false;
     }
     return (cJSON_GetObjectItemCaseSensitive(ref, "offset") == NULL) ||
@@ -378,13 +392,54 @@ void params_format_where(const ctl_where_t *w, char *out, size_t len)
     }
 }
 
-bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen)
+/* A key that appears twice in one object (cJSON would keep the first, Python the last). */
+static bool no_duplicate_keys(errctx_t *ec, const cJSON *node, const char *where)
+{
+    for (const cJSON *a = node->child; a != NULL; a = a->next) {
+        if (cJSON_IsObject(node)) {
+            for (const cJSON *b = a->next; b != NULL; b = b->next) {
+                if (strcmp(a->string, b->string) == 0) {
+                    fail(ec, "%s%s: duplicate key (each key may appear once)", where, a->string);
+                    return false;
+                }
+            }
+        }
+        char inner[64];
+        if (cJSON_IsObject(node)) {
+            (void)snprintf(inner, sizeof inner, "%s%s.", where, a->string);
+        } else {
+            (void)snprintf(inner, sizeof inner, "%s", where);
+        }
+        if (((a->child != NULL)) && !no_duplicate_keys(ec, a, inner)) {
+            return false;
+        }
+    }
+    return true;
+}
+
+bool params_from_json(const char *text, size_t len, app_config_t *cfg, char *err, size_t errlen)
 {
     errctx_t ec = {err, errlen, false};
     app_config_t tmp;
+    char lexical[160];
     memset(&tmp, 0, sizeof tmp);
+    if (!json_strict_check(text, len, lexical, sizeof lexical)) {
+        fail(&ec, "not valid JSON: %s", lexical);
+        return false;
+    }
     const char *parse_end = NULL;
-    cJSON *root = cJSON_ParseWithOpts(text, &parse_end, 1); /* no trailing garbage */
+    cJSON *root = cJSON_ParseWithLengthOpts(text, len, &parse_end, 0);
+    if (root != NULL) { /* nothing but white space may follow the value */
+        size_t at = (size_t)(parse_end - text);
+        while ((at < len) && ((text[at] == ' ') || (text[at] == '\t') || (text[at] == '\n') ||
+                              (text[at] == '\r'))) {
+            at++;
+        }
+        if (at < len) {
+            cJSON_Delete(root);
+            root = NULL;
+        }
+    }
     if (root == NULL) {
         const char *at = (parse_end != NULL) ? parse_end : cJSON_GetErrorPtr();
         unsigned line = 1U;
@@ -394,8 +449,8 @@ bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t err
         fail(&ec, "not valid JSON (near line %u)", line);
         return false;
     }
-    const bool ok = parse_root(&ec, root, &tmp.ctl) && parse_reference(&ec, root, &tmp.ref) &&
-                    parse_app(&ec, root, &tmp);
+    const bool ok = no_duplicate_keys(&ec, root, "") && parse_root(&ec, root, &tmp.ctl) &&
+                    parse_reference(&ec, root, &tmp.ref) && parse_app(&ec, root, &tmp);
     cJSON_Delete(root);
     if (ok) {
         ctl_where_t where;
@@ -404,6 +459,11 @@ bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t err
             char field[64];
             params_format_where(&where, field, sizeof field);
             fail(&ec, "%s: %s (ctl_validate code %d)", field, ctl_status_str(st), (int)st);
+            return false;
+        }
+        if (!reference_valid(&tmp.ref, tmp.ctl.order)) {
+            fail(&ec, "reference: %s (code %d)", ctl_status_str(CTL_ERR_REFERENCE),
+                 (int)CTL_ERR_REFERENCE);
             return false;
         }
         *cfg = tmp;
@@ -448,7 +508,7 @@ bool params_load_file(const char *path, app_config_t *cfg, char *err, size_t err
         return false;
     }
     buf[len] = '\0';
-    const bool ok = params_from_json(buf, cfg, inner, sizeof inner);
+    const bool ok = params_from_json(buf, len, cfg, inner, sizeof inner);
     free(buf);
     if (!ok) {
         (void)snprintf(err, errlen, "%s: %s", path, inner);

@@ -16,11 +16,13 @@
 #include "app.h"
 
 /**
- * Parse JSON text into *cfg: the controller (cfg->ctl), the optional "reference" (default:
- * y_d = 0) and the optional "app" settings (stale_periods 5, telemetry_divider 10).
- * On failure returns false and writes a message to err.
+ * Parse len bytes of JSON text into *cfg: the controller (cfg->ctl), the required "reference"
+ * and the optional "app" settings (stale_periods 5, telemetry_divider 10).
+ * The text must be strict RFC 8259 JSON (json_strict.h: no BOM, no NUL, UTF-8, JSON numbers
+ * only) with no key twice in one object, the same rules as host_sim/params.py.
+ * On failure returns false and writes a message to err; *cfg is then untouched.
  */
-bool params_from_json(const char *text, app_config_t *cfg, char *err, size_t errlen);
+bool params_from_json(const char *text, size_t len, app_config_t *cfg, char *err, size_t errlen);
 
 /**
  * The field a ctl_where_t names, as PARAMS.json spells it: "f.sigma[2][0]", "g.lower[0]",

@@ -1,0 +1,1 @@
+"""Strict schemas of every file host_sim reads: params (PARAMS.json), scenario, training."""

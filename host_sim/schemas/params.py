@@ -1,0 +1,185 @@
+"""Schema of PARAMS.json ("rbfctl-params/1"), the controller file, and its strict JSON reader.
+
+The C loader (tools/c/params_json.c with json_strict.c) and this module accept the same
+texts: tests/py/test_params_corpus.py runs one corpus of good and bad files through both.
+The rules, on both sides:
+- RFC 8259 JSON only: no byte-order mark, no NUL, UTF-8, no NaN/Infinity, no 010 or 1.;
+  no key twice in one object; no \\u0000 and no lone surrogate in a string;
+- every table's keys are known (comment and meta are free-form);
+- numbers are finite and representable in single precision (|v| <= FLT_MAX);
+- array sizes follow the network: H centres of n values, H widths, H + 1 estimates.
+What ctl_validate() checks beyond this (boxes, signs, derived quantities) is left to the
+firmware's own code: host_sim.params.load() asks it through the SIL library.
+"""
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import AfterValidator, Field, model_validator
+
+from .common import Reference, Strict
+
+FLT_MAX = 3.4028234663852886e38
+FORMAT = "rbfctl-params/1"
+MAX_ORDER = 4
+MAX_NEURONS = 16
+
+
+def _f32(v: float) -> float:
+    if not (math.isfinite(v) and abs(v) <= FLT_MAX):
+        raise ValueError(f"{v} is not a finite single-precision number")
+    return v
+
+
+def _whole(lo: int, hi: int):  # type: ignore[no-untyped-def]
+    def check(v: float) -> int:
+        if not (v == math.floor(v) and lo <= v <= hi):
+            raise ValueError(f"expected a whole number from {lo} to {hi}")
+        return int(v)
+    return check
+
+
+F32 = Annotated[float, AfterValidator(_f32)]
+Vector = list[F32]
+
+
+class Actuator(Strict):
+    """"actuator"."""
+
+    u_max: F32
+    slew_per_s: F32
+    antiwindup: Literal["freeze", "none"] = "freeze"
+    comment: Any = None
+
+
+class Network(Strict):
+    """"f" or "g": H centres, H widths (a number: the same on every axis), H + 1 estimates."""
+
+    centres: Annotated[list[Vector], Field(max_length=MAX_NEURONS)]
+    sigma: list[F32 | Vector]
+    theta0: Vector
+    lower: Vector
+    upper: Vector
+    gamma: F32 | Vector
+    delta: F32
+    comment: Any = None
+
+    def check_sizes(self, name: str, order: int) -> None:
+        """Array sizes against the network's H and the plant order (ValueError naming them)."""
+        h = len(self.centres)
+        for i, c in enumerate(self.centres):
+            if len(c) != order:
+                raise ValueError(f"{name}.centres[{i}]: expected {order} numbers (one per state)")
+        if len(self.sigma) != h:
+            raise ValueError(f"{name}.sigma: expected {h} widths (one per centre)")
+        for i, s in enumerate(self.sigma):
+            if isinstance(s, list) and len(s) != order:
+                raise ValueError(f"{name}.sigma[{i}]: expected {order} numbers (one per state)")
+        for key in ("theta0", "lower", "upper", "gamma"):
+            v = getattr(self, key)
+            if isinstance(v, list) and len(v) != h + 1:
+                raise ValueError(f"{name}.{key}: expected {h + 1} numbers")
+
+
+class App(Strict):
+    """"app": the firmware application's settings."""
+
+    stale_periods: Annotated[float, AfterValidator(_whole(1, 65535))] = 5
+    telemetry_divider: Annotated[float, AfterValidator(_whole(1, 65535))] = 10
+    comment: Any = None
+
+
+class ParamsReference(Reference):
+    """"reference", with single-precision values."""
+
+    amplitude: Annotated[list[F32], Field(max_length=4)]
+    omega_rad_s: Annotated[list[F32], Field(max_length=4)]
+    phase_rad: Annotated[list[F32], Field(max_length=4)]
+    offset: F32 = 0.0
+
+
+class ParamsFile(Strict):
+    """A whole PARAMS.json."""
+
+    format: Literal["rbfctl-params/1"]
+    order: Annotated[float, AfterValidator(_whole(1, MAX_ORDER))]
+    ts_s: F32
+    lambda_: F32 = Field(alias="lambda")
+    k_s: F32
+    phi: F32
+    s_lim: F32
+    g_m: F32
+    d: F32
+    d_f: F32
+    d_g: F32
+    adapt: bool
+    switching: bool
+    u_safe: F32
+    actuator: Actuator
+    f: Network
+    g: Network
+    reference: ParamsReference
+    app: App = App()
+    comment: Any = None
+    meta: Any = None
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "ParamsFile":
+        self.f.check_sizes("f", int(self.order))
+        self.g.check_sizes("g", int(self.order))
+        return self
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    seen: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in seen:
+            raise ValueError(f"duplicate key '{key}' (each key may appear once)")
+        seen[key] = value
+    return seen
+
+
+def _no_constants(name: str) -> float:
+    raise ValueError(f"'{name}' is not JSON (a number must be finite)")
+
+
+def _check_strings(node: Any) -> None:
+    """No NUL and no lone surrogate in any key or string (the C side cannot hold them)."""
+    texts: list[str] = []
+    if isinstance(node, dict):
+        texts.extend(node)
+        for v in node.values():
+            _check_strings(v)
+    elif isinstance(node, list):
+        for v in node:
+            _check_strings(v)
+    elif isinstance(node, str):
+        texts.append(node)
+    for t in texts:
+        if "\x00" in t:
+            raise ValueError(f"\\u0000 in the string {t!r}")
+        try:
+            t.encode("utf-8")
+        except UnicodeEncodeError:
+            raise ValueError(f"lone UTF-16 surrogate in the string {t!r}") from None
+
+
+def parse_json(data: bytes) -> Any:
+    """Strict RFC 8259 parsing of a whole file's bytes (ValueError saying what is wrong)."""
+    if data.startswith(b"\xef\xbb\xbf"):
+        raise ValueError("the file starts with a UTF-8 byte-order mark; save it as UTF-8 "
+                         "without one")
+    if b"\x00" in data:
+        raise ValueError("NUL byte (is this a text file?)")
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"not valid UTF-8 at byte {exc.start}") from None
+    try:
+        tree = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constants)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"not valid JSON: {exc}") from None
+    _check_strings(tree)
+    return tree

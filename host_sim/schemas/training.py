@@ -1,0 +1,109 @@
+"""Schema of the training file (TOML), see host_sim/scenarios/paper_train.toml."""
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import Field, model_validator
+
+from .common import Range, Reference, Strict
+
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+
+
+class InitialModel(Strict):
+    """[model]: the wrong initial model (34) the f network is trained on."""
+
+    type: Literal["msd"] = "msd"
+    m: Positive
+    b: float
+    k0: float
+    k1: float
+    k: float = 1.0
+
+
+class Ranges(Strict):
+    """[ranges]: a priori [low, high] of each physical parameter; the boxes come from these."""
+
+    m: Range | None = None
+    b: Range | None = None
+    k0: Range | None = None
+    k1: Range | None = None
+    k: Range | None = None
+
+    @model_validator(mode="after")
+    def _positive_mass_and_gain(self) -> "Ranges":
+        for key in ("m", "k"):
+            r = getattr(self, key)
+            if r is not None and not r[0] > 0:
+                raise ValueError(f"{key} must be > 0 over its range, got [{r[0]}, {r[1]}]")
+        return self
+
+
+class Network(Strict):
+    """[network]: where the neurons go and how the fit and the boxes are made."""
+
+    domain: Annotated[list[Range], Field(min_length=2, max_length=2)]
+    centres: Literal["grid", "kmeans"] = "grid"
+    grid: Annotated[list[Annotated[int, Field(ge=1)]], Field(min_length=2, max_length=2)] | None = None
+    n_neurons: Annotated[int, Field(ge=1, le=16)] | None = None
+    seed: int = 0
+    width_factor: Positive = 1.0
+    samples: Annotated[list[Annotated[int, Field(ge=2)]], Field(min_length=2, max_length=2)] = [41, 41]
+    ridge: NonNegative = 1e-9
+    box_margin: NonNegative = 0.1
+    delta_fraction: Positive = 0.1
+
+    @model_validator(mode="after")
+    def _placement_needs_its_key(self) -> "Network":
+        if self.centres == "grid" and self.grid is None:
+            raise ValueError("centres = \"grid\" needs grid = [n_x, n_v]")
+        if self.centres == "kmeans" and self.n_neurons is None:
+            raise ValueError("centres = \"kmeans\" needs n_neurons")
+        for lo, hi in self.domain:
+            if not hi > lo:
+                raise ValueError(f"domain [{lo}, {hi}] is empty: give [low, high] with low < high")
+        return self
+
+
+class Actuator(Strict):
+    """[controller.actuator]"""
+
+    u_max: Positive
+    slew_per_s: Positive
+    antiwindup: Literal["freeze", "none"] = "freeze"
+
+
+class Controller(Strict):
+    """[controller]: the paper's parameters and the choices it leaves open."""
+
+    ts_s: Positive
+    lambda_: float = Field(alias="lambda")
+    k_s: float
+    phi: float
+    s_lim: float
+    g_m: float
+    d: float
+    d_f: float
+    d_g: float
+    adapt: bool = True
+    switching: bool = True
+    u_safe: float = 0.0
+    gamma_f: Positive | list[Positive] = 1.0
+    gamma_g: Positive | list[Positive] = 1.0
+    actuator: Actuator
+
+
+class TrainingFile(Strict):
+    """A whole training file."""
+
+    model: InitialModel
+    ranges: Ranges = Ranges()
+    network: Network
+    controller: Controller
+    reference: Reference
+
+
+def as_dict(t: TrainingFile) -> dict[str, Any]:
+    """The validated file as plain tables with every default filled in ("lambda" by name)."""
+    return t.model_dump(by_alias=True, exclude_none=True)
