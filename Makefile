@@ -2,6 +2,7 @@
 # test; `make bench` prints the benchmark figures; `make paper` reproduces the paper into out/.
 # See README.md.
 
+SHELL     := /bin/bash
 CC        ?= gcc
 ARM_CC    ?= arm-none-eabi-gcc
 BUILD     := build/host
@@ -33,8 +34,8 @@ HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py test-hil cppcheck target-check target target-boot pil bench paper \
-        hil clean help FORCE
+.PHONY: all test test-c test-py test-hil cppcheck lint target-check target target-boot pil bench \
+        paper hil fuzz fuzz-burst clean distclean help FORCE
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
@@ -61,18 +62,33 @@ all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_b
 
 help:
 	@echo "make            build host artefacts into $(BUILD)/"
-	@echo "make test       everything: C unit tests (cmocka), cppcheck, the MCU image and its"
-	@echo "                report, PIL and boot under qemu, pytest, HIL over vcan"
+	@echo "make test       everything: C unit tests (cmocka), cppcheck, ruff and mypy, the MCU"
+	@echo "                image and its report, PIL and boot under qemu, a fuzzing burst,"
+	@echo "                pytest, HIL over vcan"
+	@echo "make test-c     the cmocka suites (tests/c)"
+	@echo "make test-py    pytest tests/py (SIL, loaders, command lines, the paper's claims)"
+	@echo "make test-hil   pytest tests/hil over vcan0 (in an emulated kernel if this one has none)"
+	@echo "make cppcheck   static analysis of the C, warnings as errors"
+	@echo "make lint       ruff and mypy over the Python"
+	@echo "make target-check  firmware/ compiles for the Cortex-M4F"
+	@echo "make fuzz       every fuzzer (PARAMS.json, replay CSV, CAN frames, ctl_step) under"
+	@echo "                ASan+UBSan for FUZZ_SECONDS each (default 60); libFuzzer with clang,"
+	@echo "                a random driver with gcc; new inputs go into tests/fuzz/corpus/"
+	@echo "make fuzz-burst the same, 5 s each, into a scratch corpus (part of make test)"
 	@echo "make target     the STM32F405/407 image build/target/rbfctl.{elf,bin,map}, with the"
 	@echo "                size, stack and double-precision report (fails over budget)"
 	@echo "                TARGET_PARAMS=FILE.json compiles another configuration in"
 	@echo "make pil        the control core on an emulated Cortex-M4F over recorded vectors"
 	@echo "make target-boot  boot the image in qemu: safe state without a bxCAN model"
-	@echo "make bench      benchmarks: controller step, SIL run, numpy comparison"
+	@echo "make bench      benchmarks: controller step (ctl_bench, callgrind), SIL run, numpy"
+	@echo "                comparison; it also builds the MCU image (make target), runs the PIL"
+	@echo "                and a HIL run (in the emulated kernel where there is no vcan)"
 	@echo "make paper      reproduce the paper's Section 4 into out/paper/ (SIL)"
 	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
 	@echo "                or an emulated kernel when this one has no vcan) into out/hil/"
-	@echo "make clean      remove build/ and out/"
+	@echo "make clean      remove build/ and out/, except build/vm (the downloaded kernel of the"
+	@echo "                emulated one, about 400 MB, which works offline once fetched)"
+	@echo "make distclean  remove build/vm too"
 
 # The CAN frame layouts are generated from the DBC (the single source of truth), without any
 # double-precision code, and compiled with the same warnings as the hand-written firmware.
@@ -94,7 +110,7 @@ $(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/tools/json_s
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
-$(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(HOST_OBJ) $(BUILD)/libctl.a
+$(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(BUILD)/tools/replay.o $(HOST_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/libctl_sil.so: $(BUILD)/tools/ctl_sil.o $(HOST_OBJ) $(FW_OBJ)
 	$(CC) -shared $^ -lcjson $(LDLIBS) -o $@
@@ -123,90 +139,55 @@ $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUIL
 $(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
 	mkdir -p $@
 
-test: all cppcheck target-check target pil target-boot test-c test-py test-hil
+test: all cppcheck lint target-check target pil target-boot test-c fuzz-burst test-py test-hil
 
-test-c: $(TEST_BIN)
-	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
+# Python lint and types (configured in pyproject.toml).
+lint:
+	$(PY) -m ruff check host_sim tests tools
+	$(PY) -m mypy
 
-# cppcheck over the firmware and the host C, warnings as errors.
-cppcheck:
-	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
-	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c -Ihal \
-	  -Ihal/linux firmware tools/c hal
-
-# The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
-target-check: $(GEN)/rbfctl_can.h
-	@if command -v $(ARM_CC) >/dev/null 2>&1; then \
-	  for f in $(FW_SRC) $(GEN)/rbfctl_can.c; do \
-	    $(ARM_CC) $(WARN) -O2 -ffp-contract=off -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 \
-	      -mfloat-abi=hard -Ifirmware -I$(GEN) -c $$f -o /dev/null || exit 1; \
-	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
-	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
-
-# Processor in the loop: the control core on an emulated Cortex-M4F over recorded vectors,
-# compared with the host build's outputs (exit status checked).
-$(TGT)/pil_vectors.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
-                      host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
-	@mkdir -p $(TGT)
-	$(PY) tools/pil/make_vectors.py $@
-$(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) hal/stm32f4/stm32f405.ld
-	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal -Ihal/stm32f4 -Itools/pil \
-	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
-	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
-pil: $(TGT)/pil.elf
-	timeout 300 $(QEMU_M4) -icount shift=0 -kernel $<
-
-# Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an
-# older file) regenerates fw_config.c.
-$(TGT)/fw_config.source: FORCE
-	@mkdir -p $(TGT)
-	@echo '$(abspath $(TARGET_PARAMS))' | cmp -s - $@ || echo '$(abspath $(TARGET_PARAMS))' > $@
-$(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/target/cinit.py \
-                    $(TARGET_PARAMS) host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
-	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
-FORCE:
-$(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
-	@mkdir -p $(TGT)/obj
-	$(ARM_CC) $(TGT_CFLAGS) -c $< -o $@
-$(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
-	$(ARM_CC) $(TGT_LDFLAGS) -Wl,-Map=$(TGT)/rbfctl.map $(TGT_OBJ) -lm -o $@
-$(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
-	arm-none-eabi-objcopy -O binary $< $@
-# The image, its size against the budget, the control path's stack depth and its freedom
-# from double-precision helpers (the report fails the build when a budget is broken).
-target: $(TGT)/rbfctl.bin
-	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
-	  --indirect SysTick_Handler=control_tick --json $(TGT)/report.json
-# The full image boots in qemu (no bxCAN there): the test checks the safe state.
-target-boot: $(TGT)/rbfctl.elf
-	$(PY) -m pytest -q tests/target
-
-test-py: all
-	$(PY) -m pytest -q tests/py
-
-# HIL tests need SocketCAN: vcan0 here if this kernel has it, else an emulated kernel.
-test-hil: all
-	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
-
-hil: all
-	tools/with-vcan.sh sh -c '$(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil && \
-	  $(PY) -m host_sim hil --mode realtime --steps 5000 --out out/hil'
-
-
-bench: all
-	$(BUILD)/ctl_bench host_sim/scenarios/paper_params.json
-	@if command -v valgrind >/dev/null 2>&1; then \
-	  valgrind --tool=callgrind --toggle-collect=ctl_step --callgrind-out-file=$(BUILD)/callgrind.out \
-	    $(BUILD)/ctl_bench --steps 20000 host_sim/scenarios/paper_params.json >/dev/null 2>&1 && \
-	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
-	else echo "bench: valgrind not installed, no instruction counts"; fi
-	$(PY) -m host_sim bench
-	@$(MAKE) -s target | sed -n '2,5p'
-	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
-	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
-
-paper: all
-	$(PY) -m host_sim paper --out out/paper
+# ---- fuzzing: one harness per input surface (tests/fuzz), under ASan and UBSan ----------------
+FUZZ_SECONDS ?= 60
+FUZZ_NAMES := params replay can step
+FUZZ_DIR   := build/fuzz
+FUZZ_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c tools/c/params_json.c tools/c/json_strict.c \
+              tools/c/replay.c tools/c/ctl_record.c
+FUZZ_CLANG := $(shell command -v clang 2>/dev/null)
+FUZZ_LIBFUZZER := $(if $(FUZZ_CLANG),$(shell echo 'int LLVMFuzzerTestOneInput(const char *d, long n){(void)d;(void)n;return 0;}' \
+              | clang -x c -fsanitize=fuzzer - -o /dev/null 2>/dev/null && echo yes))
+FUZZ_FLAGS := -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Werror -O1 -g -ffp-contract=off \
+              -fsanitize=address,undefined -fno-sanitize-recover=all -Ifirmware -I$(GEN) -Itools/c \
+              -Itests/fuzz
+ifeq ($(FUZZ_LIBFUZZER),yes)
+FUZZ_BUILD = clang $(FUZZ_FLAGS) -fsanitize=fuzzer $(FUZZ_SRC) tests/fuzz/fuzz_$*.c -lcjson -lm -o $@
+else
+FUZZ_BUILD = $(CC) $(FUZZ_FLAGS) $(FUZZ_SRC) tests/fuzz/fuzz_$*.c tests/fuzz/driver.c -lcjson -lm -o $@
+endif
+# Seeds beyond tests/fuzz/corpus/NAME: the loaders' shared corpus for params.
+FUZZ_SEEDS_params := tests/corpus/params/good tests/corpus/params/bad tests/corpus/params/bad_semantic
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h firmware/*.h tools/c/*.h) \
+                    $(GEN)/rbfctl_can.h
+	@mkdir -p $(FUZZ_DIR)
+	$(FUZZ_BUILD)
+# libFuzzer writes new inputs into the first folder: the repository's corpus for make fuzz,
+# a scratch copy for the burst.
+fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
+	@set -e; $(foreach n,$(FUZZ_NAMES),\
+	  echo "== fuzz_$(n), $(FUZZ_SECONDS) s ($(if $(FUZZ_LIBFUZZER),libFuzzer,random driver))"; \
+	  $(FUZZ_DIR)/fuzz_$(n) -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=$(FUZZ_DIR)/crash-$(n)- \
+	    -print_final_stats=1 tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) > $(FUZZ_DIR)/fuzz-$(n).log 2>&1 \
+	    || { tail -n 40 $(FUZZ_DIR)/fuzz-$(n).log; echo "fuzz_$(n): FAILED"; exit 1; }; \
+	  tail -n 3 $(FUZZ_DIR)/fuzz-$(n).log;)
+fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
+	@set -e; $(foreach n,$(FUZZ_NAMES),\
+	  rm -rf $(FUZZ_DIR)/scratch-$(n); mkdir -p $(FUZZ_DIR)/scratch-$(n); \
+	  $(FUZZ_DIR)/fuzz_$(n) -max_total_time=5 -artifact_prefix=$(FUZZ_DIR)/crash-$(n)- \
+	    $(FUZZ_DIR)/scratch-$(n) tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) > $(FUZZ_DIR)/burst-$(n).log 2>&1 \
+	    || { tail -n 40 $(FUZZ_DIR)/burst-$(n).log; echo "fuzz_$(n): FAILED (log: $(FUZZ_DIR)/burst-$(n).log)"; exit 1; }; \
+	  echo "fuzz_$(n): 5 s, $$(grep -Eo '([0-9]+ runs)' $(FUZZ_DIR)/burst-$(n).log | tail -n 1), no property failed";)
 
 clean:
-	rm -rf build/host build/gen build/target out
+	rm -rf build/host build/gen build/target build/fuzz build/bench-hil out
+
+distclean: clean
+	rm -rf build

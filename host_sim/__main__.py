@@ -7,23 +7,25 @@ import sys
 from pathlib import Path
 
 from . import __version__
+from .atomic import output_dir, write_text_atomic
 
 
 def _cmd_train(a: argparse.Namespace) -> int:
     from . import params, plots, rbf_train
     tr = rbf_train.train(rbf_train.load_training_file(a.training_file), a.training_file)
+    if Path(a.output).is_dir():
+        raise ValueError(f"{a.output}: is a folder; -o names the PARAMS.json file to write")
     params.save(tr.params, a.output)
     print(f"wrote {a.output}: f network {len(tr.params['f']['centres'])} neurons + bias, "
           f"fit RMS error {tr.rms_error:.4f} (max {tr.max_error:.4f})")
     if a.plots:
-        out = Path(a.plots)
-        out.mkdir(parents=True, exist_ok=True)
+        out = output_dir(a.plots)
         for p in plots.fig_training(tr, out):
             print(f"wrote {p}")
     return 0
 
 
-def _make_factory(kind: str):  # type: ignore[no-untyped-def]
+def _make_factory(kind: str):
     if kind == "sil":
         from .sil import SilController
         return SilController
@@ -38,29 +40,47 @@ def _cmd_run(a: argparse.Namespace) -> int:
     sc = scenario.load(a.scenario)
     base = params.load(a.params) if a.params else sc.params()
     cases = [sc.case(n) for n in a.case] if a.case else sc.cases
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(a.out)
     rows = []
     for case in cases:
         print(f"case {case.name}: {case.title}", file=sys.stderr)
         r = run_case(sc, case, _make_factory(a.controller), params=base,
                      progress=not a.quiet)
-        r.save(out)
+        paths = r.save(out)
+        if r.interrupted:
+            return _report_interruption(case.name, len(r.t), r.steps_planned, r.interrupted,
+                                        paths)
         if not a.no_plots:
             plots.fig_single(r, out)
         m = run_metrics(r, sc.transient_s)
         rows.append(m)
-        print(f"  {case.name}: RMS S {m['rms_S']:.4f}, peak |S| {m['peak_abs_S_after_transient']:.4f}"
+        print(f"  {case.name}: RMS S {m['rms_S']:.4f}, "
+              f"peak |S| {m['peak_abs_S_after_transient']:.4f}"
               f", {r.wall_s:.2f} s wall for {sc.duration_s:g} s simulated", file=sys.stderr)
-    (out / "metrics.json").write_text(json.dumps(rows, indent=1) + "\n", encoding="utf-8")
-    (out / "metrics.md").write_text(markdown_table(rows, float(base["s_lim"])), encoding="utf-8")
+    write_text_atomic(out / "metrics.json", json.dumps(rows, indent=1) + "\n")
+    write_text_atomic(out / "metrics.md", markdown_table(rows, float(base["s_lim"])))
     print(markdown_table(rows, float(base["s_lim"])))
     return 0
 
 
+def _report_interruption(case: str, done: int, planned: int, signame: str,
+                         paths: list[Path]) -> int:
+    """Say where a signal stopped a run and what it left; the exit status 128 + signal."""
+    import signal
+    print(f"host_sim: case {case} interrupted by {signame} at step {done} of {planned}; "
+          f"partial result: {', '.join(str(p) for p in paths)}", file=sys.stderr)
+    return 128 + int(signal.Signals[signame])
+
+
 def _cmd_paper(a: argparse.Namespace) -> int:
-    from .paper import reproduce
-    report = reproduce(Path(a.out), Path(a.scenario), Path(a.training), progress=not a.quiet)
+    from .paper import PaperInterrupted, reproduce
+    try:
+        report = reproduce(output_dir(a.out), Path(a.scenario), Path(a.training),
+                           progress=not a.quiet)
+    except PaperInterrupted as exc:
+        r = exc.result
+        return _report_interruption(r.case, len(r.t), r.steps_planned, str(r.interrupted),
+                                    exc.paths)
     print((Path(a.out) / "metrics.md").read_text(encoding="utf-8"))
     return 0 if all(c["holds"] for c in report["claims"].values()) else 3
 
@@ -69,20 +89,27 @@ def _cmd_hil(a: argparse.Namespace) -> int:
     import numpy as np
 
     from . import params, scenario
-    from .hil import run_hil, summary, where_measured
+    from .canbus import open_bus
+    from .hil import Bus, run_hil, summary, where_measured
     from .runner import run_case
     from .sil import SilController
     sc = scenario.load(a.scenario)
     base = params.load(a.params) if a.params else sc.params()
     cases = [sc.case(n) for n in a.case] if a.case else [sc.case("adapt_sw")]
-    out = Path(a.out)
+    out = output_dir(a.out)
+    bus = Bus(channel=a.channel, interface=a.interface, bitrate=a.bitrate)
+    open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # fails here without a bus
     status = 0
     print(f"measured on: {where_measured()}")
     for case in cases:
         for mode in a.mode:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
-            r = run_hil(sc, case, a.channel, mode, out, params=base, steps=a.steps,
+            r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
                         progress=not a.quiet)
+            if r.interrupted:
+                return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
+                                            r.interrupted, [out / f"{r.stem}.csv",
+                                                            out / f"{r.stem}.json"])
             s = summary(r)
             line = (f"  {mode}: {s['steps']} steps in {s['wall_s']:.1f} s "
                     f"({s['round_trips_per_s']:.0f}/s), RMS S {s['rms_S']}, peak |S| "
@@ -112,10 +139,11 @@ def _cmd_hil(a: argparse.Namespace) -> int:
 
 
 def _cmd_check(a: argparse.Namespace) -> int:
-    from .sil import SilController
-    with SilController(Path(a.params).read_text(encoding="utf-8")) as c:
-        print(f"{a.params}: accepted by the firmware loader: order {c.order}, "
-              f"{len(c.columns)} record columns")
+    from . import params
+    p = params.load(a.params)  # strict JSON, the schema, then the firmware's own loader
+    print(f"{a.params}: accepted by the schema and the firmware loader: order {p['order']}, "
+          f"f {len(p['f']['centres'])} + 1 and g {len(p['g']['centres'])} + 1 estimates, "
+          f"ts_s {p['ts_s']} s")
     return 0
 
 
@@ -139,7 +167,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "derive the parameter boxes, and write PARAMS.json.")
     p.add_argument("training_file", help="training TOML (e.g. host_sim/scenarios/paper_train.toml)")
     p.add_argument("-o", "--output", required=True, help="PARAMS.json to write")
-    p.add_argument("--plots", metavar="DIR", help="also write Figs. 1-2 (training/learned data) here")
+    p.add_argument("--plots", metavar="DIR",
+                   help="also write Figs. 1-2 (training/learned data) here")
     p.set_defaults(func=_cmd_train)
 
     p = sub.add_parser("run", help="run cases of a scenario in SIL",
@@ -174,7 +203,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO), help="scenario TOML")
     p.add_argument("--case", action="append", help="case (repeatable; default adapt_sw)")
     p.add_argument("--params", help="PARAMS.json to use instead of the scenario's")
-    p.add_argument("--channel", default="vcan0", help="SocketCAN interface (default vcan0)")
+    p.add_argument("-c", "--channel", default="vcan0",
+                   help="CAN channel: the SocketCAN interface (default vcan0)")
+    p.add_argument("-i", "--interface", default="socketcan",
+                   help="python-can interface of the plant side (default socketcan; the "
+                        "firmware process speaks SocketCAN)")
+    p.add_argument("-b", "--bitrate", type=int, default=None,
+                   help="bit/s, for python-can interfaces that set one (SocketCAN's comes "
+                        "from 'ip link')")
     p.add_argument("--mode", action="append", choices=("lockstep", "realtime"),
                    help="lockstep and/or realtime (repeatable; default both)")
     p.add_argument("--steps", type=int, help="periods to run (default: the whole scenario)")
@@ -200,13 +236,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit status."""
-    args = build_parser().parse_args(argv)
-    if args.command == "hil" and not args.mode:
-        args.mode = ["lockstep", "realtime"]
+    """Entry point; returns the exit status: 0 done, 2 an error (said on stderr), 3 a paper
+    claim does not hold, 4 lockstep differs from SIL, 128 + N stopped by signal N (130 for
+    Ctrl-C, 143 for SIGTERM) with the partial result saved."""
+    from .hil import FirmwareNotAnswering
+    from .interrupt import INTERRUPTIONS, exit_status, signal_of, signals_interrupt
     try:
-        return int(args.func(args))
-    except (ValueError, FileNotFoundError, FloatingPointError) as exc:
+        with signals_interrupt():
+            args = build_parser().parse_args(argv)
+            if args.command == "hil" and not args.mode:
+                args.mode = ["lockstep", "realtime"]
+            return int(args.func(args))
+    except INTERRUPTIONS as exc:
+        import signal
+        print(f"host_sim: interrupted by {signal.Signals(signal_of(exc)).name}",
+              file=sys.stderr)
+        return exit_status(exc)
+    except (ValueError, OSError, FloatingPointError, FirmwareNotAnswering) as exc:
         print(f"host_sim: error: {exc}", file=sys.stderr)
         return 2
 

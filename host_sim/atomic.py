@@ -10,7 +10,7 @@ import os
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 
 @contextlib.contextmanager
@@ -38,3 +38,31 @@ def write_text_atomic(path: Path, text: str) -> None:
     """Write text to path atomically (see atomic_open)."""
     with atomic_open(path) as f:
         f.write(text)
+
+
+def savetxt_atomic(path: Path, data: Any, **kwargs: Any) -> None:
+    """numpy.savetxt into path atomically."""
+    import numpy as np
+    with atomic_open(path) as f:
+        np.savetxt(f, data, **kwargs)
+
+
+def savefig_atomic(fig: Any, path: Path, **kwargs: Any) -> None:
+    """Figure.savefig into path atomically (the format from the file's suffix)."""
+    with atomic_open(path, "wb") as f:
+        fig.savefig(f, format=Path(path).suffix.lstrip(".") or "png", **kwargs)
+
+
+def output_dir(path: str | Path) -> Path:
+    """An output folder, created with its parents; ValueError when path is a file."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{path}: exists and is not a folder; name a folder for the output "
+                         "(it is created if missing)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):
+        raise ValueError(f"{path}: cannot be a folder: a part of it is a file") from None
+    except PermissionError:
+        raise ValueError(f"{path}: permission denied") from None
+    return path

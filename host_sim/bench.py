@@ -10,7 +10,7 @@ from .runner import run_case
 from .sil import SilController
 
 
-def _time_law(factory, params: dict, inputs) -> float:  # type: ignore[no-untyped-def]
+def _time_law(factory, params: dict, inputs) -> float:
     """Seconds to step a controller over recorded (t_us, x, yd) inputs."""
     ctl = factory(params)
     start = time.perf_counter()

@@ -25,7 +25,9 @@ def database() -> cantools.database.can.Database:
     """The protocol database (loaded once)."""
     global _DB  # noqa: PLW0603
     if _DB is None:
-        _DB = cantools.database.load_file(str(DBC))
+        db = cantools.database.load_file(str(DBC))
+        assert isinstance(db, cantools.database.can.Database)
+        _DB = db
     return _DB
 
 
@@ -54,7 +56,7 @@ def seal(frame_id: int, payload: bytes) -> bytes:
 def encode(name: str, **signals: float) -> can.Message:
     """A message of the DBC by name; Counter/Crc frames get their CRC."""
     msg = database().get_message_by_name(name)
-    values = {s.name: 0 for s in msg.signals}
+    values: dict[str, float] = {s.name: 0 for s in msg.signals}
     values.update(signals)
     data = msg.encode(values, strict=False)
     if "Crc" in values:
@@ -102,14 +104,24 @@ def decode_telemetry(msg: can.Message) -> tuple[str, dict] | None:
     if not 0x200 <= msg.arbitration_id <= 0x205:
         return None
     m = database().get_message_by_frame_id(msg.arbitration_id)
-    return m.name, m.decode(bytes(msg.data), decode_choices=False)
+    return m.name, dict(m.decode(bytes(msg.data), decode_choices=False))
 
 
-def open_bus(channel: str) -> can.BusABC:
-    """A SocketCAN bus on channel, with an error that says how to create the interface."""
+def open_bus(channel: str, interface: str = "socketcan", bitrate: int | None = None) -> can.BusABC:
+    """A python-can bus (by default SocketCAN) on channel, with an error that says how to
+    create the interface. bitrate goes to python-can where the interface takes one
+    (SocketCAN's comes from 'ip link')."""
+    if interface not in can.VALID_INTERFACES:
+        raise ValueError(f"unknown python-can interface {interface!r}; python-can knows "
+                         f"{', '.join(sorted(can.VALID_INTERFACES))}")
+    kwargs: dict = {} if bitrate is None else {"bitrate": bitrate}
     try:
-        return can.Bus(interface="socketcan", channel=channel, receive_own_messages=False)
-    except (OSError, can.CanError) as exc:
+        return can.Bus(interface=interface, channel=channel, receive_own_messages=False,
+                       **kwargs)
+    except (OSError, can.CanError, ImportError) as exc:
+        if interface != "socketcan":
+            raise ValueError(f"cannot open python-can interface {interface!r} channel "
+                             f"{channel!r}: {exc}") from None
         raise ValueError(
             f"cannot open SocketCAN interface {channel!r}: {exc}. Create a virtual one with "
             f"'ip link add dev {channel} type vcan && ip link set up {channel}' (as root, needs "

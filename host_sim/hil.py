@@ -23,9 +23,18 @@ import can
 import numpy as np
 
 from . import params as params_mod
-from .canbus import (FLAG_LOCKSTEP, FLAG_RESTART, Actuator, decode_actuator, decode_telemetry,
-                     open_bus, sample_frames)
+from .atomic import output_dir, savefig_atomic, savetxt_atomic, write_text_atomic
+from .canbus import (
+    FLAG_LOCKSTEP,
+    FLAG_RESTART,
+    Actuator,
+    decode_actuator,
+    decode_telemetry,
+    open_bus,
+    sample_frames,
+)
 from .disturbance import make_disturbance
+from .interrupt import INTERRUPTIONS, signal_of, signals_deferred
 from .plant import make_plant
 from .reference import make_reference
 from .runner import case_params
@@ -37,6 +46,23 @@ FIRMWARE = REPO / "build" / "host" / "firmware"
 
 class FirmwareNotAnswering(RuntimeError):
     """The firmware did not answer a sample in time."""
+
+
+def _die_with_parent() -> None:
+    """In a child, before exec: receive SIGTERM when the parent dies, however it dies (even by
+    SIGKILL), so that no firmware or logger keeps running as an orphan (Linux prctl)."""
+    import ctypes
+    pr_set_pdeathsig = 1
+    ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGTERM), 0, 0, 0)
+
+
+@dataclass
+class Bus:
+    """Which CAN bus a HIL run uses: python-can's interface, channel and bitrate."""
+
+    channel: str = "vcan0"
+    interface: str = "socketcan"
+    bitrate: int | None = None
 
 
 @dataclass
@@ -59,6 +85,13 @@ class HilResult:
     missed_deadlines: int = 0
     wall_s: float = 0.0
     bus_logs: list[str] = field(default_factory=list)
+    steps_planned: int = 0
+    interrupted: str | None = None   # the signal's name when a signal ended the run early
+
+    @property
+    def stem(self) -> str:
+        """File name stem: <case>_<mode>, with '.partial' for an interrupted run."""
+        return f"{self.case}_{self.mode}" + (".partial" if self.interrupted else "")
 
     def s(self) -> np.ndarray:
         """S = e' + lambda e (n = 2) or its order-n form, from the plant's own view."""
@@ -78,10 +111,10 @@ class Firmware:
             raise FileNotFoundError(f"{FIRMWARE}: not built; run 'make' first")
         self.summary = summary
         summary.unlink(missing_ok=True)
-        cmd = [str(FIRMWARE), "--can", channel, "--params", str(params_path), "--summary",
+        cmd = [str(FIRMWARE), "-c", channel, "--params", str(params_path), "--summary",
                str(summary), "--quiet"] + (["--lockstep"] if lockstep else []) + (extra or [])
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                     text=True)
+                                     text=True, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, Any]:
         """SIGINT, wait, and return the summary (with its text in 'stderr')."""
@@ -108,17 +141,20 @@ class BusRecorder:
     (so it never competes with the plant for the interpreter): a candump .log during the run,
     converted to .asc with python-can's writers when it stops."""
 
-    def __init__(self, channel: str, stem: Path) -> None:
+    def __init__(self, bus: Bus, stem: Path) -> None:
         self.paths = [str(stem.with_suffix(".log")), str(stem.with_suffix(".asc"))]
-        open_bus(channel).shutdown()  # a clear error now if the channel is missing
-        self.proc = subprocess.Popen(
-            [sys.executable, "-m", "can.logger", "--interface", "socketcan", "--channel",
-             channel, "--file_name", self.paths[0]],
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # a clear error now
+        cmd = [sys.executable, "-m", "can.logger", "--interface", bus.interface, "--channel",
+               bus.channel, "--file_name", self.paths[0]]
+        if bus.bitrate is not None:
+            cmd += ["--bitrate", str(bus.bitrate)]
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                                     text=True, preexec_fn=_die_with_parent)
         deadline = time.monotonic() + 30.0  # the logger is up once it has created its file
         while not Path(self.paths[0]).exists() and time.monotonic() < deadline:
             if self.proc.poll() is not None:
-                raise RuntimeError(f"can.logger failed: {self.proc.stderr.read()}")
+                err = self.proc.stderr.read() if self.proc.stderr is not None else ""
+                raise RuntimeError(f"can.logger failed: {err}")
             time.sleep(0.05)
 
     def close(self) -> None:
@@ -139,7 +175,8 @@ class BusPlant:
     """The scenario's plant, talking to the firmware over the bus."""
 
     def __init__(self, scenario: Scenario, case: Case, params: dict[str, Any],
-                 channel: str) -> None:
+                 bus: Bus | str) -> None:
+        bus = Bus(bus) if isinstance(bus, str) else bus
         self.scenario, self.case, self.params = scenario, case, params
         self.plant, _ = make_plant(scenario.plant)
         self.n = self.plant.order
@@ -147,7 +184,7 @@ class BusPlant:
         self.dist = make_disturbance(scenario.disturbance, case.pulses)
         self.ts = float(params["ts_s"])
         self.ts_us = int(round(self.ts * 1e6))
-        self.bus = open_bus(channel)
+        self.bus = open_bus(bus.channel, bus.interface, bus.bitrate)
         self.telemetry: list[dict] = []
         self.outages = 0
 
@@ -182,7 +219,7 @@ class BusPlant:
 
     def run_lockstep(self, steps: int | None = None, answer_timeout_s: float = 2.0,
                      max_outage_s: float = 30.0, progress: bool = False,
-                     on_step=None) -> HilResult:  # type: ignore[no-untyped-def]
+                     on_step=None) -> HilResult:
         """Lockstep run; a missing answer is resent under a new counter until max_outage_s."""
         steps = steps or int(round(self.scenario.duration_s / self.ts))
         n = self.n
@@ -190,6 +227,17 @@ class BusPlant:
         log = _Log(steps, n)
         counter = 0
         start = time.perf_counter()
+        try:
+            self._lockstep_loop(steps, x, log, counter, answer_timeout_s, max_outage_s,
+                                progress, on_step)
+        except INTERRUPTIONS as exc:
+            log.interrupted = signal.Signals(signal_of(exc)).name
+        return log.result(self, "lockstep", time.perf_counter() - start)
+
+    def _lockstep_loop(self, steps: int, x: list[float], log: _Log, counter: int,
+                       answer_timeout_s: float, max_outage_s: float, progress: bool,
+                       on_step) -> None:
+        n = self.n
         for k in range(steps):
             t = k * self.ts
             if on_step is not None:
@@ -215,7 +263,6 @@ class BusPlant:
             if progress and (k + 1) % max(steps // 10, 1) == 0:
                 print(f"  hil lockstep {self.case.name}: {100 * (k + 1) // steps}%",
                       file=sys.stderr, flush=True)
-        return log.result(self, "lockstep", time.perf_counter() - start)
 
     def _await_echo(self, counter: int, timeout_s: float) -> Actuator | None:
         end = time.monotonic() + timeout_s
@@ -242,34 +289,37 @@ class BusPlant:
         missed = 0
         start = time.perf_counter()
         deadline = start
-        for k in range(steps):
-            deadline += self.ts
-            now = time.perf_counter()
-            if deadline > now:
-                time.sleep(deadline - now)
-            late = time.perf_counter() - deadline
-            if late > self.ts:
-                missed += 1
-            for _ in range(64):  # bounded: a slow plant must not spin on a busy bus forever
-                msg = self.bus.recv(timeout=0.0)
-                if msg is None:
-                    break
-                act = self._note(msg)
-                if act is not None:
-                    latest = act
-                    u, status = act.u, act.status
-            counter = (k + 1) & 0xFF
-            sent_at[counter] = self.send_sample(counter, k * self.ts_us, x,
-                                                FLAG_RESTART if k == 0 else 0)
-            lat = (latest.timestamp - sent_at.get(latest.echo, np.nan)) if latest else np.nan
-            t = k * self.ts
-            log.add(k, t, x, self.ref.derivatives(t, n), None, lat, u=u, status=status,
-                    late=late)
-            self.dist.begin_period(k)
-            x = self.plant.step(x, u, t, self.ts, self.scenario.substeps, self.dist)
-            if progress and (k + 1) % max(steps // 10, 1) == 0:
-                print(f"  hil real time {self.case.name}: {100 * (k + 1) // steps}%",
-                      file=sys.stderr, flush=True)
+        try:
+            for k in range(steps):
+                deadline += self.ts
+                now = time.perf_counter()
+                if deadline > now:
+                    time.sleep(deadline - now)
+                late = time.perf_counter() - deadline
+                if late > self.ts:
+                    missed += 1
+                for _ in range(64):  # bounded: a slow plant must not spin on a busy bus forever
+                    msg = self.bus.recv(timeout=0.0)
+                    if msg is None:
+                        break
+                    act = self._note(msg)
+                    if act is not None:
+                        latest = act
+                        u, status = act.u, act.status
+                counter = (k + 1) & 0xFF
+                sent_at[counter] = self.send_sample(counter, k * self.ts_us, x,
+                                                    FLAG_RESTART if k == 0 else 0)
+                lat = (latest.timestamp - sent_at.get(latest.echo, np.nan)) if latest else np.nan
+                t = k * self.ts
+                log.add(k, t, x, self.ref.derivatives(t, n), None, lat, u=u, status=status,
+                        late=late)
+                self.dist.begin_period(k)
+                x = self.plant.step(x, u, t, self.ts, self.scenario.substeps, self.dist)
+                if progress and (k + 1) % max(steps // 10, 1) == 0:
+                    print(f"  hil real time {self.case.name}: {100 * (k + 1) // steps}%",
+                          file=sys.stderr, flush=True)
+        except INTERRUPTIONS as exc:
+            log.interrupted = signal.Signals(signal_of(exc)).name
         res = log.result(self, "realtime", time.perf_counter() - start)
         res.missed_deadlines = missed
         return res
@@ -285,6 +335,8 @@ class _Log:
         self.lat = np.full(steps, np.nan)
         self.late = np.zeros(steps)
         self.k = 0
+        self.steps = steps
+        self.interrupted: str | None = None
 
     def add(self, k: int, t: float, x: list[float], yd: list[float], act: Actuator | None,
             latency: float, u: float = 0.0, status: int = 0, late: float = 0.0) -> None:
@@ -300,31 +352,49 @@ class _Log:
         return HilResult(case=plant.case.name, mode=mode, params=plant.params, t=self.t[:k],
                          x=self.x[:k], yd=self.yd[:k], u=self.u[:k], status=self.status[:k],
                          latency_s=self.lat[:k], plant_late_s=self.late[:k],
-                         telemetry=plant.telemetry, outages=plant.outages, wall_s=wall)
+                         telemetry=plant.telemetry, outages=plant.outages, wall_s=wall,
+                         steps_planned=self.steps, interrupted=self.interrupted)
 
 
-def run_hil(scenario: Scenario, case: Case, channel: str, mode: str, out: Path,
+def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path,
             params: dict[str, Any] | None = None, steps: int | None = None,
             progress: bool = False) -> HilResult:
-    """Start the firmware, run the plant over the bus, stop the firmware, save everything."""
-    out.mkdir(parents=True, exist_ok=True)
+    """Start the firmware, run the plant over the bus, stop the firmware, save everything.
+
+    A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
+    ends the run early: the firmware and the bus logger are stopped all the same (the
+    firmware writes its summary), and the partial result is saved as <case>_<mode>.partial.*
+    with result.interrupted set. The children also die with this process if it is killed."""
+    bus = Bus(bus) if isinstance(bus, str) else bus
+    if bus.interface != "socketcan":
+        raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
+                         "speaks SocketCAN only; use -i socketcan")
+    out = output_dir(out)
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
     params_mod.save(p, p_path)
-    recorder = BusRecorder(channel, out / f"{case.name}_{mode}_bus")
-    fw = Firmware(p_path, channel, mode == "lockstep", out / f"{case.name}_{mode}_fw.json")
-    plant = BusPlant(scenario, case, p, channel)
+    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus")
+    fw: Firmware | None = None
+    plant: BusPlant | None = None
+    res: HilResult | None = None
     try:
+        fw = Firmware(p_path, bus.channel, mode == "lockstep",
+                      out / f"{case.name}_{mode}_fw.json")
+        plant = BusPlant(scenario, case, p, bus)
         plant.wait_for_firmware()
         res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
                else plant.run_realtime(steps, progress=progress))
     finally:
-        plant.close()
-        res_fw = fw.stop()
-        recorder.close()
-    res.firmware = res_fw
-    res.bus_logs = recorder.paths
-    save_result(res, out)
+        with signals_deferred():  # the clean-up finishes whatever arrives meanwhile
+            if plant is not None:
+                plant.close()
+            res_fw = fw.stop() if fw is not None else {}
+            recorder.close()
+            if res is not None:
+                res.firmware = res_fw
+                res.bus_logs = recorder.paths
+                save_result(res, out)
+    assert res is not None
     return res
 
 
@@ -362,8 +432,8 @@ def plot_result(r: HilResult, out: Path) -> Path:
     axes[3].set_ylabel("theta_g (FW_TLM_THETA)")
     axes[3].set_xlabel("t [s] (telemetry: wall time since its first frame)")
     fig.tight_layout()
-    path = out / f"{r.case}_{r.mode}.png"
-    fig.savefig(path, dpi=100)
+    path = out / f"{r.stem}.png"
+    savefig_atomic(fig, path, dpi=100)
     plt.close(fig)
     return path
 
@@ -374,10 +444,11 @@ def save_result(r: HilResult, out: Path) -> None:
     header = (["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
               + ["u", "status", "latency_s", "plant_late_s"])
     data = np.column_stack([r.t, r.x, r.yd, r.u, r.status, r.latency_s, r.plant_late_s])
-    np.savetxt(out / f"{r.case}_{r.mode}.csv", data, delimiter=",", header=",".join(header),
-               comments="", fmt="%.9g")
-    (out / f"{r.case}_{r.mode}.json").write_text(json.dumps(summary(r), indent=1) + "\n")
-    plot_result(r, out)
+    savetxt_atomic(out / f"{r.stem}.csv", data, delimiter=",", header=",".join(header),
+                   comments="", fmt="%.9g")
+    write_text_atomic(out / f"{r.stem}.json", json.dumps(summary(r), indent=1) + "\n")
+    if len(r.t):
+        plot_result(r, out)
 
 
 def summary(r: HilResult) -> dict[str, Any]:
@@ -388,6 +459,7 @@ def summary(r: HilResult) -> dict[str, Any]:
     after = r.t >= (min(2.0, 0.5 * float(r.t[-1])) if len(r.t) else 0.0)
     return {
         "case": r.case, "mode": r.mode, "where": where_measured(), "steps": int(len(r.t)),
+        "steps_planned": r.steps_planned, "interrupted_by": r.interrupted,
         "wall_s": r.wall_s,
         "round_trips_per_s": len(r.t) / r.wall_s if r.wall_s > 0 else None,
         "rms_S": float(np.sqrt(np.mean(s[after] ** 2))) if np.any(after) else None,

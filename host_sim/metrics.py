@@ -48,7 +48,8 @@ def run_metrics(r: RunResult, transient_s: float) -> dict[str, Any]:
 def markdown_table(rows: list[dict[str, Any]], s_lim: float) -> str:
     """The metrics as a Markdown table."""
     head = ("| case | adapt | switching | RMS S | peak abs S | above S_LIM by | steps above S_LIM "
-            "| RMS e | peak abs u | final theta_g | clamps f/g | switching steps | limited steps |\n"
+            "| RMS e | peak abs u | final theta_g | clamps f/g | switching steps "
+            "| limited steps |\n"
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     lines = []
     for m in rows:

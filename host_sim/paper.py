@@ -15,6 +15,7 @@ from typing import Any
 
 from . import params as params_mod
 from . import plots, rbf_train, scenario
+from .atomic import output_dir, write_text_atomic
 from .metrics import markdown_table, run_metrics
 from .runner import RunResult, run_case
 from .sil import SilController
@@ -24,6 +25,15 @@ DEFAULT_SCENARIO = HERE / "scenarios" / "paper.toml"
 DEFAULT_TRAINING = HERE / "scenarios" / "paper_train.toml"
 TRACKING_CASES = ("fixed", "adapt", "adapt_sw")
 PULSE_CASES = ("pulse_fixed", "pulse_fixed_sw", "pulse_step_adapt_sw")
+
+
+class PaperInterrupted(Exception):
+    """A signal stopped one of the paper's runs; its partial result was saved at paths."""
+
+    def __init__(self, result: RunResult, paths: list[Path]) -> None:
+        super().__init__(f"case {result.case} interrupted by {result.interrupted}")
+        self.result = result
+        self.paths = paths
 
 
 def check_claims(m: dict[str, dict[str, Any]], s_lim: float) -> dict[str, dict[str, Any]]:
@@ -55,7 +65,7 @@ def check_claims(m: dict[str, dict[str, Any]], s_lim: float) -> dict[str, dict[s
 def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
               training_path: Path = DEFAULT_TRAINING, progress: bool = True) -> dict[str, Any]:
     """Run everything and write figures, CSVs and metrics under out/. Returns the metrics."""
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(out)
 
     def say(msg: str) -> None:
         if progress:
@@ -79,7 +89,9 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
         case = sc.case(name)
         say(f"case {name}: {case.title}")
         r = run_case(sc, case, SilController, params=tr.params, progress=progress)
-        r.save(out)
+        paths = r.save(out)
+        if r.interrupted:
+            raise PaperInterrupted(r, paths)
         runs[name] = r
     figs.append(plots.fig_tracking([runs[n] for n in TRACKING_CASES], out))
     figs.append(plots.fig_control([runs[n] for n in TRACKING_CASES], out))
@@ -94,13 +106,13 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
               "transient_s": sc.transient_s, "s_lim": s_lim,
               "training": {"fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error},
               "cases": metrics, "claims": claims, "figures": [str(p) for p in figs]}
-    (out / "metrics.json").write_text(json.dumps(report, indent=1) + "\n", encoding="utf-8")
+    write_text_atomic(out / "metrics.json", json.dumps(report, indent=1) + "\n")
     md = [f"# Paper reproduction ({sc.name})\n", markdown_table(list(metrics.values()), s_lim),
           "\n## Claims\n"]
     md += [f"- **{k}**: {'holds' if v['holds'] else 'DOES NOT HOLD'}. {v['detail']}"
            for k, v in claims.items()]
     md.append("\n## Figures\n")
     md += [f"![{p.stem}]({p.name})" for p in figs]
-    (out / "metrics.md").write_text("\n".join(md) + "\n", encoding="utf-8")
+    write_text_atomic(out / "metrics.md", "\n".join(md) + "\n")
     say(f"wrote {out}/metrics.md, metrics.json, {len(figs)} figures and per-case CSVs")
     return report

@@ -8,8 +8,9 @@ faster per step than numpy's small-array overhead, which matters for 20,000-step
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
+from typing import Any
 
 Disturbance = Callable[[float], float]
 
@@ -93,7 +94,7 @@ class MassSpringDamper:
         if not self.m > 0.0:
             raise ValueError(f"mass m must be > 0, got {self.m}")
 
-    def f(self, x: Sequence[float]) -> float:
+    def f(self, x: Any) -> Any:
         """Drift f(x) of (33); works on floats and on numpy arrays of samples."""
         pos, vel = x[0], x[1]
         return -(self.b * vel * abs(vel) + self.k0 * pos + self.k1 * pos * pos * pos) / self.m
@@ -145,6 +146,6 @@ def make_plant(spec: dict) -> tuple[PhaseVariablePlant, object]:
     if model_name == "linear":
         if "a" not in spec or "b" not in spec:
             raise ValueError("[plant] model 'linear' needs a = [a1, ..., an] and b")
-        model = LinearChain(a=tuple(float(v) for v in spec["a"]), b=float(spec["b"]))
-        return model.plant(), model  # type: ignore[attr-defined]
+        chain = LinearChain(a=tuple(float(v) for v in spec["a"]), b=float(spec["b"]))
+        return chain.plant(), chain
     raise ValueError(f"[plant] model must be 'msd' or 'linear', got {model_name!r}")

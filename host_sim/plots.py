@@ -1,8 +1,8 @@
 """Figures in the spirit of the paper's Figs. 1-4, plus the disturbance-pulse figure."""
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
@@ -10,11 +10,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .atomic import savefig_atomic  # noqa: E402
 from .rbf_train import TrainingResult  # noqa: E402
 from .runner import RunResult  # noqa: E402
 
 
-def draw_s_lim(ax, s_lim: float) -> None:  # type: ignore[no-untyped-def]
+def draw_s_lim(ax, s_lim: float) -> None:
     """The dashed +-S_LIM lines of every S plot."""
     for v in (s_lim, -s_lim):
         ax.axhline(v, color="k", ls="--", lw=0.7)
@@ -48,7 +49,7 @@ def fig_training(tr: TrainingResult, out: Path) -> list[Path]:
         fig.suptitle(title)
         fig.tight_layout()
         p = out / name
-        fig.savefig(p, dpi=110)
+        savefig_atomic(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
     return paths
@@ -73,7 +74,7 @@ def fig_tracking(runs: Sequence[RunResult], out: Path) -> Path:
     axes[0].legend(fontsize=8)
     fig.tight_layout()
     p = out / "fig3_error_metric_tracking.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 
@@ -100,7 +101,7 @@ def fig_control(runs: Sequence[RunResult], out: Path) -> Path:
     axes[2].legend(fontsize=8)
     fig.tight_layout()
     p = out / "fig4_control_parameters.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 
@@ -121,7 +122,7 @@ def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float])
     axes[1].set_xlabel("t [s]")
     fig.tight_layout()
     p = out / "fig5_disturbance_pulse.png"
-    fig.savefig(p, dpi=110)
+    savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
 
@@ -146,6 +147,6 @@ def fig_single(r: RunResult, out: Path) -> Path:
     axes[3].set_xlabel("t [s]")
     fig.tight_layout()
     p = out / f"{r.case}.png"
-    fig.savefig(p, dpi=100)
+    savefig_atomic(fig, p, dpi=100)
     plt.close(fig)
     return p

@@ -134,7 +134,8 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
     theta_f0 = fit(init_vals)
     f_train = _msd(init_vals).f(x.T)
     f_fit = phi @ theta_f0
-    corners = [fit(dict(zip(PHYS, combo))) for combo in itertools.product(*(rng_vals[k] for k in PHYS))]
+    corners = [fit(dict(zip(PHYS, combo)))
+               for combo in itertools.product(*(rng_vals[k] for k in PHYS))]
     corners_arr = np.array(corners)
     margin = float(net["box_margin"])
     lo_f, hi_f = corners_arr.min(axis=0), corners_arr.max(axis=0)
@@ -189,6 +190,7 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
         "max_s_delta_without_clamp_f": delta_f / (params["ts_s"] * float(np.max(gam_f))),
     }
     shape = tuple(samples_n)
+    f_train = np.asarray(f_train)
     return TrainingResult(params=params, grid_axes=axes, f_train=f_train.reshape(shape),
                           f_fit=f_fit.reshape(shape), rms_error=params["meta"]["fit_rms_error"],
                           max_error=params["meta"]["fit_max_error"])

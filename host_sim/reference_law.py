@@ -8,7 +8,8 @@ columns, index, counters), same record columns, same actuator limits and anti-wi
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -33,7 +34,8 @@ class _Net:
         self.lower = np.array(spec["lower"], dtype=float)
         self.upper = np.array(spec["upper"], dtype=float)
         g = spec["gamma"]
-        self.gamma = np.full(size, float(g)) if np.isscalar(g) else np.array(g, dtype=float)
+        self.gamma = (np.full(size, float(g)) if isinstance(g, (int, float))
+                      else np.array(g, dtype=float))
         self.delta = float(spec["delta"])
 
     def regressor(self, x: np.ndarray) -> np.ndarray:
@@ -115,24 +117,24 @@ class NumpyController:
     def step(self, t_us: int, x: Sequence[float], yd: Sequence[float]) -> int:
         """One control period; same contract as the firmware's ctl_step()."""
         p, n = self.p, self.order
-        x = np.asarray(x, dtype=float)
-        yd = np.asarray(yd, dtype=float)
-        if not (np.all(np.isfinite(x[:n])) and np.all(np.isfinite(yd[:n + 1]))):
+        xa = np.asarray(x, dtype=float)
+        yda = np.asarray(yd, dtype=float)
+        if not (np.all(np.isfinite(xa[:n])) and np.all(np.isfinite(yda[:n + 1]))):
             return self._reject(t_us, REJECT_NONFINITE, "rejected_nonfinite")
         if self.t_prev is not None and t_us <= self.t_prev:
             return self._reject(t_us, REJECT_TIME, "rejected_time")
-        e = x[:n] - yd[:n]
+        e = xa[:n] - yda[:n]
         s = float(np.dot(self.coeff, e[::-1]))                       # S
         kte = float(np.dot(self.coeff[1:], e[::-1][:-1])) if n > 1 else 0.0  # k^T e, (6)
         phi = float(p["phi"])
         s_delta = s - phi * sat(s / phi)                              # (8)
-        xi_f = self.f.regressor(x[:n])
-        xi_g = self.g.regressor(x[:n])
+        xi_f = self.f.regressor(xa[:n])
+        xi_g = self.g.regressor(xa[:n])
         f_hat = float(self.f.theta @ xi_f)
         term = self.g.theta * xi_g
         c = np.where(term <= p["g_m"], (p["g_m"] - term) / self.g.theta, 0.0)  # (20)-(21)
         den = float(self.g.theta @ (xi_g + c))
-        u_c = (-f_hat - p["k_s"] * s - kte + yd[n] - p["d"] * sat(s / phi)) / den  # (18)
+        u_c = (-f_hat - p["k_s"] * s - kte + yda[n] - p["d"] * sat(s / phi)) / den  # (18)
         u_sw = -((p["d_f"] * self.sum_mf + p["d_g"] * self.sum_mg * abs(u_c)) / p["g_m"]) \
             * sat(s / phi)                                            # (19)
         active = bool(p["switching"]) and abs(s) > p["s_lim"]

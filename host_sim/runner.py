@@ -12,16 +12,21 @@ generator of its own (the numpy law) gets y_d from host_sim.reference.
 """
 from __future__ import annotations
 
+import json
+import signal
 import sys
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Protocol, Sequence
+from typing import Any, Protocol
 
 import numpy as np
 
 from . import params as params_mod
+from .atomic import savetxt_atomic, write_text_atomic
 from .disturbance import make_disturbance
+from .interrupt import INTERRUPTIONS, signal_of
 from .plant import make_plant
 from .reference import make_reference
 from .scenario import Case, Scenario
@@ -56,6 +61,13 @@ class RunResult:
     counters: dict[str, int]
     wall_s: float
     extra: dict[str, Any] = field(default_factory=dict)
+    steps_planned: int = 0
+    interrupted: str | None = None   # the signal's name when a signal ended the run early
+
+    @property
+    def stem(self) -> str:
+        """The file name stem: the case, with '.partial' for an interrupted run."""
+        return f"{self.case}.partial" if self.interrupted else self.case
 
     def col(self, name: str) -> np.ndarray:
         """One controller output column over the run."""
@@ -71,18 +83,30 @@ class RunResult:
         n = self.x.shape[1]
         header = ["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
         data = np.hstack([self.t[:, None], self.x, self.yd])
-        np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.17g")
+        savetxt_atomic(Path(path), data, delimiter=",", header=",".join(header), comments="",
+                       fmt="%.17g")
 
     def params_json(self, path: str | Path) -> None:
         """Write the parameters this run used (the scenario's, with the case's overrides)."""
         params_mod.save(self.params, path)
 
-    def save(self, folder: Path) -> None:
+    def save(self, folder: Path) -> list[Path]:
         """Write <case>.csv (outputs), <case>_inputs.csv and <case>_params.json, which replay
-        the run with build/host/ctl_replay <case>_params.json < <case>_inputs.csv."""
-        self.outputs_csv(folder / f"{self.case}.csv")
-        self.inputs_csv(folder / f"{self.case}_inputs.csv")
-        self.params_json(folder / f"{self.case}_params.json")
+        the run with build/host/ctl_replay <case>_params.json < <case>_inputs.csv. Each file
+        appears whole or not at all. An interrupted run writes <case>.partial.* instead, and
+        <case>.partial.json saying where it stopped."""
+        paths = [folder / f"{self.stem}.csv", folder / f"{self.stem}_inputs.csv",
+                 folder / f"{self.stem}_params.json"]
+        self.outputs_csv(paths[0])
+        self.inputs_csv(paths[1])
+        self.params_json(paths[2])
+        if self.interrupted:
+            note = {"case": self.case, "interrupted_by": self.interrupted,
+                    "interrupted_at_step": len(self.t), "steps_planned": self.steps_planned,
+                    "t_s": float(self.t[-1]) if len(self.t) else None}
+            paths.append(folder / f"{self.stem}.json")
+            write_text_atomic(paths[-1], json.dumps(note, indent=1) + "\n")
+        return paths
 
     def outputs_csv(self, path: str | Path) -> None:
         """Write the state, the reference and every controller output."""
@@ -90,7 +114,8 @@ class RunResult:
         header = ([f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)] + ["d"]
                   + self.columns)
         data = np.hstack([self.x, self.yd, self.d[:, None], self.record])
-        np.savetxt(path, data, delimiter=",", header=",".join(header), comments="", fmt="%.9g")
+        savetxt_atomic(Path(path), data, delimiter=",", header=",".join(header), comments="",
+                       fmt="%.9g")
 
 
 def case_params(scenario: Scenario, case: Case,
@@ -133,25 +158,32 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
     x = x0
     start = time.perf_counter()
     report_every = max(steps // 10, 1)
-    for k in range(steps):
-        t = k * ts
-        yd = reference(k * ts_us)
-        ctl.step(k * ts_us, x, yd)
-        r = ctl.record
-        rec[k] = r
-        x_log[k] = x
-        yd_log[k] = yd
-        dist.begin_period(k)
-        d_log[k] = dist(t)
-        x = plant.step(x, float(r[u_idx]), t, ts, scenario.substeps, dist)
-        if progress and (k + 1) % report_every == 0:
-            print(f"  {case.name}: {100 * (k + 1) // steps:3d}%  t = {t + ts:6.2f} s",
-                  file=sys.stderr, flush=True)
+    done = 0
+    interrupted: str | None = None
+    try:
+        for k in range(steps):
+            t = k * ts
+            yd = reference(k * ts_us)
+            ctl.step(k * ts_us, x, yd)
+            r = ctl.record
+            rec[k] = r
+            x_log[k] = x
+            yd_log[k] = yd
+            dist.begin_period(k)
+            d_log[k] = dist(t)
+            done = k + 1  # the row is whole: the period's inputs, outputs and disturbance
+            x = plant.step(x, float(r[u_idx]), t, ts, scenario.substeps, dist)
+            if progress and (k + 1) % report_every == 0:
+                print(f"  {case.name}: {100 * (k + 1) // steps:3d}%  t = {t + ts:6.2f} s",
+                      file=sys.stderr, flush=True)
+    except INTERRUPTIONS as exc:
+        interrupted = signal.Signals(signal_of(exc)).name
     wall = time.perf_counter() - start
     extra: dict[str, Any] = {}
     if dist.pulses:
         extra["pulse_plateau_s"] = (min(q.start_s + q.rise_s for q in dist.pulses),
                                     max(q.end_s - q.rise_s for q in dist.pulses))
     return RunResult(scenario=scenario.name, case=case.name, title=case.title, params=p,
-                     t=t_log, x=x_log, yd=yd_log, d=d_log, record=rec, columns=list(ctl.columns),
-                     counters=ctl.counters(), wall_s=wall, extra=extra)
+                     t=t_log[:done], x=x_log[:done], yd=yd_log[:done], d=d_log[:done],
+                     record=rec[:done], columns=list(ctl.columns), counters=ctl.counters(),
+                     wall_s=wall, extra=extra, steps_planned=steps, interrupted=interrupted)

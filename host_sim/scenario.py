@@ -14,6 +14,7 @@ from . import params as params_mod
 from .schemas import common as schema
 from .schemas import scenario as scenario_schema
 
+
 @dataclass
 class Case:
     """One run of a scenario."""

@@ -9,8 +9,9 @@ from __future__ import annotations
 import ctypes
 import json
 import os
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -28,7 +29,7 @@ def load_library(path: str | Path | None = None) -> ctypes.CDLL:
     global _LIB  # noqa: PLW0603 - one library per process
     if _LIB is not None and path is None:
         return _LIB
-    lib_path = Path(path or os.environ.get("CTL_SIL_LIB", DEFAULT_LIB))
+    lib_path = Path(path) if path else Path(os.environ.get("CTL_SIL_LIB", str(DEFAULT_LIB)))
     if not lib_path.exists():
         raise FileNotFoundError(f"{lib_path}: SIL library not built; run 'make' at the top of "
                                 "the repository first")
@@ -75,7 +76,7 @@ class SilController:
         handle = self._lib.sil_open(data, len(data), err, len(err))
         if not handle:
             raise ValueError(f"controller parameters rejected: {err.value.decode()}")
-        self._h = ctypes.c_void_p(handle)
+        self._h: ctypes.c_void_p | None = ctypes.c_void_p(handle)
         self.order: int = self._lib.sil_order(self._h)
         ncol = self._lib.sil_columns(self._h)
         self.columns: list[str] = [self._lib.sil_column_name(self._h, i).decode()
@@ -123,7 +124,7 @@ class SilController:
             self._lib.sil_close(self._h)
             self._h = None
 
-    def __enter__(self) -> "SilController":
+    def __enter__(self) -> SilController:
         return self
 
     def __exit__(self, *exc: object) -> None:

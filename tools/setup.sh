@@ -56,4 +56,9 @@ fi
 say "python environment ready: .venv ($(.venv/bin/python --version))"
 say "building host artefacts"
 make -s all
+# The emulated kernel that make hil and make test-hil boot where this kernel has no vcan:
+# fetched now, so that every target runs on a machine that is offline after set-up.
+if ! ip link show vcan0 >/dev/null 2>&1 && ! modprobe -n vcan >/dev/null 2>&1; then
+  tools/vm/run-in-vm.sh --prepare || { say "could not prepare the emulated kernel (see above)"; exit 1; }
+fi
 say "done. Next: 'make paper' (reproduce the paper), 'make test', 'make bench'"

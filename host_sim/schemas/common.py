@@ -134,7 +134,7 @@ class Reference(Strict):
     comment: Any = None
 
     @model_validator(mode="after")
-    def _same_lengths(self) -> "Reference":
+    def _same_lengths(self) -> Reference:
         n = {len(self.amplitude), len(self.omega_rad_s), len(self.phase_rad)}
         if len(n) != 1:
             raise ValueError("amplitude, omega_rad_s and phase_rad need one value per sine "

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
 from pydantic import AfterValidator, Field, model_validator
@@ -33,7 +34,7 @@ def _f32(v: float) -> float:
     return v
 
 
-def _whole(lo: int, hi: int):  # type: ignore[no-untyped-def]
+def _whole(lo: int, hi: int) -> Callable[[float], int]:
     def check(v: float) -> int:
         if not (v == math.floor(v) and lo <= v <= hi):
             raise ValueError(f"expected a whole number from {lo} to {hi}")
@@ -126,7 +127,7 @@ class ParamsFile(Strict):
     meta: Any = None
 
     @model_validator(mode="after")
-    def _sizes(self) -> "ParamsFile":
+    def _sizes(self) -> ParamsFile:
         self.f.check_sizes("f", int(self.order))
         self.g.check_sizes("g", int(self.order))
         return self

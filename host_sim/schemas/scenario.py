@@ -41,7 +41,7 @@ class Pulse(Strict):
     rise_s: NonNegative = 0.0
 
     @model_validator(mode="after")
-    def _ordered(self) -> "Pulse":
+    def _ordered(self) -> Pulse:
         if self.end_s < self.start_s:
             raise ValueError(f"end_s = {self.end_s} is before start_s = {self.start_s}")
         return self
@@ -59,7 +59,7 @@ class Disturbance(Strict):
     pulses: list[Pulse] = []
 
     @model_validator(mode="after")
-    def _same_lengths(self) -> "Disturbance":
+    def _same_lengths(self) -> Disturbance:
         n = {len(self.sine_amplitude), len(self.sine_omega_rad_s), len(self.sine_phase_rad)}
         if len(n) != 1:
             raise ValueError("sine_amplitude, sine_omega_rad_s and sine_phase_rad need one "
@@ -93,7 +93,7 @@ class ScenarioFile(Strict):
     cases: Annotated[list[Case], Field(min_length=1)] = [Case(name="default")]
 
     @model_validator(mode="after")
-    def _unique_cases(self) -> "ScenarioFile":
+    def _unique_cases(self) -> ScenarioFile:
         names = [c.name for c in self.cases]
         if len(set(names)) != len(names):
             raise ValueError(f"case names must be unique, got {names}")

@@ -9,6 +9,7 @@ from .common import Range, Reference, Strict
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+PositiveInt = Annotated[int, Field(ge=1)]
 
 
 class InitialModel(Strict):
@@ -32,7 +33,7 @@ class Ranges(Strict):
     k: Range | None = None
 
     @model_validator(mode="after")
-    def _positive_mass_and_gain(self) -> "Ranges":
+    def _positive_mass_and_gain(self) -> Ranges:
         for key in ("m", "k"):
             r = getattr(self, key)
             if r is not None and not r[0] > 0:
@@ -45,17 +46,18 @@ class Network(Strict):
 
     domain: Annotated[list[Range], Field(min_length=2, max_length=2)]
     centres: Literal["grid", "kmeans"] = "grid"
-    grid: Annotated[list[Annotated[int, Field(ge=1)]], Field(min_length=2, max_length=2)] | None = None
+    grid: Annotated[list[PositiveInt], Field(min_length=2, max_length=2)] | None = None
     n_neurons: Annotated[int, Field(ge=1, le=16)] | None = None
     seed: int = 0
     width_factor: Positive = 1.0
-    samples: Annotated[list[Annotated[int, Field(ge=2)]], Field(min_length=2, max_length=2)] = [41, 41]
+    samples: Annotated[list[Annotated[int, Field(ge=2)]],
+                       Field(min_length=2, max_length=2)] = [41, 41]
     ridge: NonNegative = 1e-9
     box_margin: NonNegative = 0.1
     delta_fraction: Positive = 0.1
 
     @model_validator(mode="after")
-    def _placement_needs_its_key(self) -> "Network":
+    def _placement_needs_its_key(self) -> Network:
         if self.centres == "grid" and self.grid is None:
             raise ValueError("centres = \"grid\" needs grid = [n_x, n_v]")
         if self.centres == "kmeans" and self.n_neurons is None:

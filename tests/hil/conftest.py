@@ -14,7 +14,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from host_sim import canbus, hil, scenario as scenario_mod  # noqa: E402
+from host_sim import canbus, hil  # noqa: E402
+from host_sim import scenario as scenario_mod  # noqa: E402
 from host_sim.runner import case_params  # noqa: E402
 
 CHANNEL = os.environ.get("RBFCTL_CAN", "vcan0")

@@ -8,11 +8,10 @@ import time
 
 import numpy as np
 
+from conftest import CHANNEL, REPO
 from host_sim import canbus, hil
 from host_sim.runner import run_case
 from host_sim.sil import SilController
-
-from conftest import CHANNEL, REPO
 
 
 def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path) -> None:
@@ -144,6 +143,100 @@ def test_missing_interface_says_how_to_create_it(tmp_path) -> None:
                           capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 2
     assert "ip link add dev nosuch0 type vcan" in proc.stderr
+    assert "measured on" not in proc.stdout  # nothing was measured
+
+
+def _children(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as f:
+        return [int(c) for c in f.read().split()]
+
+
+def _gone(pid: int, timeout: float) -> bool:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                if f.read().split(")")[-1].split()[0] == "Z":
+                    return True  # exited; only its parent's wait is missing
+        except FileNotFoundError:
+            return True
+        time.sleep(0.1)
+    return False
+
+
+def _start_hil(tmp_path) -> tuple[subprocess.Popen, list[int]]:
+    """host_sim hil in lockstep, long enough to be interrupted; returns it and its children
+    (the firmware and the bus logger) once the run is under way."""
+    proc = subprocess.Popen([str(REPO / ".venv" / "bin" / "python"), "-m", "host_sim", "hil",
+                             "-c", CHANNEL, "--mode", "lockstep", "--out", str(tmp_path)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    end = time.monotonic() + 120
+    while time.monotonic() < end and len(_children(proc.pid)) < 2:
+        time.sleep(0.2)
+    time.sleep(3.0)  # into the run
+    kids = _children(proc.pid)
+    assert len(kids) == 2, kids
+    return proc, kids
+
+
+def test_sigterm_to_hil_stops_every_child_and_keeps_the_partial_run(tmp_path) -> None:
+    """kill (SIGTERM) used to orphan the firmware and the logger, still transmitting, and
+    left no fw.json."""
+    import json
+    import signal
+    proc, kids = _start_hil(tmp_path)
+    proc.send_signal(signal.SIGTERM)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 143, err
+    assert "Traceback" not in err and "interrupted by SIGTERM at step" in err
+    assert all(_gone(k, 10.0) for k in kids)
+    fw = json.loads((tmp_path / "adapt_sw_lockstep_fw.json").read_text())
+    assert fw["why"] == "SIGINT" and fw["controlled"] > 0
+    partial = json.loads((tmp_path / "adapt_sw_lockstep.partial.json").read_text())
+    assert partial["interrupted_by"] == "SIGTERM" and 0 < partial["steps"] < 20000
+    assert (tmp_path / "adapt_sw_lockstep_bus.asc").exists()
+
+
+def test_children_die_with_a_killed_hil(tmp_path) -> None:
+    """Even SIGKILL, which no handler sees, leaves no orphan: the children get SIGTERM."""
+    import signal
+    proc, kids = _start_hil(tmp_path)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=60)
+    assert all(_gone(k, 15.0) for k in kids)
+
+
+def test_a_frame_flood_does_not_starve_the_firmware(rig) -> None:
+    """An endless stream of frames used to keep app_bridge_drain() reading forever: no
+    FW_ACTUATOR, no stale fault, SIGTERM ignored. Now each tick reads a bounded portion."""
+    import threading
+    assert rig.answer(rig.sample((0.1, 0.0))) is not None
+    stop = threading.Event()
+    flood_bus = canbus.open_bus(CHANNEL)
+
+    def flood() -> None:
+        import can
+        msg = can.Message(arbitration_id=0x150, data=bytes(8), is_extended_id=False)
+        while not stop.is_set():
+            try:
+                flood_bus.send(msg, timeout=0.01)
+            except can.CanError:
+                pass  # the queue is full: the point of the exercise
+
+    t = threading.Thread(target=flood, daemon=True)
+    t.start()
+    try:
+        beats = rig.drain(1.5)
+    finally:
+        stop.set()
+        t.join(timeout=10)
+        flood_bus.shutdown()
+    assert any(a.has("stale") for a in beats), "no stale heartbeat under the flood"
+    start = time.monotonic()
+    res = rig.stop()
+    assert time.monotonic() - start < 10.0
+    assert res["exit"] == 0 and res["stale_faults"] >= 1 and res["unknown_id"] > 100
 
 
 def test_candump_shows_traffic_and_cansend_injects(make_rig) -> None:

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import pytest
+
 from conftest import PAPER_PARAMS, PAPER_SCENARIO, PAPER_TRAINING, REPO
 
 
@@ -51,3 +52,52 @@ def test_train_and_run_one_case(tmp_path) -> None:
     assert "| fixed |" in proc.stdout
     assert (tmp_path / "run" / "fixed.png").exists()
     assert (tmp_path / "run" / "fixed_params.json").exists()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["check", "host_sim"], "host_sim: is a directory, not a file"),
+    (["run", str(PAPER_SCENARIO), "--case", "adapt", "--out", "README.md"],
+     "README.md: exists and is not a folder"),
+    (["train", str(PAPER_TRAINING), "-o", "host_sim"], "host_sim: is a folder"),
+    (["check", "README.md"], "README.md: not valid JSON"),
+])
+def test_paths_of_the_wrong_kind_are_errors_not_tracebacks(args: list[str], message: str) -> None:
+    proc = _cli(*args)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+    assert "Traceback" not in proc.stderr
+
+
+def _interrupt_run(tmp_path, sig: int) -> tuple[subprocess.CompletedProcess, str]:
+    """Start a SIL run, send sig once it has made progress, and collect what it says."""
+    import time
+    proc = subprocess.Popen([sys.executable, "-m", "host_sim", "run", str(PAPER_SCENARIO),
+                             "--case", "adapt", "--no-plots", "--out", str(tmp_path)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stderr is not None
+    seen = ""
+    deadline = time.monotonic() + 120
+    while "10%" not in seen and time.monotonic() < deadline:
+        seen += proc.stderr.readline()
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=120)
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, seen + err), seen
+
+
+@pytest.mark.parametrize("signame, status", [("SIGINT", 130), ("SIGTERM", 143)])
+def test_an_interrupted_run_leaves_a_partial_result_and_no_half_file(tmp_path, signame: str,
+                                                                     status: int) -> None:
+    import json
+    import signal
+    proc, _ = _interrupt_run(tmp_path, int(signal.Signals[signame]))
+    assert proc.returncode == status, proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert f"interrupted by {signame} at step" in proc.stderr
+    assert not (tmp_path / "adapt.csv").exists()  # the final names are for whole runs only
+    note = json.loads((tmp_path / "adapt.partial.json").read_text())
+    k = note["interrupted_at_step"]
+    assert note["interrupted_by"] == signame and 0 < k < note["steps_planned"] == 20000
+    rows = (tmp_path / "adapt.partial.csv").read_text().splitlines()
+    assert len(rows) == k + 1  # header + every step it ran, each row whole
+    assert len(rows[-1].split(",")) == len(rows[0].split(","))
+    assert not list(tmp_path.glob(".*.part"))  # no temporary file left behind

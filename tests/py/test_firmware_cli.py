@@ -5,6 +5,7 @@ from __future__ import annotations
 import subprocess
 
 import pytest
+
 from conftest import BUILD, PAPER_PARAMS
 
 FIRMWARE = BUILD / "firmware"

@@ -5,8 +5,8 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from conftest import REPO
 
+from conftest import REPO
 from host_sim import params as params_mod
 from host_sim.sil import firmware_verdict
 

@@ -6,8 +6,8 @@ import subprocess
 
 import numpy as np
 import pytest
-from conftest import BUILD, PAPER_PARAMS
 
+from conftest import BUILD, PAPER_PARAMS
 from host_sim.runner import run_case
 from host_sim.sil import SilController
 

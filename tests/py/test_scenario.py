@@ -2,8 +2,8 @@
 from __future__ import annotations
 
 import pytest
-from conftest import PAPER_PARAMS
 
+from conftest import PAPER_PARAMS
 from host_sim import params as params_mod
 from host_sim import scenario
 

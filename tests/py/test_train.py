@@ -5,8 +5,8 @@ import copy
 
 import numpy as np
 import pytest
-from conftest import PAPER_PARAMS, PAPER_TRAINING
 
+from conftest import PAPER_PARAMS, PAPER_TRAINING
 from host_sim import params as params_mod
 from host_sim import rbf_train
 from host_sim.plant import MassSpringDamper
@@ -101,7 +101,8 @@ def test_kmeans_centres(config: dict) -> None:
     (lambda c: c["network"].update({"widthfactor": 1.5}),
      r"network: unknown key 'widthfactor'; did you mean 'width_factor'\?"),
     # a reversed range says so (it used to say the range missed the initial model)
-    (lambda c: c["ranges"].update({"b": [0.6, 0.05]}), r"ranges\.b: range \[0\.6, 0\.05\] is reversed"),
+    (lambda c: c["ranges"].update({"b": [0.6, 0.05]}),
+     r"ranges\.b: range \[0\.6, 0\.05\] is reversed"),
     (lambda c: c["model"].update({"m": "1 kg"}), r"model\.m: Input should be a valid number"),
 ])
 def test_bad_training_files_say_what_is_wrong(config: dict, mutate, message: str) -> None:

@@ -21,11 +21,12 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tools" / "target"))
 
+from cinit import arr, ctl_params_init, f32  # noqa: E402
+
 from host_sim import params as params_mod  # noqa: E402
 from host_sim import scenario as scenario_mod  # noqa: E402
 from host_sim.runner import run_case  # noqa: E402
 from host_sim.sil import SilController  # noqa: E402
-from cinit import arr, ctl_params_init, f32  # noqa: E402
 
 
 def main() -> int:
@@ -67,8 +68,9 @@ def main() -> int:
             fh.write(f"    {{{t_us}U, {arr(r.x[sl][k], 4)}, {arr(r.yd[sl][k], 5)}}},\n")
         fh.write("};\nconst pil_out_t pil_expect[] = {\n")
         for row in out:
-            fh.write(f"    {{{f32(row[col['u']])}, {f32(row[col['u_c']])}, {f32(row[col['u_sw']])}, "
-                     f"{f32(row[col['S']])}, {arr(row[tf], 17)}, {arr(row[tg], 17)}}},\n")
+            fh.write(f"    {{{f32(row[col['u']])}, {f32(row[col['u_c']])}, "
+                     f"{f32(row[col['u_sw']])}, {f32(row[col['S']])}, "
+                     f"{arr(row[tf], 17)}, {arr(row[tg], 17)}}},\n")
         fh.write("};\n")
     print(f"wrote {a.output}: {len(out)} steps of {src}")
     return 0

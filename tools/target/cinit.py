@@ -5,7 +5,8 @@ literal that parses to exactly the float32 the host build uses.
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -49,7 +50,8 @@ def net_init(net: dict[str, Any], order: int) -> str:
 def ctl_params_fields(p: dict[str, Any]) -> list[str]:
     """The designated initializers of a ctl_params_t."""
     a = p["actuator"]
-    aw = "CTL_ANTIWINDUP_FREEZE" if a.get("antiwindup", "freeze") == "freeze" else "CTL_ANTIWINDUP_NONE"
+    freeze = a.get("antiwindup", "freeze") == "freeze"
+    aw = "CTL_ANTIWINDUP_FREEZE" if freeze else "CTL_ANTIWINDUP_NONE"
     fields = [f".order = {p['order']}U"] + [f".{k} = {f32(p[k])}" for k in
               ("ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g")]
     fields += [f".adapt = {'true' if p['adapt'] else 'false'}",

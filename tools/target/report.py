@@ -26,7 +26,8 @@ from pathlib import Path
 EXC_FRAME_FP = 26 * 4  # r0-r3, r12, lr, pc, xPSR + s0-s15, FPSCR, reserved
 # libgcc's soft-float double routines: the ARM EABI names (__aeabi_dadd, __aeabi_f2d,
 # __aeabi_cdcmple, ...) and the generic ones (__adddf3, __truncdfsf2, __floatsidf, ...).
-DOUBLE_HELPER = re.compile(r"^(__aeabi_(d[a-z0-9]+|[a-z0-9]*2d[a-z]*|c?d[a-z]*cmp\w*)|__[a-z]*df[a-z0-9]*)$")
+DOUBLE_HELPER = re.compile(r"^(__aeabi_(d[a-z0-9]+|[a-z0-9]*2d[a-z]*|c?d[a-z]*cmp\w*)"
+                           r"|__[a-z]*df[a-z0-9]*)$")
 FLASH_SECTIONS = (".isr_vector", ".text", ".rodata", ".ARM.exidx", ".data")
 RAM_SECTIONS = (".data", ".bss", ".noinit")
 
@@ -149,7 +150,8 @@ def worst_stack(root: str, funcs: dict[str, Function], su: dict[str, tuple[int, 
             if name in indirect:
                 callees |= set(indirect[name])
             else:
-                problems.append(f"{name}: indirect call not resolved (add --indirect {name}=CALLEE)")
+                problems.append(f"{name}: indirect call not resolved "
+                                f"(add --indirect {name}=CALLEE)")
         best: tuple[int, list[tuple[str, int, str]]] = (0, [])
         for c in sorted(callees):
             sub = visit(c, stack + (name,))
@@ -299,7 +301,8 @@ def main(argv: list[str] | None = None) -> int:
         a.json.write_text(json.dumps({
             "flash_bytes": flash, "ram_bytes": ram, "sections": sizes,
             "tick_stack_bytes": tick_total, "tick_path": tick.path,
-            "main_stack_bytes": main_r.bytes, "isr_stack_bytes": {r.root: r.bytes + EXC_FRAME_FP for r in isrs},
+            "main_stack_bytes": main_r.bytes,
+            "isr_stack_bytes": {r.root: r.bytes + EXC_FRAME_FP for r in isrs},
             "system_stack_bytes": system, "control_functions": sorted(ctl_funcs),
             "double_calls_control": doubles, "double_calls_image": doubles_all,
             "failures": failures}, indent=1) + "\n")

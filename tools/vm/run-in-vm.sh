@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# run-in-vm.sh [--timeout S] [--keep] -- COMMAND [ARGS...]
+# run-in-vm.sh [--timeout S] -- COMMAND [ARGS...]
+# run-in-vm.sh --prepare      fetch the kernel and build the initramfs now, run nothing
 #
 # Runs COMMAND inside a Debian kernel booted under qemu (software emulation, -accel tcg) that
 # has SocketCAN: the kernel's can, can-raw and vcan modules are loaded, vcan0 is created and
@@ -10,19 +11,22 @@
 #
 # Inside, TMPDIR is a tmpfs of the VM (9p cannot truncate unlinked open files).
 # Why: the kernel of these machines has no vcan ("ip link add dev vcan0 type vcan" fails).
-# First use downloads the kernel package (apt-get download linux-image-*) into build/vm/.
+# First use downloads the kernel package (apt-get download linux-image-*) into build/vm/;
+# tools/setup.sh does it with --prepare, so that a machine offline after set-up can run it.
 set -euo pipefail
 
 TIMEOUT=1800
+PREPARE=
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --timeout) TIMEOUT=$2; shift 2 ;;
-    -h|--help) sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    --prepare) PREPARE=1; shift ;;
+    -h|--help) sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
     --) shift; break ;;
     *) break ;;
   esac
 done
-[[ $# -gt 0 ]] || { echo "run-in-vm: no command given (see --help)" >&2; exit 125; }
+[[ $# -gt 0 || -n $PREPARE ]] || { echo "run-in-vm: no command given (see --help)" >&2; exit 125; }
 
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 VM=$ROOT/build/vm
@@ -98,6 +102,11 @@ INIT
   (cd "$work" && find . | busybox cpio -o -H newc 2>/dev/null | gzip -1) > "$INITRD.tmp"
   mv "$INITRD.tmp" "$INITRD"
   rm -rf "$work"
+fi
+
+if [[ -n $PREPARE ]]; then
+  echo "run-in-vm: kernel $KVER and its initramfs are ready in $VM" >&2
+  exit 0
 fi
 
 # ---- the job ------------------------------------------------------------------------------

@@ -1,0 +1,63 @@
+"""Interruptions: SIGINT, SIGTERM and SIGHUP end a run the same way, with a partial result.
+
+While `signals_interrupt()` is active, SIGTERM (what kill and CI time-outs send) and SIGHUP
+raise Interrupted in the main thread, as SIGINT raises KeyboardInterrupt. Long loops catch
+both with INTERRUPTIONS, keep what they have, and the command line exits with
+128 + the signal number (130 for Ctrl-C, 143 for SIGTERM) after saying where it stopped.
+"""
+from __future__ import annotations
+
+import contextlib
+import signal
+from collections.abc import Iterator
+from types import FrameType
+
+
+class Interrupted(Exception):
+    """A run stopped by a signal; signum says which."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
+
+
+INTERRUPTIONS = (KeyboardInterrupt, Interrupted)
+
+
+def signal_of(exc: BaseException) -> int:
+    """The signal number behind an interruption (SIGINT for KeyboardInterrupt)."""
+    return exc.signum if isinstance(exc, Interrupted) else int(signal.SIGINT)
+
+
+def exit_status(exc: BaseException) -> int:
+    """The conventional exit status of a process ended by the interruption's signal."""
+    return 128 + signal_of(exc)
+
+
+def _raise(signum: int, _frame: FrameType | None) -> None:
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def signals_interrupt() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise Interrupted inside the block (SIGINT raises as usual)."""
+    old = {s: signal.signal(s, _raise) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def signals_deferred() -> Iterator[list[int]]:
+    """Inside the block (clean-up that must finish: stopping children, writing results),
+    SIGINT, SIGTERM and SIGHUP are noted, not acted on; the list holds what arrived."""
+    seen: list[int] = []
+    sigs = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    old = {s: signal.signal(s, lambda n, _f: seen.append(n)) for s in sigs}
+    try:
+        yield seen
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
