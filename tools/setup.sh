@@ -12,6 +12,7 @@ APT_PACKAGES=(
   libcmocka-dev                       # C unit tests
   libcjson-dev                        # PARAMS.json loader of the host tools
   cppcheck                            # static analysis in make test
+  clang libclang-rt-dev               # libFuzzer (make fuzz; make test runs a short burst)
   valgrind                            # instruction counts in make bench
   gcc-arm-none-eabi libnewlib-arm-none-eabi   # firmware cross-compile check
   python3 python3-venv python3-pip    # host_sim
@@ -52,6 +53,10 @@ if [[ ! -x .venv/bin/python ]]; then
 fi
 if ! .venv/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt; then
   say "pip install failed: is PyPI reachable? (see the messages above)"; exit 1
+fi
+# host_sim itself, editable: the host-sim command, and python -m host_sim from any folder
+if ! .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e .; then
+  say "pip install -e . failed (see the messages above)"; exit 1
 fi
 say "python environment ready: .venv ($(.venv/bin/python --version))"
 say "building host artefacts"
