@@ -186,6 +186,91 @@ fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	    || { tail -n 40 $(FUZZ_DIR)/burst-$(n).log; echo "fuzz_$(n): FAILED (log: $(FUZZ_DIR)/burst-$(n).log)"; exit 1; }; \
 	  echo "fuzz_$(n): 5 s, $$(grep -Eo '([0-9]+ runs)' $(FUZZ_DIR)/burst-$(n).log | tail -n 1), no property failed";)
 
+test-c: $(TEST_BIN)
+	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done
+
+# cppcheck over the firmware and the host C, warnings as errors.
+cppcheck:
+	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
+	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c -Ihal \
+	  -Ihal/linux firmware tools/c hal
+
+# The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
+target-check: $(GEN)/rbfctl_can.h
+	@if command -v $(ARM_CC) >/dev/null 2>&1; then \
+	  for f in $(FW_SRC) $(GEN)/rbfctl_can.c; do \
+	    $(ARM_CC) $(WARN) -O2 -ffp-contract=off -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 \
+	      -mfloat-abi=hard -Ifirmware -I$(GEN) -c $$f -o /dev/null || exit 1; \
+	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
+	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
+
+# Processor in the loop: the control core on an emulated Cortex-M4F over recorded vectors,
+# compared with the host build's outputs (exit status checked).
+$(TGT)/pil_vectors.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
+                      host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
+	@mkdir -p $(TGT)
+	$(PY) tools/pil/make_vectors.py $@
+$(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) hal/stm32f4/stm32f405.ld
+	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal -Ihal/stm32f4 -Itools/pil \
+	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
+	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
+pil: $(TGT)/pil.elf
+	timeout 300 $(QEMU_M4) -icount shift=0 -kernel $<
+
+# Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an
+# older file) regenerates fw_config.c.
+$(TGT)/fw_config.source: FORCE
+	@mkdir -p $(TGT)
+	@echo '$(abspath $(TARGET_PARAMS))' | cmp -s - $@ || echo '$(abspath $(TARGET_PARAMS))' > $@
+# A missing TARGET_PARAMS is make_config's to report (wildcard: not make's "No rule").
+$(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/target/cinit.py \
+                    $(wildcard $(TARGET_PARAMS)) host_sim/scenarios/paper.toml \
+                    host_sim/scenarios/paper_params.json $(BUILD)/libctl_sil.so
+	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
+FORCE:
+$(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
+	@mkdir -p $(TGT)/obj
+	$(ARM_CC) $(TGT_CFLAGS) -c $< -o $@
+$(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
+	$(ARM_CC) $(TGT_LDFLAGS) -Wl,-Map=$(TGT)/rbfctl.map $(TGT_OBJ) -lm -o $@
+$(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
+	arm-none-eabi-objcopy -O binary $< $@
+# The image, its size against the budget, the control path's stack depth and its freedom
+# from double-precision helpers (the report fails the build when a budget is broken).
+target: $(TGT)/rbfctl.bin
+	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
+	  --indirect SysTick_Handler=control_tick --json $(TGT)/report.json
+# The full image boots in qemu (no bxCAN there): the test checks the safe state.
+target-boot: $(TGT)/rbfctl.elf
+	$(PY) -m pytest -q tests/target
+
+test-py: all
+	$(PY) -m pytest -q tests/py
+
+# HIL tests need SocketCAN: vcan0 here if this kernel has it, else an emulated kernel.
+test-hil: all
+	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
+
+hil: all
+	tools/with-vcan.sh sh -c '$(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil && \
+	  $(PY) -m host_sim hil --mode realtime --steps 5000 --out out/hil'
+
+
+bench: all
+	$(BUILD)/ctl_bench host_sim/scenarios/paper_params.json
+	@if command -v valgrind >/dev/null 2>&1; then \
+	  valgrind --tool=callgrind --toggle-collect=ctl_step --callgrind-out-file=$(BUILD)/callgrind.out \
+	    $(BUILD)/ctl_bench --steps 20000 host_sim/scenarios/paper_params.json >/dev/null 2>&1 && \
+	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
+	else echo "bench: valgrind not installed, no instruction counts"; fi
+	$(PY) -m host_sim bench
+	@$(MAKE) -s target | sed -n '2,5p'
+	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
+	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
+
+paper: all
+	$(PY) -m host_sim paper --out out/paper
+
 clean:
 	rm -rf build/host build/gen build/target build/fuzz build/bench-hil out
 

@@ -34,3 +34,20 @@ def test_changing_target_params_regenerates_the_configuration(tmp_path: Path) ->
     # And back to the default without naming anything.
     _make(tgt)
     assert "paper.toml case adapt_sw" in _source(tgt)
+
+
+def test_a_configuration_the_firmware_rejects_builds_no_image(tmp_path: Path) -> None:
+    """S_LIM < Phi used to build an image that halted at boot; a missing file got make's
+    'No rule to make target'. Both now fail the build with the reason."""
+    tgt = tmp_path / "target"
+    bad = REPO / "tests" / "corpus" / "params" / "bad_semantic" / "s_lim_below_phi.json"
+    missing = tmp_path / "none.json"
+    for params, message in ((bad, "s_lim: s_lim must be > phi (ctl_validate code -7)"),
+                            (missing, f"{missing}: no such parameter file")):
+        proc = subprocess.run(["make", "-s", "-C", str(REPO), f"TGT={tgt}",
+                               f"TARGET_PARAMS={params}", f"{tgt}/rbfctl.elf"],
+                              capture_output=True, text=True)
+        assert proc.returncode != 0
+        assert message in proc.stderr
+        assert "No rule to make target" not in proc.stderr
+        assert not (tgt / "rbfctl.elf").exists() and not (tgt / "fw_config.c").exists()
