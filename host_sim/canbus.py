@@ -1,7 +1,7 @@
 """The rbfctl CAN protocol on the Python side: cantools on the DBC, plus CRC-8 and counters.
 
 firmware/protocol/rbfctl.dbc is the single source of truth for ids, layouts and ranges; this
-module adds the CRC-8/SAE-J1850 over (id low, id high, payload without byte 1), as
+module adds the CRC-8/SAE-J1850 (crccheck) over (id low, id high, payload without byte 1), as
 firmware/protocol.c does.
 """
 from __future__ import annotations
@@ -12,6 +12,7 @@ from pathlib import Path
 
 import can
 import cantools
+from crccheck.crc import Crc8SaeJ1850
 
 DBC = Path(__file__).resolve().parent.parent / "firmware" / "protocol" / "rbfctl.dbc"
 FLAG_LOCKSTEP, FLAG_RESTART = 0x01, 0x02
@@ -32,13 +33,9 @@ def database() -> cantools.database.can.Database:
 
 
 def crc8(data: bytes) -> int:
-    """CRC-8/SAE-J1850: poly 0x1D, init 0xFF, xor-out 0xFF; crc8(b"123456789") == 0x4B."""
-    c = 0xFF
-    for byte in data:
-        c ^= byte
-        for _ in range(8):
-            c = ((c << 1) ^ 0x1D) & 0xFF if c & 0x80 else (c << 1) & 0xFF
-    return c ^ 0xFF
+    """CRC-8/SAE-J1850: poly 0x1D, init 0xFF, xor-out 0xFF; crc8(b"123456789") == 0x4B
+    (crccheck's table-driven implementation)."""
+    return int(Crc8SaeJ1850.calc(data))
 
 
 def frame_crc(frame_id: int, payload: bytes) -> int:

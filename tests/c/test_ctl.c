@@ -385,11 +385,105 @@ static void no_adaptation_keeps_theta0(void **state)
     assert_near(ctl.theta_g[0], p.g.theta0[0], 0.0f);
 }
 
+/* A random configuration around the paper's: order, gains, boxes (g of either sign), bands,
+ * actuator limits and policy drawn on log scales. Not every draw is valid. */
+static void random_params(ctl_params_t *p, uint32_t *rng)
+{
+    test_params_paper(p);
+    p->order = (uint8_t)(1U + (unsigned)test_rand_uniform(rng, 0.0f, 3.999f));
+    p->lambda = powf(10.0f, test_rand_uniform(rng, -3.0f, 3.0f));
+    p->k_s = powf(10.0f, test_rand_uniform(rng, -3.0f, 4.0f));
+    p->phi = powf(10.0f, test_rand_uniform(rng, -5.0f, 0.0f));
+    p->s_lim = p->phi * powf(10.0f, test_rand_uniform(rng, 0.01f, 2.0f));
+    p->g_m = powf(10.0f, test_rand_uniform(rng, -8.0f, 1.0f));
+    p->d = powf(10.0f, test_rand_uniform(rng, -6.0f, 2.0f));
+    p->d_f = powf(10.0f, test_rand_uniform(rng, -6.0f, 1.0f));
+    p->d_g = powf(10.0f, test_rand_uniform(rng, -8.0f, 0.0f));
+    p->u_max = powf(10.0f, test_rand_uniform(rng, -3.0f, 4.0f));
+    p->slew_per_s = powf(10.0f, test_rand_uniform(rng, -1.0f, 7.0f));
+    p->antiwindup = (test_rand_uniform(rng, 0.0f, 1.0f) < 0.5f) ? CTL_ANTIWINDUP_NONE
+                                                               : CTL_ANTIWINDUP_FREEZE;
+    p->switching = test_rand_uniform(rng, 0.0f, 1.0f) < 0.7f;
+    for (unsigned i = 0U; i < 8U; i++) {
+        for (unsigned j = 2U; j < (unsigned)CTL_MAX_ORDER; j++) {
+            p->f.centre[i][j] = p->f.centre[i][j - 2U];
+            p->f.sigma[i][j] = p->f.sigma[i][j - 2U];
+        }
+    }
+    const float fs = powf(10.0f, test_rand_uniform(rng, -2.0f, 3.0f));
+    for (unsigned i = 0U; i < 9U; i++) {
+        p->f.lower[i] *= fs;
+        p->f.upper[i] *= fs;
+        p->f.theta0[i] *= fs;
+        p->f.gamma[i] = powf(10.0f, test_rand_uniform(rng, -2.0f, 6.0f));
+    }
+    p->f.delta = powf(10.0f, test_rand_uniform(rng, -4.0f, 3.0f));
+    const float lo = powf(10.0f, test_rand_uniform(rng, -3.0f, 2.0f));
+    const float hi = lo * powf(10.0f, test_rand_uniform(rng, 0.0f, 2.0f));
+    const bool negative = test_rand_uniform(rng, 0.0f, 1.0f) < 0.5f;
+    p->g.lower[0] = negative ? -hi : lo;
+    p->g.upper[0] = negative ? -lo : hi;
+    p->g.theta0[0] = 0.5f * (p->g.lower[0] + p->g.upper[0]);
+    p->g.delta = lo * test_rand_uniform(rng, 0.001f, 1.2f); /* past 1: rejected (A7) */
+    p->g.gamma[0] = powf(10.0f, test_rand_uniform(rng, -2.0f, 6.0f));
+}
+
+/* Property: for any configuration ctl_init() accepts and any states and references (large,
+ * abrupt, far from the reference), every step gives a finite |u| <= u_max, den >= g_m, and
+ * every estimate inside Omega_delta = [a - delta, b + delta]. */
+static void any_accepted_configuration_keeps_its_bounds(void **state)
+{
+    (void)state;
+    uint32_t rng = 77U;
+    unsigned accepted = 0U;
+    unsigned clamped = 0U;
+    for (unsigned k = 0U; k < 3000U; k++) {
+        ctl_params_t p;
+        random_params(&p, &rng);
+        if (ctl_init(&ctl, &p) != CTL_OK) {
+            continue;
+        }
+        accepted++;
+        for (uint64_t step = 1U; step <= 60U; step++) {
+            float x[CTL_MAX_ORDER];
+            float yd[CTL_MAX_ORDER + 1];
+            const float scale = powf(10.0f, test_rand_uniform(&rng, -3.0f, 2.0f));
+            for (unsigned i = 0U; i < (unsigned)CTL_MAX_ORDER; i++) {
+                x[i] = scale * test_rand_uniform(&rng, -1.0f, 1.0f);
+            }
+            for (unsigned i = 0U; i <= (unsigned)CTL_MAX_ORDER; i++) {
+                yd[i] = scale * test_rand_uniform(&rng, -1.0f, 1.0f);
+            }
+            ctl_output_t o;
+            (void)ctl_step(&ctl, step * 1000U, x, yd, &o);
+            if (!(isfinite(o.u) && (fabsf(o.u) <= p.u_max))) {
+                fail_msg("config %u step %u: u = %g, u_max %g", k, (unsigned)step, (double)o.u,
+                         (double)p.u_max);
+            }
+            if ((o.status == CTL_OK) && !(o.den >= p.g_m)) {
+                fail_msg("config %u step %u: den %g < g_m %g", k, (unsigned)step,
+                         (double)o.den, (double)p.g_m);
+            }
+            for (unsigned i = 0U; i < 9U; i++) {
+                assert_true(ctl.theta_f[i] >= p.f.lower[i] - p.f.delta);
+                assert_true(ctl.theta_f[i] <= p.f.upper[i] + p.f.delta);
+            }
+            assert_true(ctl.theta_g[0] >= p.g.lower[0] - p.g.delta);
+            assert_true(ctl.theta_g[0] <= p.g.upper[0] + p.g.delta);
+        }
+        clamped += (ctl.count.clamps_f + ctl.count.clamps_g > 0U) ? 1U : 0U;
+    }
+    /* the draws do reach both accepted configurations and the Omega_delta safety clamp */
+    assert_true(accepted > 1000U);
+    assert_true(clamped > 50U);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup(valid_configuration_is_accepted, setup),
         cmocka_unit_test_setup(each_rejected_configuration, setup),
+        cmocka_unit_test_setup(any_accepted_configuration_keeps_its_bounds, setup),
         cmocka_unit_test_setup(orders_1_to_max_run, setup),
         cmocka_unit_test_setup(nonfinite_inputs_never_reach_theta, setup),
         cmocka_unit_test_setup(time_must_increase, setup),
