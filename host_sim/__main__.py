@@ -4,6 +4,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from . import __version__
@@ -152,6 +153,19 @@ def _cmd_bench(a: argparse.Namespace) -> int:
     return bench_main(Path(a.scenario), a.repeat)
 
 
+def _count(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: a whole number in [lo, hi], with an error that says so."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a whole number") from None
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"{v} is outside {lo}..{hi}")
+        return v
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the tests)."""
     from .paper import DEFAULT_SCENARIO, DEFAULT_TRAINING
@@ -208,12 +222,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-i", "--interface", default="socketcan",
                    help="python-can interface of the plant side (default socketcan; the "
                         "firmware process speaks SocketCAN)")
-    p.add_argument("-b", "--bitrate", type=int, default=None,
+    p.add_argument("-b", "--bitrate", type=_count(10_000, 8_000_000), default=None,
                    help="bit/s, for python-can interfaces that set one (SocketCAN's comes "
                         "from 'ip link')")
     p.add_argument("--mode", action="append", choices=("lockstep", "realtime"),
                    help="lockstep and/or realtime (repeatable; default both)")
-    p.add_argument("--steps", type=int, help="periods to run (default: the whole scenario)")
+    p.add_argument("--steps", type=_count(1, 10**9),
+                   help="periods to run (default: the whole scenario)")
     p.add_argument("--compare-sil", action="store_true",
                    help="also run SIL and check the lockstep run is identical (exit 4 if not)")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
@@ -230,7 +245,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Time the paper scenario in SIL (wall time, real-time "
                                    "factor) and the numpy law against the C core.")
     p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML")
-    p.add_argument("--repeat", type=int, default=3, help="repetitions, best is reported")
+    p.add_argument("--repeat", type=_count(1, 1000), default=3,
+                   help="repetitions, best is reported")
     p.set_defaults(func=_cmd_bench)
     return ap
 

@@ -60,6 +60,9 @@ def test_train_and_run_one_case(tmp_path) -> None:
      "README.md: exists and is not a folder"),
     (["train", str(PAPER_TRAINING), "-o", "host_sim"], "host_sim: is a folder"),
     (["check", "README.md"], "README.md: not valid JSON"),
+    (["hil", "--steps", "-5"], "argument --steps: -5 is outside 1..1000000000"),
+    (["hil", "--steps", "ten"], "argument --steps: 'ten' is not a whole number"),
+    (["bench", "--repeat", "0"], "argument --repeat: 0 is outside 1..1000"),
 ])
 def test_paths_of_the_wrong_kind_are_errors_not_tracebacks(args: list[str], message: str) -> None:
     proc = _cli(*args)

@@ -53,6 +53,13 @@ def test_equals_form_and_aliases_reach_the_bus() -> None:
         assert "SocketCAN" in proc.stderr or "no CAN interface" in proc.stderr
 
 
+def test_ctl_bench_checks_its_step_count() -> None:
+    for bad in ("abc", "0", "-3", "5x", "99999999999"):
+        proc = subprocess.run([str(BUILD / "ctl_bench"), "--steps", bad, str(PAPER_PARAMS)],
+                              capture_output=True, text=True, timeout=30)
+        assert proc.returncode == 2 and f"--steps '{bad}'" in proc.stderr
+
+
 def test_version_and_help() -> None:
     proc = _fw("--version")
     assert proc.returncode == 0 and proc.stdout.startswith("firmware (rbfctl) 0.")

@@ -7,6 +7,7 @@
  * gives the instruction count per step. Figures are printed, never asserted.
  */
 #define _POSIX_C_SOURCE 199309L
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -66,7 +67,16 @@ int main(int argc, char **argv)
     static ctl_t c;
     for (int i = 1; i < argc; i++) {
         if ((strcmp(argv[i], "--steps") == 0) && ((i + 1) < argc)) {
-            steps = strtoul(argv[++i], NULL, 10);
+            char *end = NULL;
+            const char *text = argv[++i];
+            errno = 0;
+            steps = strtoul(text, &end, 10);
+            if ((end == text) || (*end != '\0') || (errno == ERANGE) || (text[0] == '-') ||
+                (steps == 0UL) || (steps > 1000000000UL)) {
+                fprintf(stderr, "ctl_bench: --steps '%s': expected a whole number from 1 to "
+                                "1000000000\n", text);
+                return 2;
+            }
         } else if ((strcmp(argv[i], "--help") == 0) || (strcmp(argv[i], "-h") == 0)) {
             printf("usage: ctl_bench [--steps N] PARAMS.json\n"
                    "Times ctl_step() for N steps (default 2000000) and prints ns per step.\n");
