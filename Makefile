@@ -73,7 +73,8 @@ help:
 	@echo "make target-check  firmware/ compiles for the Cortex-M4F"
 	@echo "make fuzz       every fuzzer (PARAMS.json, replay CSV, CAN frames, ctl_step) under"
 	@echo "                ASan+UBSan for FUZZ_SECONDS each (default 60); libFuzzer with clang,"
-	@echo "                a random driver with gcc; new inputs go into tests/fuzz/corpus/"
+	@echo "                a random driver with gcc; inputs that reach new code are merged"
+	@echo "                into tests/fuzz/corpus/ (libFuzzer)"
 	@echo "make fuzz-burst the same, 5 s each, into a scratch corpus (part of make test)"
 	@echo "make target     the STM32F405/407 image build/target/rbfctl.{elf,bin,map}, with the"
 	@echo "                size, stack and double-precision report (fails over budget)"
@@ -89,6 +90,7 @@ help:
 	@echo "make clean      remove build/ and out/, except build/vm (the downloaded kernel of the"
 	@echo "                emulated one, about 400 MB, which works offline once fetched)"
 	@echo "make distclean  remove build/vm too"
+	@echo "make help       this list"
 
 # The CAN frame layouts are generated from the DBC (the single source of truth), without any
 # double-precision code, and compiled with the same warnings as the hand-written firmware.
@@ -169,15 +171,20 @@ $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h fi
                     $(GEN)/rbfctl_can.h
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_BUILD)
-# libFuzzer writes new inputs into the first folder: the repository's corpus for make fuzz,
-# a scratch copy for the burst.
+# make fuzz runs each fuzzer from its corpus into a work folder, then (libFuzzer) merges into
+# tests/fuzz/corpus/NAME only the inputs that reach new code, so the kept corpus stays small.
+# The burst of make test works in a scratch folder and keeps nothing.
 fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	@set -e; $(foreach n,$(FUZZ_NAMES),\
 	  echo "== fuzz_$(n), $(FUZZ_SECONDS) s ($(if $(FUZZ_LIBFUZZER),libFuzzer,random driver))"; \
+	  mkdir -p $(FUZZ_DIR)/work-$(n); \
 	  $(FUZZ_DIR)/fuzz_$(n) -max_total_time=$(FUZZ_SECONDS) -artifact_prefix=$(FUZZ_DIR)/crash-$(n)- \
-	    -print_final_stats=1 tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) > $(FUZZ_DIR)/fuzz-$(n).log 2>&1 \
+	    -print_final_stats=1 $(FUZZ_DIR)/work-$(n) tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) \
+	    > $(FUZZ_DIR)/fuzz-$(n).log 2>&1 \
 	    || { tail -n 40 $(FUZZ_DIR)/fuzz-$(n).log; echo "fuzz_$(n): FAILED"; exit 1; }; \
-	  tail -n 3 $(FUZZ_DIR)/fuzz-$(n).log;)
+	  grep -E "^Done|^driver:|stat::number_of_executed_units|stat::peak_rss" $(FUZZ_DIR)/fuzz-$(n).log || true; \
+	  $(if $(FUZZ_LIBFUZZER),$(FUZZ_DIR)/fuzz_$(n) -merge=1 tests/fuzz/corpus/$(n) $(FUZZ_DIR)/work-$(n) \
+	    > $(FUZZ_DIR)/merge-$(n).log 2>&1 && grep -E "MERGE-OUTER: [0-9]+ new files" $(FUZZ_DIR)/merge-$(n).log;,) )
 fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	@set -e; $(foreach n,$(FUZZ_NAMES),\
 	  rm -rf $(FUZZ_DIR)/scratch-$(n); mkdir -p $(FUZZ_DIR)/scratch-$(n); \

@@ -239,6 +239,22 @@ def test_a_frame_flood_does_not_starve_the_firmware(rig) -> None:
     assert res["exit"] == 0 and res["stale_faults"] >= 1 and res["unknown_id"] > 100
 
 
+def test_frames_lost_in_the_receive_queue_are_counted(make_rig) -> None:
+    """A burst faster than a slow loop reads: what the kernel drops from the socket's queue
+    (SO_RXQ_OVFL) is counted, so received + lost accounts for every frame sent. It used to be
+    lost silently (1.4% of a 60,000-frame flood)."""
+    rig = make_rig(lockstep=False, extra=["--rate", "100"])  # 64 frames per 10 ms tick
+    sent = 20000
+    subprocess.run(["cangen", CHANNEL, "-g", "0", "-I", "150", "-L", "8", "-D", "i",
+                    "-n", str(sent)], check=True, timeout=300)
+    time.sleep(sent / 6400 + 2.0)  # let the loop read what is still queued
+    res = rig.stop()
+    assert res["rx_queue_lost"] > 0, res
+    assert res["rx_frames"] + res["rx_queue_lost"] == sent, res
+    assert f"lost in the receive queue {res['rx_queue_lost']}" in res["stderr"]
+    assert "ticks on time" in res["stderr"] and "periods skipped" in res["stderr"]
+
+
 def test_candump_shows_traffic_and_cansend_injects(make_rig) -> None:
     """can-utils work against a running firmware: candump sees its frames, cansend reaches it."""
     rig = make_rig(lockstep=False)  # real time: it transmits every period

@@ -104,3 +104,27 @@ def test_an_interrupted_run_leaves_a_partial_result_and_no_half_file(tmp_path, s
     assert len(rows) == k + 1  # header + every step it ran, each row whole
     assert len(rows[-1].split(",")) == len(rows[0].split(","))
     assert not list(tmp_path.glob(".*.part"))  # no temporary file left behind
+
+
+def test_make_help_names_every_target() -> None:
+    """make help used to omit test-c, test-py, test-hil, cppcheck and target-check."""
+    import re
+    text = (REPO / "Makefile").read_text()
+    phony = set()
+    for m in re.finditer(r"^\.PHONY:((?:.*\\\n)*.*)$", text, re.M):
+        phony |= set(m.group(1).replace("\\", " ").split())
+    phony -= {"FORCE", "all"}
+    helped = subprocess.run(["make", "-s", "-C", str(REPO), "help"], capture_output=True,
+                            text=True, timeout=60).stdout
+    missing = sorted(t for t in phony if not re.search(rf"^make {re.escape(t)}\b", helped, re.M))
+    assert not missing, f"make help does not name {missing}"
+
+
+def test_the_installed_command_runs_from_any_folder(tmp_path) -> None:
+    """host_sim used to run only from the repository root; tools/setup.sh installs it."""
+    exe = REPO / ".venv" / "bin" / "host-sim"
+    assert exe.exists(), "tools/setup.sh installs host_sim editable (pip install -e .)"
+    proc = subprocess.run([str(exe), "check", str(PAPER_PARAMS)], capture_output=True,
+                          text=True, cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0 and "accepted" in proc.stdout, proc.stderr
+    assert (REPO / "LICENSE").read_text().startswith("MIT License")
