@@ -8,12 +8,15 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
     ctl_status_t st = CTL_OK;
     if ((a == NULL) || (cfg == NULL)) {
         st = CTL_ERR_NULL;
-    } else if ((cfg->stale_periods < 1U) || (cfg->telemetry_divider < 1U)) {
-        st = CTL_ERR_APP_CONFIG;
-    } else if (!reference_valid(&cfg->ref, cfg->ctl.order)) {
-        st = CTL_ERR_REFERENCE;
     } else {
-        st = ctl_validate(&cfg->ctl); /* before *a is touched: a rejected config leaves it */
+        /* everything is checked before *a is touched: a rejected config leaves it */
+        st = ctl_validate(&cfg->ctl);
+        if ((st == CTL_OK) && ((cfg->stale_periods < 1U) || (cfg->telemetry_divider < 1U))) {
+            st = CTL_ERR_APP_CONFIG;
+        }
+        if ((st == CTL_OK) && !reference_valid(&cfg->ref, cfg->ctl.order)) {
+            st = CTL_ERR_REFERENCE;
+        }
         if (st == CTL_OK) {
             memset(a, 0, sizeof *a);
             a->ref = cfg->ref;

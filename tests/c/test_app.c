@@ -131,10 +131,19 @@ static void bad_configuration_is_rejected(void **state)
     (void)state;
     app_config_t bad = cfg;
     bad.stale_periods = 0U;
-    assert_int_not_equal(app_init(&app, &bad), CTL_OK);
+    assert_int_equal(app_init(&app, &bad), CTL_ERR_APP_CONFIG);
     bad = cfg;
     bad.ctl.s_lim = 0.0f;
     assert_int_equal(app_init(&app, &bad), CTL_ERR_S_LIM);
+    /* a reference whose y_d'' overflows (order 2): named, not "non-finite" */
+    bad = cfg;
+    bad.ref.n_sines = 1U;
+    bad.ref.amplitude[0] = 1e30f;
+    bad.ref.omega_rad_s[0] = 1e5f;
+    assert_int_equal(app_init(&app, &bad), CTL_ERR_REFERENCE);
+    /* an impossible order is the controller's error, not the reference's */
+    bad.ctl.order = 9U;
+    assert_int_equal(app_init(&app, &bad), CTL_ERR_ORDER);
 }
 
 int main(void)

@@ -21,4 +21,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
         }                                                                                       \
     } while (0)
 
+#ifdef FUZZ_WITH_PAPER_CONFIG
+#include "params_json.h"
+
+/** The shipped controller (host_sim/scenarios/paper_params.json), loaded on first use. */
+static inline const app_config_t *paper_config(void)
+{
+    static app_config_t cfg;
+    static int loaded = 0;
+    char err[256];
+    if (!loaded) {
+        FUZZ_CHECK(params_load_file("host_sim/scenarios/paper_params.json", &cfg, err,
+                                    sizeof err));
+        loaded = 1;
+    }
+    return &cfg;
+}
+#endif
+
 #endif /* FUZZ_H */

@@ -4,21 +4,13 @@
 #include <string.h>
 
 #include "app.h"
-#include "params_json.h"
+#define FUZZ_WITH_PAPER_CONFIG
 #include "props.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static app_config_t cfg;
-    static int loaded = 0;
     static app_t app;
-    char err[256];
-    if (!loaded) {
-        FUZZ_CHECK(params_load_file("host_sim/scenarios/paper_params.json", &cfg, err,
-                                    sizeof err));
-        loaded = 1;
-    }
-    FUZZ_CHECK(app_init(&app, &cfg) == CTL_OK);
+    FUZZ_CHECK(app_init(&app, paper_config()) == CTL_OK);
     unsigned frames = 0U;
     for (size_t at = 0U; (at + 11U) <= size; at += 11U) {
         const uint32_t id = (uint32_t)data[at] | ((uint32_t)(data[at + 1U] & 0x07U) << 8U);

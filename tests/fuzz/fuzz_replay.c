@@ -3,20 +3,12 @@
 #include <stdio.h>
 #include <string.h>
 
+#define FUZZ_WITH_PAPER_CONFIG
 #include "fuzz.h"
-#include "params_json.h"
 #include "replay.h"
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static app_config_t cfg;
-    static int loaded = 0;
-    char err[256];
-    if (!loaded) {
-        FUZZ_CHECK(params_load_file("host_sim/scenarios/paper_params.json", &cfg, err,
-                                    sizeof err));
-        loaded = 1;
-    }
     FILE *in = fmemopen((void *)(uintptr_t)data, size, "r");
     FILE *sink = fopen("/dev/null", "w");
     FUZZ_CHECK((sink != NULL));
@@ -24,7 +16,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         (void)fclose(sink);
         return 0;
     }
-    const int rc = replay_stream(&cfg.ctl, in, sink, sink);
+    const int rc = replay_stream(&paper_config()->ctl, in, sink, sink);
     FUZZ_CHECK((rc == 0) || (rc == 2));
     (void)fclose(in);
     (void)fclose(sink);

@@ -4,7 +4,7 @@
  *  of props.h on every step, whatever the states. */
 #include <string.h>
 
-#include "params_json.h"
+#define FUZZ_WITH_PAPER_CONFIG
 #include "props.h"
 
 /* The next input byte as a float in [lo, hi] on a log scale; 0.5 when the input is spent. */
@@ -24,16 +24,8 @@ static float take_signed(const uint8_t *data, size_t size, size_t *at, float mag
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
-    static app_config_t base;
-    static int loaded = 0;
     static ctl_t c;
-    char err[256];
-    if (!loaded) {
-        FUZZ_CHECK(params_load_file("host_sim/scenarios/paper_params.json", &base, err,
-                                    sizeof err));
-        loaded = 1;
-    }
-    ctl_params_t p = base.ctl;
+    ctl_params_t p = paper_config()->ctl;
     size_t at = 0U;
     p.order = (uint8_t)(1U + ((size > 0U) ? (data[0] % CTL_MAX_ORDER) : 1U));
     at = 1U;
