@@ -346,12 +346,13 @@ int main(int argc, char **argv)
     }
     const double rate = (o.rate_hz > 0.0) ? o.rate_hz : (1.0 / (double)cfg.ctl.ts_s);
     const double period = floor(1e6 / rate + 0.5);
-    if (!o.lockstep && !((period >= 1.0) && (period <= 4294967295.0))) {
+    const int timable = (period >= 1.0) && (period <= 4294967295.0);
+    if (!o.lockstep && !timable) {
         fprintf(stderr, "firmware: a period of %g us cannot be timed (rate %g Hz): the loop "
                         "counts whole microseconds\n", 1e6 / rate, rate);
         return 2;
     }
-    const uint32_t period_us = (uint32_t)period;
+    const uint32_t period_us = timable ? (uint32_t)period : 0U; /* unused in lockstep */
     if (hal_can_open(o.channel, filters, 1U) != HAL_OK) {
         fprintf(stderr, "firmware: %s\n", hal_last_error());
         return 3;

@@ -53,6 +53,11 @@ def test_equals_form_and_aliases_reach_the_bus() -> None:
         assert "SocketCAN" in proc.stderr or "no CAN interface" in proc.stderr
 
 
+def test_a_rate_the_microsecond_timer_cannot_count_is_refused() -> None:
+    proc = _fw("-c", "vcan0", "--params", str(PAPER_PARAMS), "--rate", "1e-300")
+    assert proc.returncode == 2 and "cannot be timed" in proc.stderr
+
+
 def test_ctl_bench_checks_its_step_count() -> None:
     for bad in ("abc", "0", "-3", "5x", "99999999999"):
         proc = subprocess.run([str(BUILD / "ctl_bench"), "--steps", bad, str(PAPER_PARAMS)],
