@@ -13,8 +13,9 @@ from collections.abc import Iterator
 from types import FrameType
 
 
-class Interrupted(Exception):
-    """A run stopped by a signal; signum says which."""
+class Interrupted(BaseException):
+    """A run stopped by a signal; signum says which. A BaseException, as KeyboardInterrupt is,
+    so that no `except Exception` on the way swallows it."""
 
     def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
