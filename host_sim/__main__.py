@@ -256,7 +256,7 @@ def main(argv: list[str] | None = None) -> int:
     claim does not hold, 4 lockstep differs from SIL, 128 + N stopped by signal N (130 for
     Ctrl-C, 143 for SIGTERM) with the partial result saved."""
     from .hil import FirmwareNotAnswering
-    from .interrupt import INTERRUPTIONS, exit_status, signal_of, signals_interrupt
+    from .interrupt import INTERRUPTIONS, exit_status, signal_name, signals_interrupt
     try:
         with signals_interrupt():
             args = build_parser().parse_args(argv)
@@ -264,8 +264,7 @@ def main(argv: list[str] | None = None) -> int:
                 args.mode = ["lockstep", "realtime"]
             return int(args.func(args))
     except INTERRUPTIONS as exc:
-        import signal
-        print(f"host_sim: interrupted by {signal.Signals(signal_of(exc)).name}",
+        print(f"host_sim: interrupted by {signal_name(exc)}",
               file=sys.stderr)
         return exit_status(exc)
     except (ValueError, OSError, FloatingPointError, FirmwareNotAnswering) as exc:

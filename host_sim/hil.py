@@ -34,7 +34,7 @@ from .canbus import (
     sample_frames,
 )
 from .disturbance import make_disturbance
-from .interrupt import INTERRUPTIONS, signal_of, signals_deferred
+from .interrupt import INTERRUPTIONS, signal_name, signals_deferred
 from .plant import make_plant
 from .reference import make_reference
 from .runner import case_params
@@ -231,7 +231,7 @@ class BusPlant:
             self._lockstep_loop(steps, x, log, counter, answer_timeout_s, max_outage_s,
                                 progress, on_step)
         except INTERRUPTIONS as exc:
-            log.interrupted = signal.Signals(signal_of(exc)).name
+            log.interrupted = signal_name(exc)
         return log.result(self, "lockstep", time.perf_counter() - start)
 
     def _lockstep_loop(self, steps: int, x: list[float], log: _Log, counter: int,
@@ -319,7 +319,7 @@ class BusPlant:
                     print(f"  hil real time {self.case.name}: {100 * (k + 1) // steps}%",
                           file=sys.stderr, flush=True)
         except INTERRUPTIONS as exc:
-            log.interrupted = signal.Signals(signal_of(exc)).name
+            log.interrupted = signal_name(exc)
         res = log.result(self, "realtime", time.perf_counter() - start)
         res.missed_deadlines = missed
         return res

@@ -30,6 +30,11 @@ def signal_of(exc: BaseException) -> int:
     return exc.signum if isinstance(exc, Interrupted) else int(signal.SIGINT)
 
 
+def signal_name(exc: BaseException) -> str:
+    """'SIGINT', 'SIGTERM', ... for an interruption."""
+    return signal.Signals(signal_of(exc)).name
+
+
 def exit_status(exc: BaseException) -> int:
     """The conventional exit status of a process ended by the interruption's signal."""
     return 128 + signal_of(exc)

@@ -13,7 +13,6 @@ generator of its own (the numpy law) gets y_d from host_sim.reference.
 from __future__ import annotations
 
 import json
-import signal
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -26,7 +25,7 @@ import numpy as np
 from . import params as params_mod
 from .atomic import savetxt_atomic, write_text_atomic
 from .disturbance import make_disturbance
-from .interrupt import INTERRUPTIONS, signal_of
+from .interrupt import INTERRUPTIONS, signal_name
 from .plant import make_plant
 from .reference import make_reference
 from .scenario import Case, Scenario
@@ -177,7 +176,7 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
                 print(f"  {case.name}: {100 * (k + 1) // steps:3d}%  t = {t + ts:6.2f} s",
                       file=sys.stderr, flush=True)
     except INTERRUPTIONS as exc:
-        interrupted = signal.Signals(signal_of(exc)).name
+        interrupted = signal_name(exc)
     wall = time.perf_counter() - start
     extra: dict[str, Any] = {}
     if dist.pulses:
