@@ -167,6 +167,18 @@ def _check_strings(node: Any) -> None:
             raise ValueError(f"lone UTF-16 surrogate in the string {t!r}") from None
 
 
+MAX_DEPTH = 64  # as JSON_STRICT_MAX_DEPTH in tools/c/json_strict.h
+
+
+def _depth(node: Any) -> int:
+    """Nesting depth of arrays and objects (a scalar is 0)."""
+    if isinstance(node, dict):
+        return 1 + max((_depth(v) for v in node.values()), default=0)
+    if isinstance(node, list):
+        return 1 + max((_depth(v) for v in node), default=0)
+    return 0
+
+
 def parse_json(data: bytes) -> Any:
     """Strict RFC 8259 parsing of a whole file's bytes (ValueError saying what is wrong)."""
     if data.startswith(b"\xef\xbb\xbf"):
@@ -180,7 +192,12 @@ def parse_json(data: bytes) -> Any:
         raise ValueError(f"not valid UTF-8 at byte {exc.start}") from None
     try:
         tree = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constants)
+        deep = _depth(tree) > MAX_DEPTH
     except json.JSONDecodeError as exc:
         raise ValueError(f"not valid JSON: {exc}") from None
+    except RecursionError:
+        deep = True
+    if deep:
+        raise ValueError(f"nested deeper than {MAX_DEPTH} arrays and objects")
     _check_strings(tree)
     return tree

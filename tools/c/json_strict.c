@@ -230,12 +230,28 @@ bool json_strict_check(const char *text, size_t len, char *err, size_t errlen)
         }
         i += n;
     }
+    unsigned depth = 0U;
     while (sc.pos < len) {
         const unsigned char c = sc.s[sc.pos];
-        if (c == (unsigned char)'"') {
+        if ((c == (unsigned char)'[') || (c == (unsigned char)'{')) {
+            depth++;
+            if (depth > JSON_STRICT_MAX_DEPTH) {
+                return offence(&sc, sc.pos, "nested deeper than %u arrays and objects",
+                               JSON_STRICT_MAX_DEPTH);
+            }
+            sc.pos++;
+        } else if ((c == (unsigned char)']') || (c == (unsigned char)'}')) {
+            depth -= (depth > 0U) ? 1U : 0U; /* an unbalanced one is cJSON's syntax error */
+            sc.pos++;
+        } else if (c == (unsigned char)'"') {
             if (!scan_string(&sc)) {
                 return false;
             }
+        } else if ((c < 0x20U) && (c != (unsigned char)'\t') && (c != (unsigned char)'\n') &&
+                   (c != (unsigned char)'\r')) {
+            /* cJSON skips every byte up to 0x20 as white space; JSON allows only these four */
+            return offence(&sc, sc.pos, "control character 0x%02x outside a string",
+                           (unsigned)c);
         } else if ((c == (unsigned char)'-') || is_digit(c)) {
             const size_t start = sc.pos;
             while ((sc.pos < len) && is_number_char(sc.s[sc.pos])) {
