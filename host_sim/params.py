@@ -16,8 +16,7 @@ from .schemas import common as schema
 from .schemas import params as params_schema
 
 FORMAT = params_schema.FORMAT
-OVERRIDABLE = ("adapt", "switching", "k_s", "lambda", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
-               "ts_s", "u_safe")
+OVERRIDABLE = params_schema.OVERRIDABLE
 
 
 def read_bytes(path: Path, what: str = "parameter file") -> bytes:
@@ -66,14 +65,13 @@ def with_overrides(params: dict[str, Any], overrides: dict[str, Any]) -> dict[st
     """A copy of params with top-level fields and actuator.* fields replaced."""
     out = copy.deepcopy(params)
     for key, value in overrides.items():
-        if key in OVERRIDABLE:
-            out[key] = value
-        elif key.startswith("actuator.") and key[9:] in ("u_max", "slew_per_s", "antiwindup"):
+        if key not in OVERRIDABLE:
+            raise ValueError(f"override {key!r}: not a parameter that a case may change "
+                             f"(one of {', '.join(OVERRIDABLE)})")
+        if key.startswith("actuator."):
             out["actuator"][key[9:]] = value
         else:
-            raise ValueError(f"override {key!r}: not a parameter that a case may change "
-                             f"(one of {', '.join(OVERRIDABLE)}, actuator.u_max, "
-                             "actuator.slew_per_s, actuator.antiwindup)")
+            out[key] = value
     return out
 
 

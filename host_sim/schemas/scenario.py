@@ -5,7 +5,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
-from .common import Reference, Strict
+from .common import Reference, Strict, closest_key
+from .params import OVERRIDABLE
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -76,6 +77,16 @@ class Case(Strict):
     pulses: list[Pulse] = []
     adapt: bool | None = None
     switching: bool | None = None
+
+    @model_validator(mode="after")
+    def _known_overrides(self) -> Case:
+        for key in self.overrides:
+            if key not in OVERRIDABLE:
+                close = closest_key(key, list(OVERRIDABLE))
+                hint = f"; did you mean '{close}'?" if close else ""
+                raise ValueError(f"overrides: unknown key '{key}'{hint} (a case may change "
+                                 f"{', '.join(OVERRIDABLE)})")
+        return self
 
 
 class ScenarioFile(Strict):

@@ -59,6 +59,8 @@ def test_the_base_of_the_bad_scenarios_is_good(tmp_path) -> None:
     ("k1 = 5.0", "k1 = 5.0\nk2 = 1.0", r"s\.toml: plant: unknown key 'k2'"),
     ('name = "a"', 'title = "x"', r"s\.toml: cases\[0\]\.name: missing"),
     ('name = "a"', 'name = "a"\n[[cases]]\nname = "a"', "unique"),
+    ('name = "a"', 'name = "a"\noverrides = { k_S = 1.0 }',
+     r"s\.toml: cases\[0\]: overrides: unknown key 'k_S'; did you mean 'k_s'\?"),
     ('name = "a"', 'name = "a"\nadpt = true',
      r"s\.toml: cases\[0\]: unknown key 'adpt'; did you mean 'adapt'\?"),
     ('name = "a"', 'name = "a"\npulses = [{start_s = 2.0, end_s = 1.0, amplitude = 1.0}]',
