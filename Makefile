@@ -78,7 +78,9 @@ help:
 	@echo "make fuzz-burst the same, 5 s each, into a scratch corpus (part of make test)"
 	@echo "make target     the STM32F405/407 image build/target/rbfctl.{elf,bin,map}, with the"
 	@echo "                size, stack and double-precision report (fails over budget)"
-	@echo "                TARGET_PARAMS=FILE.json compiles another configuration in"
+	@echo "                TARGET_PARAMS=FILE.json compiles another configuration in (checked"
+	@echo "                as the firmware checks it; TARGET_PARAMS_UNCHECKED=1 skips that, for"
+	@echo "                the boot test of the image's own rejection)"
 	@echo "make pil        the control core on an emulated Cortex-M4F over recorded vectors"
 	@echo "make target-boot  boot the image in qemu: safe state without a bxCAN model"
 	@echo "make bench      benchmarks: controller step (ctl_bench, callgrind), SIL run, numpy"
@@ -228,12 +230,14 @@ pil: $(TGT)/pil.elf
 # older file) regenerates fw_config.c.
 $(TGT)/fw_config.source: FORCE
 	@mkdir -p $(TGT)
-	@echo '$(abspath $(TARGET_PARAMS))' | cmp -s - $@ || echo '$(abspath $(TARGET_PARAMS))' > $@
+	@echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED)' | cmp -s - $@ || \
+	  echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED)' > $@
 # A missing TARGET_PARAMS is make_config's to report (wildcard: not make's "No rule").
 $(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/target/cinit.py \
                     $(wildcard $(TARGET_PARAMS)) host_sim/scenarios/paper.toml \
                     host_sim/scenarios/paper_params.json $(BUILD)/libctl_sil.so
-	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
+	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS)) \
+	  $(if $(TARGET_PARAMS_UNCHECKED),--unchecked)
 FORCE:
 $(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
 	@mkdir -p $(TGT)/obj

@@ -94,8 +94,10 @@ def test_rejected_configuration_halts_in_safe_state(tmp_path: Path) -> None:
     bad = tmp_path / "bad_params.json"
     bad.write_text(json.dumps(p))
     tgt = tmp_path / "target"
+    # make target refuses such a file; the image's own check at boot is what is tested here
     subprocess.run(["make", "-s", "-C", str(REPO), f"TGT={tgt}", f"TARGET_PARAMS={bad}",
-                    f"{tgt}/rbfctl.elf"], check=True, capture_output=True, text=True)
+                    "TARGET_PARAMS_UNCHECKED=1", f"{tgt}/rbfctl.elf"], check=True,
+                   capture_output=True, text=True)
     lines = console(tgt / "rbfctl.elf", re.compile(r"^halted in the safe state"), 1, 60.0)
     text = "\n".join(lines)
     assert "config: rejected by the controller: s_lim must be > phi" in text, text

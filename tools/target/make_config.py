@@ -32,13 +32,20 @@ def main() -> int:
     src.add_argument("--case", default="adapt_sw",
                      help="case of host_sim/scenarios/paper.toml (default adapt_sw)")
     ap.add_argument("--scenario", type=Path, default=REPO / "host_sim" / "scenarios" / "paper.toml")
+    ap.add_argument("--unchecked", action="store_true",
+                    help="compile the file in even if the firmware would reject it (for the "
+                         "test of the image's own rejection at boot; never for a real image)")
     a = ap.parse_args()
     from host_sim import params as params_mod
     from host_sim.atomic import write_text_atomic
     try:
         if a.params is not None:
             what = str(a.params)
-            p = params_mod.load(a.params)
+            if a.unchecked:
+                p = params_mod.parse(params_mod.read_bytes(a.params), a.params,
+                                     firmware_check=False)
+            else:
+                p = params_mod.load(a.params)
         else:
             from host_sim import scenario as scenario_mod
             from host_sim.runner import case_params
