@@ -172,7 +172,8 @@ static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
 {
     ctl_status_t st = CTL_OK;
     const bool known = (p->antiwindup == CTL_ANTIWINDUP_FREEZE) ||
-                       (p->antiwindup == CTL_ANTIWINDUP_NONE);
+                       (p->antiwindup == CTL_ANTIWINDUP_NONE) ||
+                       (p->antiwindup == CTL_ANTIWINDUP_UC);
     if (!(p->u_max > 0.0f)) {
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.u_max", -1, -1);
     } else if (!(p->slew_per_s > 0.0f)) {
@@ -372,6 +373,24 @@ static bool adaptation_step(ctl_t *c, float s_delta, float u_c, const float xi_f
     return ok;
 }
 
+/* The anti-windup policy: whether this period's adaptation is held. FREEZE: whenever a limit
+ * changed the command. UC: only when the adaptive term u_c itself is beyond a limit, so that
+ * a saturation caused by u_sw (or the slew limit on u_sw's step) does not stop (17). */
+static bool adaptation_held(const ctl_t *c, const actuator_output_t *act, float u_c)
+{
+    bool held = false;
+    if (c->p.antiwindup == CTL_ANTIWINDUP_FREEZE) {
+        held = act->mag_limited || act->slew_limited;
+    } else if (c->p.antiwindup == CTL_ANTIWINDUP_UC) {
+        const actuator_limits_t limits = {c->p.u_max, c->p.slew_per_s};
+        const actuator_output_t alone = actuator_limit(&limits, u_c, c->u_prev, c->p.ts_s);
+        held = alone.mag_limited || alone.slew_limited;
+    } else {
+        /* CTL_ANTIWINDUP_NONE: adapt as the paper does */
+    }
+    return held;
+}
+
 static bool inputs_finite(const ctl_t *c, const float x[], const float yd[])
 {
     const unsigned n = c->p.order;
@@ -423,8 +442,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     flags |= sw_active ? CTL_FLAG_SWITCHING : 0U;
     flags |= act.mag_limited ? CTL_FLAG_MAG_LIMIT : 0U;
     flags |= act.slew_limited ? CTL_FLAG_SLEW_LIMIT : 0U;
-    const bool limited = act.mag_limited || act.slew_limited;
-    const bool frozen = limited && (c->p.antiwindup == CTL_ANTIWINDUP_FREEZE);
+    const bool frozen = c->p.adapt && adaptation_held(c, &act, out->u_c);
     if (frozen) {
         flags |= CTL_FLAG_FROZEN;
         c->count.frozen_steps++;

@@ -14,8 +14,11 @@
  *
  * Anti-windup policy (CTL_ANTIWINDUP_FREEZE, the default): in a period where the magnitude or
  * slew limit changes the law's command, the estimates are not updated (conditional
- * integration). The paper's law assumes no actuator limits; with CTL_ANTIWINDUP_NONE the
- * estimates keep adapting to the unapplied command, as in the paper.
+ * integration). CTL_ANTIWINDUP_UC holds them only when u_c itself is beyond a limit: (17)
+ * adapts on u_c, so a limit reached only because of u_sw leaves it adapting, also while
+ * |S| > S_LIM. The paper's law assumes no actuator limits; with CTL_ANTIWINDUP_NONE the
+ * estimates keep adapting to the unapplied command, as in the paper. CTL_FLAG_FROZEN and
+ * the frozen_steps counter mean that the adaptation was held (never set when adapt is off).
  *
  * Time is an unsigned count of microseconds (a float clock in seconds would lose millisecond
  * resolution after about 4.5 hours). Bad input: a sample with a NaN or infinite state or
@@ -75,8 +78,12 @@ typedef enum {
 
 /** What the adaptation does while an actuator limit is active. */
 typedef enum {
-    CTL_ANTIWINDUP_FREEZE = 0, /**< hold the estimates (default) */
-    CTL_ANTIWINDUP_NONE = 1    /**< adapt as the paper does, ignoring the limits */
+    CTL_ANTIWINDUP_FREEZE = 0, /**< hold the estimates whenever a limit changed the command
+                                    (default) */
+    CTL_ANTIWINDUP_NONE = 1,   /**< adapt as the paper does, ignoring the limits */
+    CTL_ANTIWINDUP_UC = 2      /**< hold them only while u_c itself is beyond a limit (its
+                                    magnitude, or its step from the last command): a
+                                    saturation that u_sw causes does not stop (17) */
 } ctl_antiwindup_t;
 
 /** One RBF network's shape, initial estimates, box and adaptation gains. */

@@ -47,7 +47,18 @@ float metric_kte(const metric_coeffs_t *m, const float e[])
 }
 
 /* S_Delta = S - Phi sat(S/Phi), (8) with the erratum applied */
+/* S_Delta = S - Phi sat(S/Phi), (8): exactly 0 inside the layer, S -+ Phi outside. Written
+ * by cases: computed as s - phi * (s / phi), rounding left +-5e-10 inside the layer, and the
+ * estimates moved by that noise where (8) says they must not. */
 float boundary_layer_metric(float s, float phi)
 {
-    return s - phi * ctl_sat(s / phi);
+    float sd = 0.0f;
+    if (s > phi) {
+        sd = s - phi;
+    } else if (s < -phi) {
+        sd = s + phi;
+    } else {
+        /* |S| <= Phi (or NaN, which the step rejects before it gets here) */
+    }
+    return sd;
 }

@@ -41,8 +41,9 @@ float tracking_metric(const metric_coeffs_t *m, const float e[]);
 float metric_kte(const metric_coeffs_t *m, const float e[]);
 
 /**
- * Boundary-layer metric S_Delta = S - Phi sat(S/Phi): zero for |S| <= Phi (8).
- * Uses the corrected form of the paper's misprint (see notes/control-law.md).
+ * Boundary-layer metric S_Delta = S - Phi sat(S/Phi): exactly zero for |S| <= Phi (8), and
+ * S - Phi or S + Phi outside (no rounding of a product and a quotient in between).
+ * Uses the corrected form of the paper's misprint (see docs/errata.md).
  * @param phi boundary layer width, > 0
  */
 float boundary_layer_metric(float s, float phi);

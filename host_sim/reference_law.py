@@ -74,7 +74,7 @@ class NumpyController:
         act = p["actuator"]
         self.u_max = float(act["u_max"])
         self.slew = float(act["slew_per_s"])
-        self.freeze = act.get("antiwindup", "freeze") == "freeze"
+        self.antiwindup = act.get("antiwindup", "freeze")
         self.u_prev = float(p["u_safe"])
         self.t_prev: int | None = None
         nf, ng = len(self.f.theta), len(self.g.theta)
@@ -127,7 +127,7 @@ class NumpyController:
         s = float(np.dot(self.coeff, e[::-1]))                       # S
         kte = float(np.dot(self.coeff[1:], e[::-1][:-1])) if n > 1 else 0.0  # k^T e, (6)
         phi = float(p["phi"])
-        s_delta = s - phi * sat(s / phi)                              # (8)
+        s_delta = s - phi * sat(s / phi) if abs(s) > phi else 0.0    # (8)
         xi_f = self.f.regressor(xa[:n])
         xi_g = self.g.regressor(xa[:n])
         f_hat = float(self.f.theta @ xi_f)
@@ -149,7 +149,14 @@ class NumpyController:
         u = u_slewed
         flags = (FLAG_SWITCHING if active else 0) | (FLAG_MAG if mag else 0) | \
             (FLAG_SLEW if slew else 0)
-        frozen = (mag or slew) and self.freeze
+        if self.antiwindup == "freeze":
+            held = mag or slew
+        elif self.antiwindup == "uc":  # u_c alone beyond a limit
+            held = abs(u_c) > self.u_max or abs(
+                min(max(u_c, -self.u_max), self.u_max) - self.u_prev) > step
+        else:
+            held = False
+        frozen = bool(p["adapt"]) and held
         if frozen:
             flags |= FLAG_FROZEN
             self.count["frozen_steps"] += 1

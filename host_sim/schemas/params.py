@@ -54,7 +54,7 @@ class Actuator(Strict):
 
     u_max: F32
     slew_per_s: F32
-    antiwindup: Literal["freeze", "none"] = "freeze"
+    antiwindup: Literal["freeze", "uc", "none"] = "freeze"
     comment: Any = None
 
 

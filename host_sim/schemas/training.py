@@ -73,7 +73,7 @@ class Actuator(Strict):
 
     u_max: Positive
     slew_per_s: Positive
-    antiwindup: Literal["freeze", "none"] = "freeze"
+    antiwindup: Literal["freeze", "uc", "none"] = "freeze"
 
 
 class Controller(Strict):

@@ -329,6 +329,69 @@ static void antiwindup_none_adapts_while_limited(void **state)
     assert_int_equal(ctl.count.frozen_steps, 0);
 }
 
+/* |S| just above S_LIM: u_c is about 2 (inside u_max = 10 and the slew step), u_sw about 100
+ * takes the command to u_max. One step under each policy: how far theta_f and theta_g move. */
+static void one_switching_saturated_step(ctl_antiwindup_t policy, bool adapt, float *dth,
+                                         uint32_t *flags)
+{
+    ctl_params_t p = base;
+    ctl_output_t o;
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    const float x[2] = {0.0f, -0.11f};
+    p.antiwindup = policy;
+    p.adapt = adapt;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float f0 = ctl.theta_f[8];
+    const float g0 = ctl.theta_g[0];
+    assert_int_equal(ctl_step(&ctl, 1000U, x, yd, &o), CTL_OK);
+    assert_true((o.flags & CTL_FLAG_SWITCHING) != 0U);
+    assert_true((o.flags & CTL_FLAG_MAG_LIMIT) != 0U);
+    assert_true(fabsf(o.u_c) < p.u_max);
+    *dth = fabsf(ctl.theta_f[8] - f0) + fabsf(ctl.theta_g[0] - g0);
+    *flags = o.flags;
+}
+
+/* freeze stops (17) whenever u_sw saturates the actuator, i.e. exactly while |S| > S_LIM;
+ * uc keeps adapting, as none does, since u_c itself was applicable. */
+static void a_saturation_from_u_sw_under_each_policy(void **state)
+{
+    (void)state;
+    float d_freeze = 0.0f;
+    float d_uc = 0.0f;
+    float d_none = 0.0f;
+    uint32_t f_freeze = 0U;
+    uint32_t f_uc = 0U;
+    uint32_t f_none = 0U;
+    one_switching_saturated_step(CTL_ANTIWINDUP_FREEZE, true, &d_freeze, &f_freeze);
+    assert_int_equal(ctl.count.frozen_steps, 1);
+    one_switching_saturated_step(CTL_ANTIWINDUP_UC, true, &d_uc, &f_uc);
+    assert_int_equal(ctl.count.frozen_steps, 0);
+    one_switching_saturated_step(CTL_ANTIWINDUP_NONE, true, &d_none, &f_none);
+    assert_near(d_freeze, 0.0f, 0.0f);
+    assert_true((f_freeze & CTL_FLAG_FROZEN) != 0U);
+    assert_true(d_uc > 0.0f);
+    assert_true((f_uc & CTL_FLAG_FROZEN) == 0U);
+    assert_near(d_uc, d_none, 0.0f);
+    /* with adaptation off nothing is held, so nothing is flagged as held */
+    one_switching_saturated_step(CTL_ANTIWINDUP_FREEZE, false, &d_freeze, &f_freeze);
+    assert_true((f_freeze & CTL_FLAG_FROZEN) == 0U);
+    assert_int_equal(ctl.count.frozen_steps, 0);
+}
+
+/* uc still holds the estimates when u_c itself is beyond u_max (the windup case). */
+static void uc_policy_holds_when_u_c_itself_saturates(void **state)
+{
+    (void)state;
+    float dsat = 0.0f;
+    float dfree = 0.0f;
+    uint32_t flags = 0U;
+    uint32_t flags_free = 0U;
+    run_saturating_pair(CTL_ANTIWINDUP_UC, &dsat, &dfree, &flags, &flags_free);
+    assert_true((flags & CTL_FLAG_FROZEN) != 0U);
+    assert_near(dsat, 0.0f, 0.0f);
+    assert_true(fabsf(dfree) > 0.0f);
+}
+
 static void slew_limit_also_freezes(void **state)
 {
     (void)state;
@@ -491,6 +554,8 @@ int main(void)
         cmocka_unit_test_setup(switching_flag_only_above_s_lim, setup),
         cmocka_unit_test_setup(antiwindup_freezes_adaptation_while_limited, setup),
         cmocka_unit_test_setup(antiwindup_none_adapts_while_limited, setup),
+        cmocka_unit_test_setup(a_saturation_from_u_sw_under_each_policy, setup),
+        cmocka_unit_test_setup(uc_policy_holds_when_u_c_itself_saturates, setup),
         cmocka_unit_test_setup(slew_limit_also_freezes, setup),
         cmocka_unit_test_setup(large_adaptation_steps_are_clamped_and_counted, setup),
         cmocka_unit_test_setup(no_adaptation_keeps_theta0, setup),

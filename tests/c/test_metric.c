@@ -85,6 +85,43 @@ static void boundary_layer_at_and_around_the_edges(void **state)
     assert_true(boundary_layer_metric(nextafterf(phi, 1.0f), phi) >= 0.0f);
 }
 
+/* a == b for finite floats, without -Wfloat-equal's complaint */
+static bool same(float a, float b)
+{
+    return !((a < b) || (a > b));
+}
+
+/* Inside the layer S_Delta is exactly 0, not rounding noise: as s - phi (s/phi) it was
+ * +-4.7e-10 in 36 of 10,756 in-layer steps of the nominal case, and theta moved by it. */
+static void boundary_layer_is_exactly_zero_inside(void **state)
+{
+    (void)state;
+    uint32_t rng = 5U;
+    unsigned was_noisy = 0U;
+    for (unsigned k = 0U; k < 100000U; k++) {
+        const float phi = powf(10.0f, test_rand_uniform(&rng, -6.0f, 1.0f));
+        /* anywhere in the layer, moved a few ulps towards 0 so that S is not a product
+         * phi * u (for which phi * (S/phi) happens to give S back); half the draws at the
+         * layer's edges */
+        float s = ((k % 2U) == 1U) ? phi : (phi * test_rand_uniform(&rng, -1.0f, 1.0f));
+        s = ((k % 4U) == 1U) ? -s : s;
+        for (unsigned u = (unsigned)test_rand_uniform(&rng, 1.0f, 4.0f); u > 0U; u--) {
+            s = nextafterf(s, 0.0f);
+        }
+        const float sd = boundary_layer_metric(s, phi);
+        if (!same(sd, 0.0f)) {
+            fail_msg("S = %.9g, Phi = %.9g: S_Delta = %.3g, not 0", (double)s, (double)phi,
+                     (double)sd);
+        }
+        const float q = fmaxf(-1.0f, fminf(1.0f, s / phi));
+        was_noisy += same(s - phi * q, 0.0f) ? 0U : 1U;
+        const float out = phi * test_rand_uniform(&rng, 1.0f, 100.0f);
+        assert_true(same(boundary_layer_metric(out, phi), out - phi));
+        assert_true(same(boundary_layer_metric(-out, phi), -out + phi));
+    }
+    assert_true(was_noisy > 0U); /* the old form was not exact on these draws */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -92,6 +129,7 @@ int main(void)
         cmocka_unit_test(metric_for_orders_1_to_4),
         cmocka_unit_test(kte_is_the_derivative_of_s_less_the_top_error),
         cmocka_unit_test(boundary_layer_at_and_around_the_edges),
+        cmocka_unit_test(boundary_layer_is_exactly_zero_inside),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -22,15 +22,19 @@ def test_runs_are_deterministic(paper_scenario, paper_params) -> None:
     assert np.array_equal(a.x, b.x)
 
 
-@pytest.mark.parametrize("case_name", ["adapt", "pulse_fixed_sw", "pulse_step_adapt_sw"])
-def test_firmware_agrees_with_numpy_law(paper_scenario, paper_params, case_name) -> None:
+@pytest.mark.parametrize("case_name, antiwindup", [
+    ("adapt", "freeze"), ("pulse_fixed_sw", "freeze"), ("pulse_step_adapt_sw", "freeze"),
+    ("pulse_step_adapt_sw", "uc"), ("pulse_step_adapt_sw", "none")])
+def test_firmware_agrees_with_numpy_law(paper_scenario, paper_params, case_name,
+                                        antiwindup) -> None:
     """On the same inputs the C core (float32) and the numpy law (float64) agree closely.
 
     The two implementations were written separately from the notes; float32 rounding over
     20,000 adaptation steps bounds the agreement (a relative 1e-3 of each signal's range).
     """
-    r = run_case(paper_scenario, paper_scenario.case(case_name), SilController,
-                 params=paper_params)
+    params = copy.deepcopy(paper_params)
+    params["actuator"]["antiwindup"] = antiwindup
+    r = run_case(paper_scenario, paper_scenario.case(case_name), SilController, params=params)
     ref = NumpyController(r.params)
     out = np.empty_like(r.record)
     for k in range(len(r.t)):

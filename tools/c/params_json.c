@@ -245,8 +245,10 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
             p->antiwindup = CTL_ANTIWINDUP_FREEZE;
         } else if (cJSON_IsString(aw) && (strcmp(aw->valuestring, "none") == 0)) {
             p->antiwindup = CTL_ANTIWINDUP_NONE;
+        } else if (cJSON_IsString(aw) && (strcmp(aw->valuestring, "uc") == 0)) {
+            p->antiwindup = CTL_ANTIWINDUP_UC;
         } else {
-            fail(ec, "actuator.antiwindup: expected \"freeze\" or \"none\"");
+            fail(ec, "actuator.antiwindup: expected \"freeze\", \"uc\" or \"none\"");
             return false;
         }
     }

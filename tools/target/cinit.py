@@ -50,8 +50,8 @@ def net_init(net: dict[str, Any], order: int) -> str:
 def ctl_params_fields(p: dict[str, Any]) -> list[str]:
     """The designated initializers of a ctl_params_t."""
     a = p["actuator"]
-    freeze = a.get("antiwindup", "freeze") == "freeze"
-    aw = "CTL_ANTIWINDUP_FREEZE" if freeze else "CTL_ANTIWINDUP_NONE"
+    aw = {"freeze": "CTL_ANTIWINDUP_FREEZE", "uc": "CTL_ANTIWINDUP_UC",
+          "none": "CTL_ANTIWINDUP_NONE"}[a.get("antiwindup", "freeze")]
     fields = [f".order = {p['order']}U"] + [f".{k} = {f32(p[k])}" for k in
               ("ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g")]
     fields += [f".adapt = {'true' if p['adapt'] else 'false'}",
