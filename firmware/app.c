@@ -75,6 +75,7 @@ static uint8_t status_of(const ctl_output_t *o)
     st |= ((o->flags & CTL_FLAG_SWITCHING) != 0U) ? PROTO_STATUS_SWITCHING : 0U;
     st |= ((o->flags & CTL_FLAG_SAFE) != 0U) ? PROTO_STATUS_SAFE : 0U;
     st |= ((o->flags & CTL_FLAG_FROZEN) != 0U) ? PROTO_STATUS_FROZEN : 0U;
+    st |= ((o->flags & CTL_FLAG_SAFE_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U;
     return st;
 }
 
@@ -152,9 +153,10 @@ void app_tick(app_t *a)
                 a->stale_faults++;
                 proto_rx_resync(&a->rx);
             }
-            a->u = a->ctl.p.u_safe;
-            ctl_force_output(&a->ctl, a->u);
-            a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE);
+            uint32_t flags = 0U;
+            a->u = ctl_safe_step(&a->ctl, &flags); /* hold, then to u_safe at the slew */
+            a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE |
+                                  (((flags & CTL_FLAG_SAFE_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U));
         }
     }
     proto_encode_actuator(&f, a->tx_counter, a->u, a->status, a->echo);

@@ -292,6 +292,7 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p)
             c->theta_g[i] = (i < rbf_size(&c->net_g)) ? p->g.theta0[i] : 0.0f;
         }
         c->u_prev = p->u_safe;
+        c->safe_periods = 0U;
         c->t_prev_us = 0U;
         c->started = false;
         c->count = zero;
@@ -301,9 +302,25 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p)
 
 /* ---- step -------------------------------------------------------------------------------- */
 
-void ctl_force_output(ctl_t *c, float u)
+float ctl_safe_step(ctl_t *c, uint32_t *flags)
 {
-    c->u_prev = ctl_clampf(ctl_is_finite(u) ? u : c->p.u_safe, -c->p.u_max, c->p.u_max);
+    uint32_t f = CTL_FLAG_SAFE;
+    float u = c->u_prev;
+    c->safe_periods += (c->safe_periods < UINT32_MAX) ? 1U : 0U;
+    if (c->p.safe_jump) {
+        f |= (u < c->p.u_safe) || (u > c->p.u_safe) ? CTL_FLAG_SAFE_JUMP : 0U;
+        u = c->p.u_safe;
+    } else if (c->safe_periods > (uint32_t)c->p.safe_hold_periods) {
+        const float step = c->p.slew_per_s * c->p.ts_s;
+        u = ctl_clampf(c->p.u_safe, u - step, u + step);
+    } else {
+        /* holding the last applied command */
+    }
+    c->u_prev = u;
+    if (flags != NULL) {
+        *flags = f;
+    }
+    return u;
 }
 
 unsigned ctl_theta_f_size(const ctl_t *c)
@@ -318,17 +335,17 @@ unsigned ctl_theta_g_size(const ctl_t *c)
 
 static ctl_status_t reject(ctl_t *c, ctl_status_t why, ctl_output_t *out)
 {
-    out->u = c->p.u_safe;
-    out->u_law = c->p.u_safe;
+    uint32_t flags = 0U;
+    out->u = ctl_safe_step(c, &flags);
+    out->u_law = out->u;
     out->u_c = 0.0f;
     out->u_sw = 0.0f;
     out->s = 0.0f;
     out->s_delta = 0.0f;
     out->f_hat = 0.0f;
     out->den = 0.0f;
-    out->flags = CTL_FLAG_SAFE;
+    out->flags = flags;
     out->status = why;
-    c->u_prev = c->p.u_safe;
     if (why == CTL_REJECT_NONFINITE) {
         c->count.rejected_nonfinite++;
     } else if (why == CTL_REJECT_TIME) {
@@ -458,6 +475,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     c->count.mag_limited_steps += act.mag_limited ? 1U : 0U;
     c->count.slew_limited_steps += act.slew_limited ? 1U : 0U;
     c->u_prev = act.u;
+    c->safe_periods = 0U;
     c->t_prev_us = t_us;
     c->started = true;
     out->u = act.u;

@@ -22,9 +22,20 @@
  *
  * Time is an unsigned count of microseconds (a float clock in seconds would lose millisecond
  * resolution after about 4.5 hours). Bad input: a sample with a NaN or infinite state or
- * reference value, or a time not after the previous accepted sample, is rejected: the step returns a CTL_REJECT_* code,
- * outputs u_safe, leaves the estimates untouched and counts it. A step whose law evaluates
- * to a non-finite number (overflow from huge inputs) is treated the same way.
+ * reference value, or a time not after the previous accepted sample, is rejected: the step
+ * returns a CTL_REJECT_* code, applies the safe output, leaves the estimates untouched and
+ * counts it. A step whose law evaluates to a non-finite number (overflow from huge inputs)
+ * is treated the same way. The safe output (ctl_safe_step) holds the last applied command
+ * for safe_hold_periods periods, then moves it to u_safe by at most slew_per_s * Ts a period:
+ * actuators are slew-limited for a reason. With safe_jump (an emergency stop) it goes to
+ * u_safe at once and says so (CTL_FLAG_SAFE_JUMP).
+ *
+ * Gaps: the step takes the period to be ts_s whatever the time since the last accepted
+ * sample. After a gap the slew limit allows slew_per_s * ts_s, not slew_per_s times the gap
+ * (so a late sample never makes the command jump), and the adaptation makes one Euler step
+ * of ts_s (no catch-up). A gap that matters is the application's stale fault (app.h: the safe
+ * output after stale_periods ticks without a fresh sample); the estimates are then neither
+ * reset nor frozen, and adaptation resumes with the next accepted sample.
  */
 #ifndef CTL_H
 #define CTL_H
@@ -115,7 +126,12 @@ typedef struct {
     float u_max;       /**< actuator magnitude limit, > 0 */
     float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
     ctl_antiwindup_t antiwindup; /**< adaptation policy while limited */
-    float u_safe;      /**< command output on rejected input, |u_safe| <= u_max */
+    float u_safe;      /**< command the safe output moves to, |u_safe| <= u_max */
+    uint16_t safe_hold_periods; /**< periods the last applied command is held after a
+                                     rejected sample (or a stale fault), before the move to
+                                     u_safe at the slew limit; 0..65535 */
+    bool safe_jump;    /**< emergency stop: go to u_safe in one period, past the slew limit
+                            (flagged CTL_FLAG_SAFE_JUMP) */
     ctl_net_params_t f; /**< network for f(x) */
     ctl_net_params_t g; /**< network for g(x) */
 } ctl_params_t;
@@ -141,6 +157,7 @@ typedef struct {
 #define CTL_FLAG_FROZEN 0x08U      /**< adaptation held by the anti-windup policy */
 #define CTL_FLAG_SAFE 0x10U        /**< input rejected, u = u_safe */
 #define CTL_FLAG_CLAMPED 0x20U     /**< the Omega_delta safety clamp acted this step */
+#define CTL_FLAG_SAFE_JUMP 0x40U   /**< the safe output jumped to u_safe (safe_jump) */
 
 /** Everything one step computed. On a rejected step only u, flags and status are set. */
 typedef struct {
@@ -167,6 +184,7 @@ typedef struct {
     float theta_f[CTL_MAX_THETA]; /**< current f estimates */
     float theta_g[CTL_MAX_THETA]; /**< current g estimates */
     float u_prev;              /**< last applied command */
+    uint32_t safe_periods;     /**< safe-output periods in a row (0 after an accepted step) */
     uint64_t t_prev_us;        /**< time of the last accepted sample, us */
     bool started;              /**< a sample has been accepted */
     ctl_counters_t count;      /**< event counters */
@@ -212,11 +230,15 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
                       ctl_output_t *out);
 
 /**
- * Tell the controller what the actuator really applies when the application overrides the
- * command (for example u_safe on a stale-state fault), so that the next step's slew limit
- * starts from it. u is clamped to [-u_max, u_max]. Safe from the control context only.
+ * One period of the safe output, for a period without a usable sample (ctl_step calls it on
+ * a rejected sample; the application on a stale fault): hold the last applied command for
+ * safe_hold_periods periods, then move it towards u_safe by at most slew_per_s * ts_s; with
+ * safe_jump, u_safe at once. The command becomes the new last applied one, so the next
+ * accepted step's slew limit starts from it. Safe from the control context only.
+ * @param flags  out, may be NULL: CTL_FLAG_SAFE, and CTL_FLAG_SAFE_JUMP when it jumped
+ * @return the command to apply, within [-u_max, u_max]
  */
-void ctl_force_output(ctl_t *c, float u);
+float ctl_safe_step(ctl_t *c, uint32_t *flags);
 
 /** Number of f and g estimates, H + 1 each. */
 unsigned ctl_theta_f_size(const ctl_t *c);

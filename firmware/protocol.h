@@ -49,6 +49,7 @@
 #define PROTO_STATUS_SAFE 0x08U
 #define PROTO_STATUS_FROZEN 0x10U
 #define PROTO_STATUS_STALE 0x20U
+#define PROTO_STATUS_JUMP 0x40U /**< the safe output jumped to u_safe (emergency stop) */
 
 /** A classic CAN frame. */
 typedef struct {

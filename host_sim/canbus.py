@@ -17,7 +17,7 @@ from crccheck.crc import Crc8SaeJ1850
 DBC = Path(__file__).resolve().parent.parent / "firmware" / "protocol" / "rbfctl.dbc"
 FLAG_LOCKSTEP, FLAG_RESTART = 0x01, 0x02
 STATUS_BITS = {"mag_limit": 0x01, "slew_limit": 0x02, "switching": 0x04, "safe": 0x08,
-               "frozen": 0x10, "stale": 0x20}
+               "frozen": 0x10, "stale": 0x20, "jump": 0x40}
 
 _DB = None
 

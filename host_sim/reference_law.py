@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 FLAG_SWITCHING, FLAG_MAG, FLAG_SLEW, FLAG_FROZEN, FLAG_SAFE, FLAG_CLAMPED = 1, 2, 4, 8, 16, 32
+FLAG_SAFE_JUMP = 64
 REJECT_NONFINITE, REJECT_TIME, REJECT_NUMERIC = -20, -21, -22
 
 
@@ -76,6 +77,9 @@ class NumpyController:
         self.slew = float(act["slew_per_s"])
         self.antiwindup = act.get("antiwindup", "freeze")
         self.u_prev = float(p["u_safe"])
+        self.safe_hold = int(act.get("safe_hold_periods", 0))
+        self.safe_jump = bool(act.get("safe_jump", False))
+        self.safe_periods = 0
         self.t_prev: int | None = None
         nf, ng = len(self.f.theta), len(self.g.theta)
         self.columns = (["t", "u", "u_law", "u_c", "u_sw", "S", "S_delta", "f_hat", "den",
@@ -108,9 +112,18 @@ class NumpyController:
                                      + self.count["rejected_time"] + self.count["numeric_faults"])
 
     def _reject(self, t_us: int, why: int, counter: str) -> int:
+        """The safe output: hold the last command, then to u_safe at the slew limit."""
         self.count[counter] += 1
-        self.u_prev = float(self.p["u_safe"])
-        self._write(t_us, {"u": self.u_prev, "u_law": self.u_prev, "flags": FLAG_SAFE,
+        self.safe_periods += 1
+        u_safe = float(self.p["u_safe"])
+        flags = FLAG_SAFE
+        if self.safe_jump:
+            flags |= FLAG_SAFE_JUMP if self.u_prev != u_safe else 0
+            self.u_prev = u_safe
+        elif self.safe_periods > self.safe_hold:
+            step = float(np.float32(self.slew) * np.float32(self.ts))
+            self.u_prev = min(max(u_safe, self.u_prev - step), self.u_prev + step)
+        self._write(t_us, {"u": self.u_prev, "u_law": self.u_prev, "flags": flags,
                            "status": why})
         return why
 
@@ -172,6 +185,7 @@ class NumpyController:
         self.count["mag_limited_steps"] += int(mag)
         self.count["slew_limited_steps"] += int(slew)
         self.u_prev = u
+        self.safe_periods = 0
         self.t_prev = t_us
         self._write(t_us, {"u": u, "u_law": u_law, "u_c": u_c, "u_sw": u_sw if active else 0.0,
                            "S": s, "S_delta": s_delta, "f_hat": f_hat, "den": den,

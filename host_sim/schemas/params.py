@@ -55,6 +55,8 @@ class Actuator(Strict):
     u_max: F32
     slew_per_s: F32
     antiwindup: Literal["freeze", "uc", "none"] = "freeze"
+    safe_hold_periods: Annotated[float, AfterValidator(_whole(0, 65535))] = 0
+    safe_jump: bool = False
     comment: Any = None
 
 

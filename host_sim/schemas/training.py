@@ -74,6 +74,8 @@ class Actuator(Strict):
     u_max: Positive
     slew_per_s: Positive
     antiwindup: Literal["freeze", "uc", "none"] = "freeze"
+    safe_hold_periods: Annotated[int, Field(ge=0, le=65535)] = 0
+    safe_jump: bool = False
 
 
 class Controller(Strict):

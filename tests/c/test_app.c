@@ -87,6 +87,38 @@ static void stale_after_the_configured_periods_then_recovers(void **state)
     assert_int_equal(app.recoveries, 1);
 }
 
+/* The stale fault moves the command to u_safe at the slew limit too (it used to jump). */
+static void the_stale_fault_moves_to_u_safe_at_the_slew_limit(void **state)
+{
+    (void)state;
+    app_config_t c = cfg;
+    c.ctl.slew_per_s = 500.0f; /* 0.5 per tick */
+    c.ctl.u_safe = -2.0f;
+    c.ctl.switching = false;
+    c.stale_periods = 2U;
+    assert_int_equal(app_init(&app, &c), CTL_OK);
+    for (uint8_t k = 1U; k <= 30U; k++) {
+        feed(k, (uint32_t)k * 1000U, 0.0f, -0.05f, 0U);
+        (void)actuator_of_tick();
+    }
+    float prev;
+    memcpy(&prev, &actuator_of_tick().data[2], sizeof prev); /* missing 1: held */
+    assert_true(prev > 0.0f);
+    unsigned stale_ticks = 0U;
+    for (unsigned k = 0U; k < 40U; k++) {
+        proto_frame_t f = actuator_of_tick();
+        float u;
+        memcpy(&u, &f.data[2], sizeof u);
+        assert_true(prev - u <= 0.5f + 1e-6f);
+        assert_true(u >= -2.0f);
+        stale_ticks += ((f.data[6] & PROTO_STATUS_STALE) != 0U) ? 1U : 0U;
+        assert_true((f.data[6] & PROTO_STATUS_JUMP) == 0U);
+        prev = u;
+    }
+    assert_true(stale_ticks >= 39U);
+    assert_near(prev, -2.0f, 0.0f);
+}
+
 static void plant_restart_keeps_the_controller_clock_increasing(void **state)
 {
     (void)state;
@@ -152,6 +184,7 @@ int main(void)
         cmocka_unit_test_setup(waits_safely_for_the_first_sample, setup),
         cmocka_unit_test_setup(a_sample_is_controlled_with_the_reference, setup),
         cmocka_unit_test_setup(stale_after_the_configured_periods_then_recovers, setup),
+        cmocka_unit_test_setup(the_stale_fault_moves_to_u_safe_at_the_slew_limit, setup),
         cmocka_unit_test_setup(plant_restart_keeps_the_controller_clock_increasing, setup),
         cmocka_unit_test_setup(telemetry_every_divider_ticks, setup),
         cmocka_unit_test_setup(bad_configuration_is_rejected, setup),

@@ -180,6 +180,76 @@ static void orders_1_to_max_run(void **state)
     }
 }
 
+/* A rejected sample used to take u from its last value to u_safe in one period (0.13 -> -2
+ * with slew 500/s). Now: hold for safe_hold_periods, then to u_safe at the slew limit. */
+static void the_safe_output_holds_then_moves_at_the_slew_limit(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    p.slew_per_s = 500.0f; /* 0.5 per period */
+    p.u_safe = -2.0f;
+    p.safe_hold_periods = 3U;
+    p.switching = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    const float x[2] = {0.0f, -0.05f};
+    const float bad[2] = {NAN, 0.0f};
+    ctl_output_t o;
+    uint64_t t = 1000U;
+    for (unsigned k = 0U; k < 20U; k++, t += 1000U) { /* from -2 up to the law's command */
+        assert_int_equal(ctl_step(&ctl, t, x, yd, &o), CTL_OK);
+    }
+    const float u0 = o.u;
+    assert_true(u0 > 0.0f);
+    for (unsigned k = 1U; k <= 3U; k++, t += 1000U) { /* held */
+        assert_int_equal(ctl_step(&ctl, t, bad, yd, &o), CTL_REJECT_NONFINITE);
+        assert_near(o.u, u0, 0.0f);
+        assert_true((o.flags & CTL_FLAG_SAFE) != 0U);
+        assert_true((o.flags & CTL_FLAG_SAFE_JUMP) == 0U);
+    }
+    float prev = u0;
+    unsigned moves = 0U;
+    while (prev > p.u_safe) { /* then down at 0.5 per period, never more */
+        assert_int_equal(ctl_step(&ctl, t, bad, yd, &o), CTL_REJECT_NONFINITE);
+        t += 1000U;
+        assert_true(o.u < prev);
+        assert_true(prev - o.u <= 0.5f + 1e-6f);
+        prev = o.u;
+        moves++;
+        assert_true(moves < 100U);
+    }
+    assert_near(o.u, p.u_safe, 0.0f);
+    assert_true(moves >= (unsigned)((u0 - p.u_safe) / 0.5f));
+    /* the next accepted step starts its slew from where the safe output left u */
+    assert_int_equal(ctl_step(&ctl, t, x, yd, &o), CTL_OK);
+    assert_near(o.u, p.u_safe + 0.5f, 1e-6f);
+}
+
+/* An emergency stop may jump, and says so. */
+static void safe_jump_goes_to_u_safe_at_once(void **state)
+{
+    (void)state;
+    ctl_params_t p = base;
+    p.slew_per_s = 500.0f;
+    p.u_safe = -2.0f;
+    p.safe_hold_periods = 3U; /* not waited for */
+    p.safe_jump = true;
+    p.switching = false;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    const float yd[3] = {0.0f, 0.0f, 0.0f};
+    const float x[2] = {0.0f, -0.05f};
+    const float bad[2] = {NAN, 0.0f};
+    ctl_output_t o;
+    for (uint64_t t = 1000U; t <= 20000U; t += 1000U) {
+        assert_int_equal(ctl_step(&ctl, t, x, yd, &o), CTL_OK);
+    }
+    assert_int_equal(ctl_step(&ctl, 21000U, bad, yd, &o), CTL_REJECT_NONFINITE);
+    assert_near(o.u, -2.0f, 0.0f);
+    assert_true((o.flags & CTL_FLAG_SAFE_JUMP) != 0U);
+    assert_int_equal(ctl_step(&ctl, 22000U, bad, yd, &o), CTL_REJECT_NONFINITE);
+    assert_true((o.flags & CTL_FLAG_SAFE_JUMP) == 0U); /* already there */
+}
+
 static void nonfinite_inputs_never_reach_theta(void **state)
 {
     (void)state;
@@ -549,6 +619,8 @@ int main(void)
         cmocka_unit_test_setup(any_accepted_configuration_keeps_its_bounds, setup),
         cmocka_unit_test_setup(orders_1_to_max_run, setup),
         cmocka_unit_test_setup(nonfinite_inputs_never_reach_theta, setup),
+        cmocka_unit_test_setup(the_safe_output_holds_then_moves_at_the_slew_limit, setup),
+        cmocka_unit_test_setup(safe_jump_goes_to_u_safe_at_once, setup),
         cmocka_unit_test_setup(time_must_increase, setup),
         cmocka_unit_test_setup(overflow_goes_to_safe_output, setup),
         cmocka_unit_test_setup(switching_flag_only_above_s_lim, setup),

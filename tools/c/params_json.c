@@ -222,9 +222,28 @@ static bool parse_net(errctx_t *ec, const cJSON *root, const char *key, unsigned
            get_float(ec, net, where, "delta", &np->delta);
 }
 
+/* An optional whole number in [lo, 65535] under where (a table name with its dot). */
+static bool get_count(errctx_t *ec, const cJSON *obj, const char *where, const char *key,
+                      uint16_t lo, uint16_t dflt, uint16_t *out)
+{
+    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, key);
+    *out = dflt;
+    if (item == NULL) {
+        return true;
+    }
+    if (!cJSON_IsNumber(item) || (item->valuedouble < (double)lo) ||
+        (item->valuedouble > 65535.0) || ((item->valuedouble - floor(item->valuedouble)) > 0.0)) {
+        fail(ec, "%s%s: expected a whole number from %u to 65535", where, key, (unsigned)lo);
+        return false;
+    }
+    *out = (uint16_t)item->valueint;
+    return true;
+}
+
 static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
 {
-    static const char *const allowed[] = {"u_max", "slew_per_s", "antiwindup", "comment"};
+    static const char *const allowed[] = {"u_max",     "slew_per_s", "antiwindup",
+                                          "safe_hold_periods", "safe_jump", "comment"};
     const cJSON *act = require(ec, root, "", "actuator");
     if (act == NULL) {
         return false;
@@ -236,6 +255,18 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
     if (!check_keys(ec, act, "actuator.", allowed, sizeof allowed / sizeof allowed[0]) ||
         !get_float(ec, act, "actuator.", "u_max", &p->u_max) ||
         !get_float(ec, act, "actuator.", "slew_per_s", &p->slew_per_s)) {
+        return false;
+    }
+    const cJSON *jump = cJSON_GetObjectItemCaseSensitive(act, "safe_jump");
+    p->safe_jump = false;
+    if (jump != NULL) {
+        if (!cJSON_IsBool(jump)) {
+            fail(ec, "actuator.safe_jump: expected true or false");
+            return false;
+        }
+        p->safe_jump = cJSON_IsTrue(jump) != 0;
+    }
+    if (!get_count(ec, act, "actuator.", "safe_hold_periods", 0U, 0U, &p->safe_hold_periods)) {
         return false;
     }
     const cJSON *aw = cJSON_GetObjectItemCaseSensitive(act, "antiwindup");
@@ -304,22 +335,6 @@ static bool parse_reference(errctx_t *ec, const cJSON *root, reference_t *r)
            get_float(ec, ref, "reference.", "offset", &r->offset);
 }
 
-static bool get_count(errctx_t *ec, const cJSON *obj, const char *key, uint16_t dflt,
-                      uint16_t *out)
-{
-    const cJSON *item = cJSON_GetObjectItemCaseSensitive(obj, key);
-    *out = dflt;
-    if (item == NULL) {
-        return true;
-    }
-    if (!cJSON_IsNumber(item) || (item->valuedouble < 1.0) || (item->valuedouble > 65535.0) ||
-        ((item->valuedouble - floor(item->valuedouble)) > 0.0)) {
-        fail(ec, "app.%s: expected a whole number from 1 to 65535", key);
-        return false;
-    }
-    *out = (uint16_t)item->valueint;
-    return true;
-}
 
 /* Optional "app": {"stale_periods": N, "telemetry_divider": N} */
 static bool parse_app(errctx_t *ec, const cJSON *root, app_config_t *cfg)
@@ -336,8 +351,8 @@ static bool parse_app(errctx_t *ec, const cJSON *root, app_config_t *cfg)
         return false;
     }
     return check_keys(ec, app, "app.", allowed, sizeof allowed / sizeof allowed[0]) &&
-           get_count(ec, app, "stale_periods", 5U, &cfg->stale_periods) &&
-           get_count(ec, app, "telemetry_divider", 10U, &cfg->telemetry_divider);
+           get_count(ec, app, "app.", "stale_periods", 1U, 5U, &cfg->stale_periods) &&
+           get_count(ec, app, "app.", "telemetry_divider", 1U, 10U, &cfg->telemetry_divider);
 }
 
 static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
