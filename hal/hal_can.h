@@ -35,7 +35,7 @@ typedef struct {
     uint32_t tx_dropped;   /**< frames not queued: driver queue full (ENOBUFS) or error */
     uint32_t rx_errors;    /**< failed reads (MCU: frames the filters should not have let in) */
     uint32_t rx_overruns;  /**< received frames lost to a full queue: the driver's queue or
-                                the FIFO (MCU), the socket's receive queue (Linux, SO_RXQ_OVFL) */
+                                the FIFO (MCU), the socket's receive queue (Linux, SO_MEMINFO) */
     uint8_t tx_error_counter; /**< the controller's TEC now (MCU; Linux: last error frame's) */
     uint8_t rx_error_counter; /**< the controller's REC now (MCU; Linux: last error frame's) */
 } hal_can_stats_t;

@@ -10,6 +10,7 @@
 #include <linux/can.h>
 #include <linux/can/error.h>
 #include <linux/can/raw.h>
+#include <linux/sock_diag.h>
 #include <net/if.h>
 #include <poll.h>
 #include <string.h>
@@ -63,13 +64,10 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], uns
         filters[i].can_mask = (ids[i].mask & CAN_SFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
     }
     const can_err_mask_t err_mask = CAN_ERR_MASK;
-    const int one = 1;
     if ((setsockopt(sock, SOL_CAN_RAW, CAN_RAW_FILTER, filters,
                     (socklen_t)(n_ids * sizeof filters[0])) < 0) ||
-        (setsockopt(sock, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0) ||
-        (setsockopt(sock, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) < 0)) {
-        hal_set_error("setsockopt(CAN_RAW_FILTER, CAN_RAW_ERR_FILTER, SO_RXQ_OVFL): %s",
-                      strerror(errno));
+        (setsockopt(sock, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) < 0)) {
+        hal_set_error("setsockopt(CAN_RAW_FILTER, CAN_RAW_ERR_FILTER): %s", strerror(errno));
         hal_can_close();
         return HAL_ERR_IO;
     }
@@ -91,34 +89,12 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t ids[], uns
     return HAL_OK;
 }
 
-/* The kernel's count of frames this socket lost to a full receive queue (SO_RXQ_OVFL). */
-static void take_drop_count(struct msghdr *msg)
-{
-    for (struct cmsghdr *c = CMSG_FIRSTHDR(msg); c != NULL; c = CMSG_NXTHDR(msg, c)) {
-        if ((c->cmsg_level == SOL_SOCKET) && (c->cmsg_type == SO_RXQ_OVFL)) {
-            uint32_t dropped = 0U;
-            memcpy(&dropped, CMSG_DATA(c), sizeof dropped);
-            stats.rx_overruns = overruns_at_open + dropped;
-        }
-    }
-}
 
 int hal_can_receive(hal_can_frame_t *f)
 {
     struct can_frame fr;
     for (;;) {
-        union {
-            char buf[CMSG_SPACE(sizeof(uint32_t))];
-            struct cmsghdr align;
-        } control;
-        struct iovec iov = {&fr, sizeof fr};
-        struct msghdr msg;
-        memset(&msg, 0, sizeof msg);
-        msg.msg_iov = &iov;
-        msg.msg_iovlen = 1U;
-        msg.msg_control = control.buf;
-        msg.msg_controllen = sizeof control.buf;
-        const ssize_t n = recvmsg(sock, &msg, 0);
+        const ssize_t n = read(sock, &fr, sizeof fr);
         if (n < 0) {
             if ((errno == EAGAIN) || (errno == EWOULDBLOCK)) {
                 return 0;
@@ -130,7 +106,6 @@ int hal_can_receive(hal_can_frame_t *f)
             hal_set_error("read from CAN socket: %s", strerror(errno));
             return (int)HAL_ERR_IO;
         }
-        take_drop_count(&msg);
         if ((size_t)n != sizeof fr) {
             stats.rx_errors++;
             continue;
@@ -182,13 +157,28 @@ hal_status_t hal_can_wait(uint32_t timeout_us)
     return (r > 0) ? HAL_OK : HAL_ERR_TIMEOUT;
 }
 
+/* The kernel's count of frames this socket dropped from its full receive queue, as it is now
+ * (SO_MEMINFO's SK_MEMINFO_DROPS). SO_RXQ_OVFL would only report it with the next frame
+ * received, so the drops after the last one read would go uncounted. */
+static void update_drop_count(void)
+{
+    uint32_t mem[SK_MEMINFO_VARS];
+    socklen_t len = (socklen_t)sizeof mem;
+    if ((sock >= 0) && (getsockopt(sock, SOL_SOCKET, SO_MEMINFO, mem, &len) == 0) &&
+        (len >= (socklen_t)((SK_MEMINFO_DROPS + 1) * sizeof mem[0]))) {
+        stats.rx_overruns = overruns_at_open + mem[SK_MEMINFO_DROPS];
+    }
+}
+
 void hal_can_stats(hal_can_stats_t *s)
 {
+    update_drop_count();
     *s = stats;
 }
 
 void hal_can_close(void)
 {
+    update_drop_count();
     if (sock >= 0) {
         (void)close(sock);
         sock = -1;

@@ -241,7 +241,7 @@ def test_a_frame_flood_does_not_starve_the_firmware(rig) -> None:
 
 def test_frames_lost_in_the_receive_queue_are_counted(make_rig) -> None:
     """A burst faster than a slow loop reads: what the kernel drops from the socket's queue
-    (SO_RXQ_OVFL) is counted, so received + lost accounts for every frame sent. It used to be
+    (SO_MEMINFO) is counted, so received + lost accounts for every frame sent. It used to be
     lost silently (1.4% of a 60,000-frame flood)."""
     rig = make_rig(lockstep=False, extra=["--rate", "100"])  # 64 frames per 10 ms tick
     sent = 20000
