@@ -16,9 +16,12 @@ def _cmd_train(a: argparse.Namespace) -> int:
     tr = rbf_train.train(rbf_train.load_training_file(a.training_file), a.training_file)
     if Path(a.output).is_dir():
         raise ValueError(f"{a.output}: is a folder; -o names the PARAMS.json file to write")
+    from .design import gain_warnings
     params.save(tr.params, a.output)
     print(f"wrote {a.output}: f network {len(tr.params['f']['centres'])} neurons + bias, "
           f"fit RMS error {tr.rms_error:.4f} (max {tr.max_error:.4f})")
+    for w in gain_warnings(tr.params):
+        print(f"warning: {w}")
     if a.plots:
         out = output_dir(a.plots)
         for p in plots.fig_training(tr, out):
@@ -141,10 +144,13 @@ def _cmd_hil(a: argparse.Namespace) -> int:
 
 def _cmd_check(a: argparse.Namespace) -> int:
     from . import params
+    from .design import gain_warnings
     p = params.load(a.params)  # strict JSON, the schema, then the firmware's own loader
     print(f"{a.params}: accepted by the schema and the firmware loader: order {p['order']}, "
           f"f {len(p['f']['centres'])} + 1 and g {len(p['g']['centres'])} + 1 estimates, "
           f"ts_s {p['ts_s']} s")
+    for w in gain_warnings(p):
+        print(f"warning: {w}")
     return 0
 
 

@@ -1,0 +1,57 @@
+"""Design checks of a controller file: warnings, not errors (the firmware accepts the file).
+
+gain_warnings() flags the adaptation gains that let one period's Euler step of (10) move an
+estimate across a large part of its Omega_delta = [a - delta, b + delta]. With gamma = 2000
+on the paper's g, an abrupt disturbance slams theta_g from one edge of its band to the other
+(94 clamps in one case). The step of estimate i is bounded by
+
+    Ts * gamma_i * |S_Delta| * |regressor_i|,
+
+taken at |S_Delta| = S_LIM - Phi (where the switching term is meant to hold S), Gaussian
+regressors and the bias <= 1, and for g the factor (xi_g + C)_i u_c with |u_c| <= u_max and
+|xi_gi + C_i| <= max(1, g_m / min |theta_gi| over Omega_delta) (from (20)-(21)).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+FRACTION = 0.1  # a step above this share of Omega_delta's width is flagged
+
+
+def _gammas(net: dict[str, Any]) -> list[float]:
+    g = net["gamma"]
+    size = len(net["lower"])
+    return [float(v) for v in g] if isinstance(g, list) else [float(g)] * size
+
+
+def gain_warnings(params: dict[str, Any], fraction: float = FRACTION) -> list[str]:
+    """One line per estimate whose worst one-period step exceeds fraction of its band."""
+    ts = float(params["ts_s"])
+    s_delta = float(params["s_lim"]) - float(params["phi"])
+    u_max = float(params["actuator"]["u_max"])
+    g_m = float(params["g_m"])
+    out = []
+    for name in ("f", "g"):
+        net = params[name]
+        delta = float(net["delta"])
+        for i, (a, b, gamma) in enumerate(zip(net["lower"], net["upper"], _gammas(net))):
+            lo, hi = float(a) - delta, float(b) + delta
+            width = hi - lo
+            if name == "f":
+                factor = 1.0
+                what = f"|S_Delta| = S_LIM - Phi = {s_delta:g}"
+            else:
+                smallest = min(abs(lo), abs(hi))
+                factor = max(1.0, g_m / smallest) * u_max
+                what = (f"|S_Delta| = S_LIM - Phi = {s_delta:g} and |u_c| = u_max = "
+                        f"{u_max:g}")
+            step = ts * gamma * s_delta * factor
+            if width > 0 and step > fraction * width:
+                limit = fraction * width / (ts * s_delta * factor)
+                out.append(
+                    f"{name}.gamma[{i}] = {gamma:g}: one period can move {name}.theta[{i}] by "
+                    f"{step:.3g}, {100 * step / width:.0f}% of its Omega_delta "
+                    f"[{lo:.4g}, {hi:.4g}] (at {what}); an abrupt disturbance will throw it "
+                    f"from edge to edge (clamps). gamma <= {limit:.3g} keeps the step under "
+                    f"{100 * fraction:.0f}%.")
+    return out
