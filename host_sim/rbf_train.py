@@ -9,7 +9,9 @@ initial model (34) and takes the parameter bounds "from the initial training". T
 4. derives the box of each weight from a priori ranges of the physical parameters: the
    weights are linear in the data, and f is multilinear in (b, k0, k1, 1/m), so refitting at
    every corner of the ranges gives each weight's exact extremes; the box is those extremes
-   widened by a margin,
+   widened by a margin of their span (a weight no corner moves, like the bias of the paper's
+   f, which has no constant term, is widened by the median span instead of getting a box of
+   zero width),
 5. does the same for g = k/m (a bias-only network, as in the paper), keeping the box's
    Omega_delta away from zero (A7),
 6. writes PARAMS.json with the controller settings from the training file.
@@ -139,6 +141,14 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
     corners_arr = np.array(corners)
     margin = float(net["box_margin"])
     lo_f, hi_f = corners_arr.min(axis=0), corners_arr.max(axis=0)
+    # A weight that no corner moves (the bias: f of (33) has no constant term) would get a box
+    # of zero width and live in the projection band for good; it gets a box of the median
+    # span, centred on its fitted value, instead.
+    span = hi_f - lo_f
+    fixed = span <= 1e-9 * max(float(np.max(span)), 1.0)
+    median_span = float(np.median(span[~fixed])) if np.any(~fixed) else 1.0
+    lo_f = np.where(fixed, lo_f - 0.5 * median_span, lo_f)
+    hi_f = np.where(fixed, hi_f + 0.5 * median_span, hi_f)
     span = hi_f - lo_f
     lower_f, upper_f = lo_f - margin * span, hi_f + margin * span
     delta_fraction = float(net["delta_fraction"])

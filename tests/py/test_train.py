@@ -110,3 +110,12 @@ def test_bad_training_files_say_what_is_wrong(config: dict, mutate, message: str
     mutate(cfg)
     with pytest.raises(ValueError, match=message):
         rbf_train.train(cfg)
+
+
+def test_every_weight_gets_a_box_of_nonzero_width(trained: rbf_train.TrainingResult) -> None:
+    """The bias of f used to get the box [-0, 0] (no corner of the ranges moves it), so it sat
+    in the projection band in 19,990 of 20,000 nominal steps; it now gets the median span."""
+    f = trained.params["f"]
+    widths = np.array(f["upper"]) - np.array(f["lower"])
+    assert np.all(widths > 0.0)
+    assert widths[-1] == pytest.approx(np.median(widths[:-1]), rel=1e-6)  # like the others
