@@ -14,11 +14,45 @@ from .atomic import savefig_atomic  # noqa: E402
 from .rbf_train import TrainingResult  # noqa: E402
 from .runner import RunResult  # noqa: E402
 
+# Units of the paper's plant (33): x in m, u a force in N (k = 1), so f and g u are
+# accelerations and S = e' + lambda e is a velocity.
+UNIT_S = "m/s"
+UNIT_U = "N"
+UNIT_F = "m/s²"
+UNIT_G = "1/kg"  # g = k/m: m/s² per N
+STYLES = ("-", "--", ":", "-.")
 
-def draw_s_lim(ax, s_lim: float) -> None:
-    """The dashed +-S_LIM lines of every S plot."""
-    for v in (s_lim, -s_lim):
-        ax.axhline(v, color="k", ls="--", lw=0.7)
+
+def draw_s_lim(ax, s_lim: float, phi: float | None = None) -> None:
+    """The dashed +-S_LIM lines of every S plot (and dotted +-Phi where phi is given)."""
+    for i, v in enumerate((s_lim, -s_lim)):
+        ax.axhline(v, color="k", ls="--", lw=0.7, label="±S_LIM" if i == 0 else None)
+    if phi is not None:
+        for i, v in enumerate((phi, -phi)):
+            ax.axhline(v, color="0.4", ls=":", lw=0.8, label="±Phi" if i == 0 else None)
+
+
+def _legend_below(fig, axes, ncol: int = 3) -> None:
+    """One legend for the figure, below the plots (off the data), from every axis's lines."""
+    handles, labels = [], []
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    rows = -(-len(labels) // ncol)
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.025 * rows + 0.01, 1.0, 1.0))
+
+
+def _labels(runs: Sequence[RunResult], column: str) -> list[str]:
+    """Legend labels; a run whose column equals an earlier run's says so, since its curve
+    lies under the other's."""
+    out = []
+    for i, r in enumerate(runs):
+        same = [q.title for q in runs[:i] if np.array_equal(q.col(column), r.col(column))]
+        out.append(f"{r.title} (identical to: {same[0]})" if same else r.title)
+    return out
 
 
 def fig_training(tr: TrainingResult, out: Path) -> list[Path]:
@@ -32,16 +66,19 @@ def fig_training(tr: TrainingResult, out: Path) -> list[Path]:
         fig = plt.figure(figsize=(11, 4.5))
         ax = fig.add_subplot(1, 2, 1, projection="3d")
         ax.plot_surface(xs, vs, z, cmap="viridis", linewidth=0)
-        ax.set_xlabel("x")
-        ax.set_ylabel("x'")
-        ax.set_zlabel("f")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("x' [m/s]")
+        ax.set_zlabel(f"f [{UNIT_F}]")
         ax2 = fig.add_subplot(1, 2, 2)
-        shown = z if name.startswith("fig1") else z - tr.f_train
-        cs = ax2.contourf(xs, vs, shown, levels=20, cmap="coolwarm")
-        fig.colorbar(cs, ax=ax2)
-        ax2.set_xlabel("x")
-        ax2.set_ylabel("x'")
-        ax2.set_title("f(x, x')" if name.startswith("fig1") else "fitting error (fit - data)")
+        # one colour map for one quantity: f in viridis, the fitting error in coolwarm
+        data = name.startswith("fig1")
+        shown = z if data else z - tr.f_train
+        cs = ax2.contourf(xs, vs, shown, levels=20, cmap="viridis" if data else "coolwarm")
+        cb = fig.colorbar(cs, ax=ax2)
+        cb.set_label(f"f [{UNIT_F}]" if data else f"fit - data [{UNIT_F}]")
+        ax2.set_xlabel("x [m]")
+        ax2.set_ylabel("x' [m/s]")
+        ax2.set_title("f(x, x')" if data else "fitting error (fit - data)")
         if name.startswith("fig2"):
             c = np.array(tr.params["f"]["centres"])
             ax2.plot(c[:, 0], c[:, 1], "k+", ms=10, label="centres")
@@ -59,20 +96,19 @@ def fig_tracking(runs: Sequence[RunResult], out: Path) -> Path:
     """Fig. 3: error metric S (top), position and velocity tracking (middle, bottom)."""
     fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
     s_lim = float(runs[0].params["s_lim"])
-    for r in runs:
-        axes[0].plot(r.t, r.col("S"), lw=0.9, label=r.title)
-        axes[1].plot(r.t, r.x[:, 0] - r.yd[:, 0], lw=0.9, label=r.title)
-        axes[2].plot(r.t, r.x[:, 1] - r.yd[:, 1], lw=0.9, label=r.title)
-    draw_s_lim(axes[0], s_lim)
+    labels = _labels(runs, "S")
+    for r, label, ls in zip(runs, labels, STYLES):
+        axes[0].plot(r.t, r.col("S"), lw=0.9, ls=ls, label=label)
+        axes[1].plot(r.t, r.x[:, 0] - r.yd[:, 0], lw=0.9, ls=ls, label=label)
+        axes[2].plot(r.t, r.x[:, 1] - r.yd[:, 1], lw=0.9, ls=ls, label=label)
+    draw_s_lim(axes[0], s_lim, float(runs[0].params["phi"]))
     axes[0].set_ylim(-0.12, 0.12)
-    axes[0].set_ylabel("S")
-    axes[0].set_title("Fig. 3: error metric (top) and tracking errors (middle, bottom); "
-                      "dashed: +-S_LIM")
-    axes[1].set_ylabel("x - y_d")
-    axes[2].set_ylabel("x' - y_d'")
+    axes[0].set_ylabel(f"S [{UNIT_S}]")
+    axes[0].set_title("Fig. 3: error metric (top) and tracking errors (middle, bottom)")
+    axes[1].set_ylabel("x - y_d [m]")
+    axes[2].set_ylabel("x' - y_d' [m/s]")
     axes[2].set_xlabel("t [s]")
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
+    _legend_below(fig, axes[:1], ncol=2)
     p = out / "fig3_error_metric_tracking.png"
     savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
@@ -86,20 +122,24 @@ def fig_control(runs: Sequence[RunResult], out: Path) -> Path:
     axes[0].plot(main.t, main.col("u_c"), lw=0.9, label="u_c (18)")
     axes[0].plot(main.t, main.col("u_sw"), lw=0.9, label="u_sw (19), as applied")
     axes[0].plot(main.t, main.col("u"), lw=0.6, ls=":", label="u applied (after limits)")
-    axes[0].set_ylabel("u")
-    axes[0].set_title(f"Fig. 4: control signal components ({main.title}) and parameter "
-                      "convergence")
-    axes[0].legend(fontsize=8)
+    axes[0].set_ylabel(f"u [{UNIT_U}]")
+    axes[0].set_title(f"Fig. 4: control components ({main.title.lower()})\nand the "
+                      "estimates: bounded, not converging to the true values")
+    axes[0].legend(fontsize=8, loc="upper right", ncol=3)
     th = main.theta("f")
     for i in range(th.shape[1]):
         axes[1].plot(main.t, th[:, i], lw=0.9)
-    axes[1].set_ylabel("theta_f")
-    for r in runs:
-        axes[2].plot(r.t, r.theta("g")[:, 0], lw=0.9, label=r.title)
-    axes[2].set_ylabel("theta_g (g = k/m)")
+    axes[1].set_ylabel(f"theta_f [{UNIT_F}]")
+    for r, label, ls in zip(runs, _labels(runs, "theta_g_0"), STYLES):
+        axes[2].plot(r.t, r.theta("g")[:, 0], lw=0.9, ls=ls, label=label)
+    g_true = main.extra.get("g_true")
+    if g_true is not None:
+        axes[2].axhline(g_true, color="r", lw=0.9, ls="--", label=f"true g = k/m = {g_true:g}")
+        axes[2].set_yscale("log")
+    axes[1].set_title("theta_f: the 8 weights and the bias", fontsize=9)
+    axes[2].set_ylabel(f"theta_g [{UNIT_G}]")
     axes[2].set_xlabel("t [s]")
-    axes[2].legend(fontsize=8)
-    fig.tight_layout()
+    _legend_below(fig, axes[2:], ncol=2)
     p = out / "fig4_control_parameters.png"
     savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
@@ -108,19 +148,26 @@ def fig_control(runs: Sequence[RunResult], out: Path) -> Path:
 
 def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float]) -> Path:
     """|S| against S_LIM through the disturbance pulse, with and without switching."""
-    fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
     s_lim = float(runs[0].params["s_lim"])
-    for r in runs:
+    u_max = float(runs[0].params["actuator"]["u_max"])
+    peaks = []
+    for r, ls in zip(runs, STYLES):
         m = (r.t >= window[0]) & (r.t <= window[1])
-        axes[0].plot(r.t[m], r.col("S")[m], lw=0.9, label=r.title)
-        axes[1].plot(r.t[m], r.col("u")[m], lw=0.7, label=r.title)
+        axes[0].plot(r.t[m], r.col("S")[m], lw=0.9, ls=ls, label=r.title)
+        axes[1].plot(r.t[m], r.col("u")[m], lw=0.7, ls=ls, label=r.title)
+        if r.params["switching"]:
+            peaks.append(float(np.max(np.abs(r.col("S")[m]))))
     draw_s_lim(axes[0], s_lim)
-    axes[0].set_ylabel("S")
-    axes[0].set_title("Disturbance pulse beyond D: the switching term holds |S| at S_LIM")
-    axes[0].legend(fontsize=8)
-    axes[1].set_ylabel("u applied")
+    for i, v in enumerate((u_max, -u_max)):
+        axes[1].axhline(v, color="r", ls="--", lw=0.7, label="±u_max" if i == 0 else None)
+    axes[0].set_ylabel(f"S [{UNIT_S}]")
+    peak = f"; with switching |S| reaches {max(peaks) / s_lim:.2f} S_LIM" if peaks else ""
+    axes[0].set_title("Fig. 5: a disturbance pulse far beyond D: without switching |S| runs "
+                      f"away{peak}")
+    axes[1].set_ylabel(f"u applied [{UNIT_U}]")
     axes[1].set_xlabel("t [s]")
-    fig.tight_layout()
+    _legend_below(fig, axes, ncol=3)
     p = out / "fig5_disturbance_pulse.png"
     savefig_atomic(fig, p, dpi=110)
     plt.close(fig)

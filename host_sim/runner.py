@@ -133,7 +133,7 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
              params: dict[str, Any] | None = None, progress: bool = False) -> RunResult:
     """Run one case of a scenario and return the log."""
     p = case_params(scenario, case, params)
-    plant, _model = make_plant(scenario.plant)
+    plant, model = make_plant(scenario.plant)
     n = plant.order
     if p["order"] != n:
         raise ValueError(f"{scenario.path}: plant order {n} but the controller's order is "
@@ -179,6 +179,10 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
         interrupted = signal_name(exc)
     wall = time.perf_counter() - start
     extra: dict[str, Any] = {}
+    if scenario.plant.get("model") == "msd":  # g = k/m is a constant of the true plant
+        extra["g_true"] = float(model.k) / float(model.m)  # type: ignore[attr-defined]
+    elif scenario.plant.get("model") == "linear":
+        extra["g_true"] = float(model.b)  # type: ignore[attr-defined]
     if dist.pulses:
         extra["pulse_plateau_s"] = (min(q.start_s + q.rise_s for q in dist.pulses),
                                     max(q.end_s - q.rise_s for q in dist.pulses))
