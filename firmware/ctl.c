@@ -171,6 +171,11 @@ static ctl_status_t validate_scalars(const ctl_params_t *p, ctl_where_t *w)
 static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
 {
     ctl_status_t st = CTL_OK;
+    const bool mode_known = (p->switching_mode == CTL_SWITCHING_DISCRETE) ||
+                            (p->switching_mode == CTL_SWITCHING_PAPER);
+    if (!mode_known) {
+        return found(w, CTL_ERR_SWITCH_MODE, 0, "switching_mode", -1, -1);
+    }
     const bool known = (p->antiwindup == CTL_ANTIWINDUP_FREEZE) ||
                        (p->antiwindup == CTL_ANTIWINDUP_NONE) ||
                        (p->antiwindup == CTL_ANTIWINDUP_UC);
@@ -293,6 +298,10 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p)
         }
         c->u_prev = p->u_safe;
         c->safe_periods = 0U;
+        c->sw_s_prev = 0.0f;
+        c->sw_model_prev = 0.0f;
+        c->sw_v_prev = 0.0f;
+        c->sw_valid = false;
         c->t_prev_us = 0U;
         c->started = false;
         c->count = zero;
@@ -346,6 +355,7 @@ static ctl_status_t reject(ctl_t *c, ctl_status_t why, ctl_output_t *out)
     out->den = 0.0f;
     out->flags = flags;
     out->status = why;
+    c->sw_valid = false; /* the next mismatch estimate would span the gap */
     if (why == CTL_REJECT_NONFINITE) {
         c->count.rejected_nonfinite++;
     } else if (why == CTL_REJECT_TIME) {
@@ -408,6 +418,25 @@ static bool adaptation_held(const ctl_t *c, const actuator_output_t *act, float 
     return held;
 }
 
+/* The discrete mode's switching term: the mismatch of the last period, the predicted S and
+ * the action towards the aim, S_LIM less a tenth of the band between Phi and S_LIM. */
+static float discrete_action(const ctl_t *c, float s, float u_c, float model, bool *active)
+{
+    const float delta = c->sw_valid ? mismatch_estimate(s, c->sw_s_prev, c->sw_model_prev,
+                                                        c->sw_v_prev, c->sum_mg, c->p.ts_s)
+                                    : 0.0f;
+    const float pred = predicted_metric(s, model, delta, c->p.ts_s);
+    const float aim = c->p.s_lim - 0.1f * (c->p.s_lim - c->p.phi);
+    const float amplitude = switching_amplitude(u_c, c->sum_mf, c->sum_mg, c->p.d_f, c->p.d_g,
+                                                c->p.g_m);
+    float u_sw = discrete_switching(pred, aim, c->p.ts_s, c->sum_mg, amplitude, active);
+    *active = *active && c->p.switching;
+    if (!*active) {
+        u_sw = 0.0f;
+    }
+    return u_sw;
+}
+
 static bool inputs_finite(const ctl_t *c, const float x[], const float yd[])
 {
     const unsigned n = c->p.order;
@@ -446,10 +475,17 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     out->den = control_denominator(c->theta_g, xi_g, c->p.g_m, ng);
     out->u_c = adaptive_control(out->f_hat, out->s, metric_kte(&c->metric, e), yd[n], out->den,
                                 c->p.k_s, c->p.d, c->p.phi);
-    const float u_sw = switching_control(out->u_c, out->s, c->p.phi, c->sum_mf, c->sum_mg,
-                                         c->p.d_f, c->p.d_g, c->p.g_m);
-    out->u_law = switched_control(out->u_c, u_sw, out->s, c->p.s_lim, c->p.switching,
-                                  &sw_active);
+    const float model = -c->p.k_s * out->s - c->p.d * ctl_sat(out->s / c->p.phi);
+    float u_sw = 0.0f;
+    if (c->p.switching_mode == CTL_SWITCHING_PAPER) {
+        u_sw = switching_control(out->u_c, out->s, c->p.phi, c->sum_mf, c->sum_mg, c->p.d_f,
+                                 c->p.d_g, c->p.g_m);
+        out->u_law = switched_control(out->u_c, u_sw, out->s, c->p.s_lim, c->p.switching,
+                                      &sw_active);
+    } else {
+        u_sw = discrete_action(c, out->s, out->u_c, model, &sw_active);
+        out->u_law = sw_active ? (out->u_c + u_sw) : out->u_c;
+    }
     out->u_sw = sw_active ? u_sw : 0.0f;
     if (!ctl_is_finite(out->u_law) || !ctl_is_finite(out->s)) {
         return reject(c, CTL_REJECT_NUMERIC, out);
@@ -476,6 +512,10 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     c->count.slew_limited_steps += act.slew_limited ? 1U : 0U;
     c->u_prev = act.u;
     c->safe_periods = 0U;
+    c->sw_s_prev = out->s;
+    c->sw_model_prev = model;
+    c->sw_v_prev = act.u - out->u_c;
+    c->sw_valid = true;
     c->t_prev_us = t_us;
     c->started = true;
     out->u = act.u;
@@ -514,6 +554,7 @@ const char *ctl_status_str(ctl_status_t status)
     case CTL_ERR_REFERENCE:
         s = "the reference is not finite, or it or a derivative up to y_d^(n) overflows";
         break;
+    case CTL_ERR_SWITCH_MODE: s = "switching_mode must be \"discrete\" or \"paper\""; break;
     case CTL_ERR_APP_CONFIG: s = "app.stale_periods and app.telemetry_divider must be >= 1"; break;
     case CTL_ERR_SLEW_STEP: s = "slew_per_s * ts_s, the step per period, is 0 or overflows"; break;
     case CTL_REJECT_NONFINITE: s = "input rejected: NaN or Inf in x or yd"; break;

@@ -78,6 +78,7 @@ typedef enum {
     CTL_ERR_REFERENCE = -34,       /**< app_init: the reference has a non-finite field, or
                                         it or one of its n derivatives can overflow */
     CTL_ERR_APP_CONFIG = -35,      /**< app_init: stale_periods or telemetry_divider is 0 */
+    CTL_ERR_SWITCH_MODE = -36,     /**< switching_mode is neither discrete nor paper */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
     CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
@@ -86,6 +87,12 @@ typedef enum {
 /** Shortest and longest control period accepted: time is counted in microseconds. */
 #define CTL_TS_MIN_S 1e-6f
 #define CTL_TS_MAX_S 3600.0f
+
+/** Which switching action the law applies above S_LIM. */
+typedef enum {
+    CTL_SWITCHING_DISCRETE = 0, /**< default: the discrete-time action (discrete_switching) */
+    CTL_SWITCHING_PAPER = 1     /**< (16) and (19) as printed: the relay of the paper */
+} ctl_switching_mode_t;
 
 /** What the adaptation does while an actuator limit is active. */
 typedef enum {
@@ -123,6 +130,7 @@ typedef struct {
     float d_g;         /**< D_g, regressor error bound for g (A6), >= 0 */
     bool adapt;        /**< run the adaptation (17); false keeps theta0 */
     bool switching;    /**< apply u_sw above S_LIM (16); false gives u = u_c */
+    ctl_switching_mode_t switching_mode; /**< the paper's relay or the discrete-time action */
     float u_max;       /**< actuator magnitude limit, > 0 */
     float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
     ctl_antiwindup_t antiwindup; /**< adaptation policy while limited */
@@ -185,6 +193,10 @@ typedef struct {
     float theta_g[CTL_MAX_THETA]; /**< current g estimates */
     float u_prev;              /**< last applied command */
     uint32_t safe_periods;     /**< safe-output periods in a row (0 after an accepted step) */
+    float sw_s_prev;           /**< discrete mode: S of the last accepted step */
+    float sw_model_prev;       /**< discrete mode: -K_S S - D sat(S/Phi) of that step */
+    float sw_v_prev;           /**< discrete mode: u applied - u_c of that step */
+    bool sw_valid;             /**< discrete mode: the three above hold the last period */
     uint64_t t_prev_us;        /**< time of the last accepted sample, us */
     bool started;              /**< a sample has been accepted */
     ctl_counters_t count;      /**< event counters */

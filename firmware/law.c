@@ -46,11 +46,41 @@ float parameter_bound_sum(const float lower[], const float upper[], unsigned cou
     return sum;
 }
 
+/* the amplitude of u_sw, (19) */
+float switching_amplitude(float u_c, float sum_mf, float sum_mg, float d_f, float d_g,
+                          float g_m)
+{
+    return (d_f * sum_mf + d_g * sum_mg * fabsf(u_c)) / g_m;
+}
+
 /* u_sw, (19) */
 float switching_control(float u_c, float s, float phi, float sum_mf, float sum_mg, float d_f,
                         float d_g, float g_m)
 {
-    return -((d_f * sum_mf + d_g * sum_mg * fabsf(u_c)) / g_m) * ctl_sat(s / phi);
+    return -switching_amplitude(u_c, sum_mf, sum_mg, d_f, d_g, g_m) * ctl_sat(s / phi);
+}
+
+/* delta, the rate of S the model missed over the last period (discrete mode) */
+float mismatch_estimate(float s, float s_prev, float model_prev, float v_prev, float g_hi,
+                        float ts_s)
+{
+    return (s - s_prev) / ts_s - (model_prev + g_hi * v_prev);
+}
+
+/* S(k+1) under u_c alone (discrete mode) */
+float predicted_metric(float s, float model, float delta, float ts_s)
+{
+    return s + ts_s * (model + delta);
+}
+
+/* discrete-time switching action: back to the aim in one period, bounded by (19) */
+float discrete_switching(float pred, float aim, float ts_s, float g_hi, float amplitude,
+                         bool *active)
+{
+    const float excess = fabsf(pred) - aim;
+    *active = excess > 0.0f;
+    const float mag = *active ? fminf(excess / (ts_s * g_hi), amplitude) : 0.0f;
+    return (pred > 0.0f) ? -mag : mag;
 }
 
 /* u = u_c + {|S| > S_LIM} u_sw, (16) */

@@ -51,6 +51,39 @@ float switching_control(float u_c, float s, float phi, float sum_mf, float sum_m
                         float d_g, float g_m);
 
 /**
+ * Amplitude of the switching term (19), (1/g_m) (D_f sum M_fi + D_g sum M_gi |u_c|): the
+ * paper's u_sw is -amplitude sat(S/Phi); the discrete mode uses it as a bound.
+ */
+float switching_amplitude(float u_c, float sum_mf, float sum_mg, float d_f, float d_g,
+                          float g_m);
+
+/**
+ * What the model of u_c leaves out, estimated over the last period (discrete mode):
+ * delta = (S - S_prev) / Ts - (model_prev + G v_prev), where model_prev = -K_S S_prev -
+ * D sat(S_prev/Phi) is the rate (18) aims at, v_prev = u_prev - u_c,prev what was applied
+ * beyond u_c, and G = sum_i M_gi >= g the g bound of (19). Using G, not the estimate theta_g,
+ * keeps the estimate's loop stable for any g in the box (it contracts by 1 - g/G per period).
+ */
+float mismatch_estimate(float s, float s_prev, float model_prev, float v_prev, float g_hi,
+                        float ts_s);
+
+/**
+ * S at the next sample under u_c alone (discrete mode): S + Ts (-K_S S - D sat(S/Phi) + delta).
+ */
+float predicted_metric(float s, float model, float delta, float ts_s);
+
+/**
+ * Discrete-time switching action (the "discrete" switching mode): when the predicted |S| of
+ * the next sample exceeds the aim (inside S_LIM), the command that brings it back to the aim
+ * with the g bound G, limited to the amplitude of (19):
+ * u_sw = -sign(pred) min((|pred| - aim) / (Ts G), amplitude); else 0 (not active).
+ * A one-step (discrete equivalent control) reaching action, bounded by the paper's term.
+ * @param active  out: true when the term is applied this period
+ */
+float discrete_switching(float pred, float aim, float ts_s, float g_hi, float amplitude,
+                         bool *active);
+
+/**
  * Total law (16): u = u_c + [|S| > S_LIM] u_sw, where enabled is false forces the indicator off.
  * @param active  out: true when the switching term is applied this period
  */

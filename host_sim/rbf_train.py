@@ -173,6 +173,7 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
         params[key] = float(ctl[key])
     params["adapt"] = bool(ctl["adapt"])
     params["switching"] = bool(ctl["switching"])
+    params["switching_mode"] = str(ctl["switching_mode"])
     params["u_safe"] = float(ctl["u_safe"])
     params["actuator"] = actuator
     ref = config["reference"]

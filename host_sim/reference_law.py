@@ -80,6 +80,8 @@ class NumpyController:
         self.safe_hold = int(act.get("safe_hold_periods", 0))
         self.safe_jump = bool(act.get("safe_jump", False))
         self.safe_periods = 0
+        self.s_prev = self.model_prev = self.v_prev = 0.0
+        self.sw_valid = False
         self.t_prev: int | None = None
         nf, ng = len(self.f.theta), len(self.g.theta)
         self.columns = (["t", "u", "u_law", "u_c", "u_sw", "S", "S_delta", "f_hat", "den",
@@ -115,6 +117,7 @@ class NumpyController:
         """The safe output: hold the last command, then to u_safe at the slew limit."""
         self.count[counter] += 1
         self.safe_periods += 1
+        self.sw_valid = False
         u_safe = float(self.p["u_safe"])
         flags = FLAG_SAFE
         if self.safe_jump:
@@ -126,6 +129,21 @@ class NumpyController:
         self._write(t_us, {"u": self.u_prev, "u_law": self.u_prev, "flags": flags,
                            "status": why})
         return why
+
+    def _discrete_switching(self, s: float, u_c: float, model: float,
+                            amplitude: float) -> tuple[float, bool]:
+        """The discrete mode's term: last period's mismatch, the predicted S, and the action
+        back to the aim S_LIM - (S_LIM - Phi) / 10, bounded by the amplitude of (19)."""
+        p = self.p
+        ts, phi, s_lim = self.ts, float(p["phi"]), float(p["s_lim"])
+        g_hi = self.sum_mg
+        delta = ((s - self.s_prev) / ts - (self.model_prev + g_hi * self.v_prev)
+                 if self.sw_valid else 0.0)
+        pred = s + ts * (model + delta)
+        aim = s_lim - 0.1 * (s_lim - phi)
+        if not (bool(p["switching"]) and abs(pred) > aim):
+            return 0.0, False
+        return -math.copysign(min((abs(pred) - aim) / (ts * g_hi), amplitude), pred), True
 
     def step(self, t_us: int, x: Sequence[float], yd: Sequence[float]) -> int:
         """One control period; same contract as the firmware's ctl_step()."""
@@ -150,7 +168,12 @@ class NumpyController:
         u_c = (-f_hat - p["k_s"] * s - kte + yda[n] - p["d"] * sat(s / phi)) / den  # (18)
         u_sw = -((p["d_f"] * self.sum_mf + p["d_g"] * self.sum_mg * abs(u_c)) / p["g_m"]) \
             * sat(s / phi)                                            # (19)
-        active = bool(p["switching"]) and abs(s) > p["s_lim"]
+        model = -p["k_s"] * s - p["d"] * sat(s / phi)
+        if p.get("switching_mode", "discrete") == "discrete":
+            amplitude = (p["d_f"] * self.sum_mf + p["d_g"] * self.sum_mg * abs(u_c)) / p["g_m"]
+            u_sw, active = self._discrete_switching(s, u_c, model, amplitude)
+        else:
+            active = bool(p["switching"]) and abs(s) > p["s_lim"]
         u_law = u_c + u_sw if active else u_c                         # (16)
         if not (math.isfinite(u_law) and math.isfinite(s)):
             return self._reject(t_us, REJECT_NUMERIC, "numeric_faults")
@@ -184,6 +207,7 @@ class NumpyController:
         self.count["switching_steps"] += int(active)
         self.count["mag_limited_steps"] += int(mag)
         self.count["slew_limited_steps"] += int(slew)
+        self.s_prev, self.model_prev, self.v_prev, self.sw_valid = s, model, u - u_c, True
         self.u_prev = u
         self.safe_periods = 0
         self.t_prev = t_us

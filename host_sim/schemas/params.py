@@ -24,7 +24,7 @@ from .common import Reference, Strict
 
 FLT_MAX = 3.4028234663852886e38
 # What a scenario's case may change in the controller file (host_sim.params.with_overrides)
-OVERRIDABLE = ("adapt", "switching", "k_s", "lambda", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
+OVERRIDABLE = ("adapt", "switching", "switching_mode", "k_s", "lambda", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
                "ts_s", "u_safe", "actuator.u_max", "actuator.slew_per_s", "actuator.antiwindup")
 FORMAT = "rbfctl-params/1"
 MAX_ORDER = 4
@@ -122,6 +122,7 @@ class ParamsFile(Strict):
     d_g: F32
     adapt: bool
     switching: bool
+    switching_mode: Literal["discrete", "paper"] = "discrete"
     u_safe: F32
     actuator: Actuator
     f: Network

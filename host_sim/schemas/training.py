@@ -92,6 +92,7 @@ class Controller(Strict):
     d_g: float
     adapt: bool = True
     switching: bool = True
+    switching_mode: Literal["discrete", "paper"] = "discrete"
     u_safe: float = 0.0
     gamma_f: Positive | list[Positive] = 1.0
     gamma_g: Positive | list[Positive] = 1.0

@@ -410,6 +410,7 @@ static void one_switching_saturated_step(ctl_antiwindup_t policy, bool adapt, fl
     const float x[2] = {0.0f, -0.11f};
     p.antiwindup = policy;
     p.adapt = adapt;
+    p.switching_mode = CTL_SWITCHING_PAPER; /* the relay that saturates the actuator */
     assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
     const float f0 = ctl.theta_f[8];
     const float g0 = ctl.theta_g[0];
@@ -446,6 +447,68 @@ static void a_saturation_from_u_sw_under_each_policy(void **state)
     one_switching_saturated_step(CTL_ANTIWINDUP_FREEZE, false, &d_freeze, &f_freeze);
     assert_true((f_freeze & CTL_FLAG_FROZEN) == 0U);
     assert_int_equal(ctl.count.frozen_steps, 0);
+}
+
+/* A second-order plant x'' = f + g u + d, Euler at Ts with 4 sub-steps, against a constant
+ * disturbance far beyond D, the network fixed; peak |S| / S_LIM after 0.3 s, and the share
+ * of periods in which u_sw changes sign (its np.sign, 0 included). */
+static void pushed_plant(ctl_switching_mode_t mode, float *peak, float *sign_share,
+                         float *tv_per_s)
+{
+    ctl_params_t p = base;
+    ctl_output_t o;
+    p.adapt = false;
+    p.switching_mode = mode;
+    assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
+    double x1 = 0.0;
+    double x2 = 0.0;
+    float prev_sw = 0.0f;
+    float prev_u = 0.0f;
+    unsigned changes = 0U;
+    double tv = 0.0;
+    *peak = 0.0f;
+    const unsigned steps = 1000U;
+    for (unsigned k = 1U; k <= steps; k++) {
+        const float x[2] = {(float)x1, (float)x2};
+        const float yd[3] = {0.0f, 0.0f, 0.0f};
+        assert_int_equal(ctl_step(&ctl, (uint64_t)k * 1000U, x, yd, &o), CTL_OK);
+        for (unsigned sub = 0U; sub < 4U; sub++) {
+            const double acc = -5.0 * x1 - 0.5 * x2 + 10.0 * (double)o.u + 60.0;
+            x1 += 0.00025 * x2;
+            x2 += 0.00025 * acc;
+        }
+        if (k > 300U) {
+            *peak = fmaxf(*peak, fabsf(o.s) / p.s_lim);
+            const float sw_sign = (o.u_sw > 0.0f) ? 1.0f : ((o.u_sw < 0.0f) ? -1.0f : 0.0f);
+            const float prev_sign = (prev_sw > 0.0f) ? 1.0f : ((prev_sw < 0.0f) ? -1.0f : 0.0f);
+            changes += (sw_sign > prev_sign) || (sw_sign < prev_sign) ? 1U : 0U;
+            tv += fabs((double)o.u - (double)prev_u);
+        }
+        prev_sw = o.u_sw;
+        prev_u = o.u;
+    }
+    *sign_share = (float)changes / (float)(steps - 300U);
+    *tv_per_s = (float)(tv / 0.7);
+}
+
+/* The paper's relay overshoots S_LIM and chatters at the sample rate; the discrete action
+ * holds |S| within 1.1 S_LIM with a smooth command. */
+static void the_discrete_switching_action_holds_s_lim_without_chatter(void **state)
+{
+    (void)state;
+    float peak_paper = 0.0f;
+    float share_paper = 0.0f;
+    float tv_paper = 0.0f;
+    float peak_discrete = 0.0f;
+    float share_discrete = 0.0f;
+    float tv_discrete = 0.0f;
+    pushed_plant(CTL_SWITCHING_PAPER, &peak_paper, &share_paper, &tv_paper);
+    pushed_plant(CTL_SWITCHING_DISCRETE, &peak_discrete, &share_discrete, &tv_discrete);
+    assert_true(peak_paper > 1.2f);
+    assert_true(share_paper > 0.3f);
+    assert_true(peak_discrete <= 1.1f);
+    assert_true(share_discrete < 0.01f);
+    assert_true(tv_discrete < 0.01f * tv_paper);
 }
 
 /* uc still holds the estimates when u_c itself is beyond u_max (the windup case). */
@@ -628,6 +691,7 @@ int main(void)
         cmocka_unit_test_setup(antiwindup_none_adapts_while_limited, setup),
         cmocka_unit_test_setup(a_saturation_from_u_sw_under_each_policy, setup),
         cmocka_unit_test_setup(uc_policy_holds_when_u_c_itself_saturates, setup),
+        cmocka_unit_test_setup(the_discrete_switching_action_holds_s_lim_without_chatter, setup),
         cmocka_unit_test_setup(slew_limit_also_freezes, setup),
         cmocka_unit_test_setup(large_adaptation_steps_are_clamped_and_counted, setup),
         cmocka_unit_test_setup(no_adaptation_keeps_theta0, setup),

@@ -82,6 +82,30 @@ static void denominator_of_a_negative_box_with_tiny_g_m(void **state)
     assert_near(control_denominator(th, xi, 1e-8f, 1U), 1e-8f, 0.0f);
 }
 
+static void discrete_switching_aims_back_inside_within_the_amplitude(void **state)
+{
+    (void)state;
+    bool active = true;
+    /* predicted inside the aim: nothing */
+    assert_near(discrete_switching(0.08f, 0.091f, 0.001f, 13.75f, 100.0f, &active), 0.0f, 0.0f);
+    assert_false(active);
+    /* outside: back to the aim in one period with the g bound, against the sign of pred */
+    float u = discrete_switching(0.15f, 0.091f, 0.001f, 13.75f, 100.0f, &active);
+    assert_true(active);
+    assert_near(u, -(0.15f - 0.091f) / (0.001f * 13.75f), 1e-4f);
+    u = discrete_switching(-0.15f, 0.091f, 0.001f, 13.75f, 100.0f, &active);
+    assert_near(u, (0.15f - 0.091f) / (0.001f * 13.75f), 1e-4f);
+    /* never more than the amplitude of (19) */
+    u = discrete_switching(5.0f, 0.091f, 0.001f, 13.75f, 100.0f, &active);
+    assert_near(u, -100.0f, 0.0f);
+    /* the mismatch: measured rate less what the model and the extra command explain */
+    assert_near(mismatch_estimate(0.12f, 0.1f, -2.0f, -1.0f, 10.0f, 0.001f),
+                (0.02f / 0.001f) - (-2.0f - 10.0f), 1e-3f);
+    assert_near(predicted_metric(0.1f, -2.0f, 30.0f, 0.001f), 0.1f + 0.001f * 28.0f, 1e-7f);
+    assert_near(switching_amplitude(-2.0f, 540.0f, 13.75f, 0.01f, 1e-4f, 0.05f),
+                (0.01f * 540.0f + 1e-4f * 13.75f * 2.0f) / 0.05f, 1e-3f);
+}
+
 static void correction_is_zero_when_the_term_is_large(void **state)
 {
     (void)state;
@@ -147,6 +171,7 @@ int main(void)
         cmocka_unit_test(correction_vector_keeps_denominator_above_g_m),
         cmocka_unit_test(denominator_is_at_least_g_m_for_any_box_and_state),
         cmocka_unit_test(denominator_of_a_negative_box_with_tiny_g_m),
+        cmocka_unit_test(discrete_switching_aims_back_inside_within_the_amplitude),
         cmocka_unit_test(correction_is_zero_when_the_term_is_large),
         cmocka_unit_test(adaptive_control_formula),
         cmocka_unit_test(switching_term_formula_and_sign),

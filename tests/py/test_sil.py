@@ -22,11 +22,13 @@ def test_runs_are_deterministic(paper_scenario, paper_params) -> None:
     assert np.array_equal(a.x, b.x)
 
 
-@pytest.mark.parametrize("case_name, antiwindup", [
-    ("adapt", "freeze"), ("pulse_fixed_sw", "freeze"), ("pulse_step_adapt_sw", "freeze"),
-    ("pulse_step_adapt_sw", "uc"), ("pulse_step_adapt_sw", "none")])
+@pytest.mark.parametrize("case_name, antiwindup, mode", [
+    ("adapt", "freeze", "paper"), ("pulse_fixed_sw", "freeze", "paper"),
+    ("pulse_step_adapt_sw", "freeze", "paper"), ("pulse_step_adapt_sw", "uc", "paper"),
+    ("pulse_step_adapt_sw", "none", "paper"), ("pulse_fixed_sw", "freeze", "discrete"),
+    ("pulse_step_adapt_sw", "uc", "discrete")])
 def test_firmware_agrees_with_numpy_law(paper_scenario, paper_params, case_name,
-                                        antiwindup) -> None:
+                                        antiwindup, mode) -> None:
     """On the same inputs the C core (float32) and the numpy law (float64) agree closely.
 
     The two implementations were written separately from the notes; float32 rounding over
@@ -34,6 +36,7 @@ def test_firmware_agrees_with_numpy_law(paper_scenario, paper_params, case_name,
     """
     params = copy.deepcopy(paper_params)
     params["actuator"]["antiwindup"] = antiwindup
+    params["switching_mode"] = mode
     r = run_case(paper_scenario, paper_scenario.case(case_name), SilController, params=params)
     ref = NumpyController(r.params)
     out = np.empty_like(r.record)

@@ -355,12 +355,31 @@ static bool parse_app(errctx_t *ec, const cJSON *root, app_config_t *cfg)
            get_count(ec, app, "app.", "telemetry_divider", 1U, 10U, &cfg->telemetry_divider);
 }
 
+/* Optional "switching_mode": "discrete" (default) or "paper". */
+static bool get_switching_mode(errctx_t *ec, const cJSON *root, ctl_switching_mode_t *out)
+{
+    const cJSON *m = cJSON_GetObjectItemCaseSensitive(root, "switching_mode");
+    *out = CTL_SWITCHING_DISCRETE;
+    if (m == NULL) {
+        return true;
+    }
+    if (cJSON_IsString(m) && (strcmp(m->valuestring, "discrete") == 0)) {
+        return true;
+    }
+    if (cJSON_IsString(m) && (strcmp(m->valuestring, "paper") == 0)) {
+        *out = CTL_SWITCHING_PAPER;
+        return true;
+    }
+    fail(ec, "switching_mode: expected \"discrete\" or \"paper\"");
+    return false;
+}
+
 static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
 {
     static const char *const allowed[] = {
         "format", "order", "ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
-        "adapt", "switching", "u_safe", "actuator", "f", "g", "reference", "app", "comment",
-        "meta"};
+        "adapt", "switching", "switching_mode", "u_safe", "actuator", "f", "g", "reference",
+        "app", "comment", "meta"};
     if (!cJSON_IsObject(root)) {
         fail(ec, "top level: expected a JSON object");
         return false;
@@ -393,6 +412,7 @@ static bool parse_root(errctx_t *ec, const cJSON *root, ctl_params_t *p)
            get_float(ec, root, "", "d_f", &p->d_f) && get_float(ec, root, "", "d_g", &p->d_g) &&
            get_bool(ec, root, "adapt", &p->adapt) &&
            get_bool(ec, root, "switching", &p->switching) &&
+           get_switching_mode(ec, root, &p->switching_mode) &&
            get_float(ec, root, "", "u_safe", &p->u_safe) && parse_actuator(ec, root, p) &&
            parse_net(ec, root, "f", n, &p->f) && parse_net(ec, root, "g", n, &p->g);
 }

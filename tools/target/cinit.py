@@ -58,6 +58,9 @@ def ctl_params_fields(p: dict[str, Any]) -> list[str]:
                f".switching = {'true' if p['switching'] else 'false'}",
                f".u_max = {f32(a['u_max'])}", f".slew_per_s = {f32(a['slew_per_s'])}",
                f".antiwindup = {aw}", f".u_safe = {f32(p['u_safe'])}",
+               ".switching_mode = " + ("CTL_SWITCHING_PAPER"
+                                       if p.get("switching_mode", "discrete") == "paper"
+                                       else "CTL_SWITCHING_DISCRETE"),
                f".safe_hold_periods = {int(a.get('safe_hold_periods', 0))}U",
                f".safe_jump = {'true' if a.get('safe_jump', False) else 'false'}",
                f".f = {net_init(p['f'], p['order'])}", f".g = {net_init(p['g'], p['order'])}"]
