@@ -41,8 +41,8 @@ TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 TGT       := build/target
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 CORE_SRC  := $(addprefix firmware/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
-PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c \
-             $(TGT)/pil_vectors.c
+PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c
+PIL_MODES := paper discrete
 QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
              -semihosting-config enable=on,target=native
 # The full image: the firmware, the shared HAL glue and the STM32F4 backend, with the
@@ -215,16 +215,20 @@ target-check: $(GEN)/rbfctl_can.h
 
 # Processor in the loop: the control core on an emulated Cortex-M4F over recorded vectors,
 # compared with the host build's outputs (exit status checked).
-$(TGT)/pil_vectors.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
+# One vector set and one image per switching mode: PIL checks both against the host build.
+$(TGT)/pil_vectors_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
                       host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
 	@mkdir -p $(TGT)
-	$(PY) tools/pil/make_vectors.py $@
-$(TGT)/pil.elf: $(PIL_SRC) $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) hal/stm32f4/stm32f405.ld
+	$(PY) tools/pil/make_vectors.py $@ --switching-mode $*
+$(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) \
+                  hal/stm32f4/stm32f405.ld
 	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal -Ihal/stm32f4 -Itools/pil \
 	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
-	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil.map $(PIL_SRC) -lm -o $@
-pil: $(TGT)/pil.elf
-	timeout 300 $(QEMU_M4) -icount shift=0 -kernel $<
+	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil_$*.map $(PIL_SRC) \
+	  $(TGT)/pil_vectors_$*.c -lm -o $@
+pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES)))
+	@set -e; $(foreach m,$(PIL_MODES),echo "== pil, switching mode $(m)"; \
+	  timeout 300 $(QEMU_M4) -icount shift=0 -kernel $(TGT)/pil_$(m).elf;)
 
 # Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an
 # older file) regenerates fw_config.c.

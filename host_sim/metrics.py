@@ -21,14 +21,17 @@ def run_metrics(r: RunResult, transient_s: float) -> dict[str, Any]:
     pulse: dict[str, float] = {}
     if "pulse_plateau_s" in r.extra:
         lo, hi = r.extra["pulse_plateau_s"]
-        s_p = np.abs(s[(r.t >= lo) & (r.t < hi)])
+        plateau = (r.t >= lo) & (r.t < hi)
+        s_p = np.abs(s[plateau])
         pulse = {"pulse_median_abs_S": float(np.median(s_p)), "pulse_peak_abs_S": float(s_p.max()),
-                 "pulse_p95_abs_S": float(np.percentile(s_p, 95))}
+                 "pulse_p95_abs_S": float(np.percentile(s_p, 95)),
+                 **chatter(u[plateau], r.col("u_sw")[plateau], hi - lo)}
     return {
         "case": r.case,
         "title": r.title,
         "adapt": bool(r.params["adapt"]),
         "switching": bool(r.params["switching"]),
+        "switching_mode": str(r.params.get("switching_mode", "discrete")),
         "rms_S": float(np.sqrt(np.mean(s_after**2))),
         "peak_abs_S_after_transient": peak_after,
         "above_s_lim_by": max(peak_after - s_lim, 0.0),
@@ -43,6 +46,23 @@ def run_metrics(r: RunResult, transient_s: float) -> dict[str, Any]:
         "wall_s": r.wall_s,
         **pulse,
     }
+
+
+def chatter(u: np.ndarray, u_sw: np.ndarray, seconds: float) -> dict[str, float]:
+    """Chatter as numbers: the total variation of u per second, sum |u(k) - u(k-1)| / T, and
+    the share of periods in which u_sw changes sign (its sign, with 0 for off: the relay's
+    on/off counts)."""
+    sign = np.sign(u_sw)
+    return {"tv_u_per_s": float(np.sum(np.abs(np.diff(u))) / seconds) if seconds > 0 else 0.0,
+            "u_sw_sign_changes_pct": float(100.0 * np.mean(sign[1:] != sign[:-1]))
+            if len(sign) > 1 else 0.0}
+
+
+def mode_line(case: str, mode: str, m: dict[str, Any], s_lim: float) -> str:
+    """The line make paper prints for one switching mode of a pulse case."""
+    return (f"{case}[{mode}]: peak |S| / S_LIM = {m['peak_abs_S_after_transient'] / s_lim:.3f}, "
+            f"steps above S_LIM = {m['steps_above_s_lim']}, TV(u) = {m['tv_u_per_s']:.1f} per s, "
+            f"u_sw sign changes = {m['u_sw_sign_changes_pct']:.1f} %")
 
 
 def markdown_table(rows: list[dict[str, Any]], s_lim: float) -> str:

@@ -16,7 +16,7 @@ from typing import Any
 from . import params as params_mod
 from . import plots, rbf_train, scenario
 from .atomic import output_dir, write_text_atomic
-from .metrics import markdown_table, run_metrics
+from .metrics import markdown_table, mode_line, run_metrics
 from .runner import RunResult, run_case
 from .sil import SilController
 
@@ -25,6 +25,7 @@ DEFAULT_SCENARIO = HERE / "scenarios" / "paper.toml"
 DEFAULT_TRAINING = HERE / "scenarios" / "paper_train.toml"
 TRACKING_CASES = ("fixed", "adapt", "adapt_sw")
 PULSE_CASES = ("pulse_fixed", "pulse_fixed_sw", "pulse_step_adapt_sw")
+MODES_CASE = "pulse_fixed_sw"  # run in both switching modes
 
 
 class PaperInterrupted(Exception):
@@ -93,24 +94,48 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
         if r.interrupted:
             raise PaperInterrupted(r, paths)
         runs[name] = r
+    # the pulse with switching once more, in the discrete mode, beside the paper's relay
+    base_case = sc.case(MODES_CASE)
+    other = scenario.Case(name=f"{MODES_CASE}_discrete", title=f"{base_case.title} (discrete)",
+                          overrides={**base_case.overrides, "switching_mode": "discrete"},
+                          pulses=list(base_case.pulses))
+    say(f"case {other.name}: {other.title}")
+    r = run_case(sc, other, SilController, params=tr.params, progress=progress)
+    paths = r.save(out)
+    if r.interrupted:
+        raise PaperInterrupted(r, paths)
+    runs[other.name] = r
     figs.append(plots.fig_tracking([runs[n] for n in TRACKING_CASES], out))
     figs.append(plots.fig_control([runs[n] for n in TRACKING_CASES], out))
     pulse_starts = [p["start_s"] for n in PULSE_CASES for p in sc.case(n).pulses]
     pulse_ends = [p["end_s"] for n in PULSE_CASES for p in sc.case(n).pulses]
-    figs.append(plots.fig_pulse([runs[n] for n in PULSE_CASES], out,
-                                (min(pulse_starts) - 0.3, max(pulse_ends) + 0.3)))
+    window = (min(pulse_starts) - 0.3, max(pulse_ends) + 0.3)
+    figs.append(plots.fig_pulse([runs[n] for n in PULSE_CASES], out, window))
+    figs.append(plots.fig_modes(runs[MODES_CASE], runs[f"{MODES_CASE}_discrete"], out, window))
     s_lim = float(tr.params["s_lim"])
     metrics = {n: run_metrics(r, sc.transient_s) for n, r in runs.items()}
+    table_cases = [n for n in runs if n != f"{MODES_CASE}_discrete"]
     claims = check_claims(metrics, s_lim)
+    modes = {"paper": metrics[MODES_CASE], "discrete": metrics[f"{MODES_CASE}_discrete"]}
+    lines = [mode_line(MODES_CASE, k, v, s_lim) for k, v in modes.items()]
     report = {"scenario": str(scenario_path), "params": str(params_path),
               "transient_s": sc.transient_s, "s_lim": s_lim,
               "training": {"fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error},
-              "cases": metrics, "claims": claims, "figures": [str(p) for p in figs]}
+              "cases": metrics, "claims": claims, "switching_modes": modes,
+              "figures": [str(p) for p in figs]}
     write_text_atomic(out / "metrics.json", json.dumps(report, indent=1) + "\n")
-    md = [f"# Paper reproduction ({sc.name})\n", markdown_table(list(metrics.values()), s_lim),
+    md = [f"# Paper reproduction ({sc.name})\n",
+          markdown_table([metrics[n] for n in table_cases], s_lim),
           "\n## Claims\n"]
     md += [f"- **{k}**: {'holds' if v['holds'] else 'DOES NOT HOLD'}. {v['detail']}"
            for k, v in claims.items()]
+    md += ["\n## The switching term at 1 kHz: the paper's relay and the discrete action\n",
+           "Over the pulse plateau; peak and steps after the transient.\n", "```", *lines, "```",
+           "", "| mode | peak abs S / S_LIM | steps above S_LIM | TV(u) per s "
+           "| u_sw sign changes % | RMS S |", "|---|---|---|---|---|---|"]
+    md += [f"| {k} | {v['peak_abs_S_after_transient'] / s_lim:.3f} | {v['steps_above_s_lim']} | "
+           f"{v['tv_u_per_s']:.1f} | {v['u_sw_sign_changes_pct']:.1f} | {v['rms_S']:.4f} |"
+           for k, v in modes.items()]
     md.append("\n## Figures\n")
     md += [f"![{p.stem}]({p.name})" for p in figs]
     write_text_atomic(out / "metrics.md", "\n".join(md) + "\n")

@@ -197,3 +197,44 @@ def fig_single(r: RunResult, out: Path) -> Path:
     savefig_atomic(fig, p, dpi=100)
     plt.close(fig)
     return p
+
+
+def fig_modes(paper: RunResult, discrete: RunResult, out: Path,
+              window: tuple[float, float]) -> Path:
+    """Fig. 6: S and u through the pulse with the paper's relay and with the discrete action,
+    a zoom on the chatter in each panel, +-S_LIM and +-u_max marked."""
+    fig, axes = plt.subplots(2, 1, figsize=(11, 8), sharex=True)
+    s_lim = float(paper.params["s_lim"])
+    u_max = float(paper.params["actuator"]["u_max"])
+    mid = 0.5 * (window[0] + window[1])
+    zoom = (mid - 0.02, mid + 0.02)
+    for ax, col, unit in ((axes[0], "S", UNIT_S), (axes[1], "u", UNIT_U)):
+        inset = ax.inset_axes((0.64, 0.08, 0.34, 0.4))
+        for r, label, ls, color in ((paper, "paper: relay of (16)/(19)", "-", "C1"),
+                                    (discrete, "discrete: one-period reaching action", "-",
+                                     "C0")):
+            m = (r.t >= window[0]) & (r.t <= window[1])
+            z = (r.t >= zoom[0]) & (r.t <= zoom[1])
+            ax.plot(r.t[m], r.col(col)[m], lw=0.8, ls=ls, color=color, label=label)
+            inset.plot(r.t[z] * 1e3, r.col(col)[z], lw=0.8, color=color, marker=".", ms=2)
+        limit = s_lim if col == "S" else u_max
+        name = "±S_LIM" if col == "S" else "±u_max"
+        for i, v in enumerate((limit, -limit)):
+            ax.axhline(v, color="k" if col == "S" else "r", ls="--", lw=0.7,
+                       label=name if i == 0 else None)
+            inset.axhline(v, color="k" if col == "S" else "r", ls="--", lw=0.6)
+        inset.set_title(f"zoom, {zoom[1] - zoom[0]:.2f} s", fontsize=7)
+        inset.set_xlabel("t [ms]", fontsize=7)
+        inset.tick_params(labelsize=6)
+        ax.set_ylabel(f"{'S' if col == 'S' else 'u applied'} [{unit}]")
+    mp = discrete.extra.get("pulse_plateau_s", window)
+    peaks = [float(np.max(np.abs(r.col("S")[(r.t >= mp[0]) & (r.t < mp[1])]))) / s_lim
+             for r in (paper, discrete)]
+    axes[0].set_title(f"Fig. 6: the switching term at 1 kHz: peak |S| = {peaks[0]:.2f} S_LIM "
+                      f"with the paper's relay, {peaks[1]:.2f} S_LIM with the discrete action")
+    axes[1].set_xlabel("t [s]")
+    _legend_below(fig, axes, ncol=3)
+    p = out / "fig6_switching_modes.png"
+    savefig_atomic(fig, p, dpi=110)
+    plt.close(fig)
+    return p

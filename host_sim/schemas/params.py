@@ -24,8 +24,9 @@ from .common import Reference, Strict
 
 FLT_MAX = 3.4028234663852886e38
 # What a scenario's case may change in the controller file (host_sim.params.with_overrides)
-OVERRIDABLE = ("adapt", "switching", "switching_mode", "k_s", "lambda", "phi", "s_lim", "g_m", "d", "d_f", "d_g",
-               "ts_s", "u_safe", "actuator.u_max", "actuator.slew_per_s", "actuator.antiwindup")
+OVERRIDABLE = ("adapt", "switching", "switching_mode", "k_s", "lambda", "phi", "s_lim", "g_m",
+               "d", "d_f", "d_g", "ts_s", "u_safe", "actuator.u_max", "actuator.slew_per_s",
+               "actuator.antiwindup")
 FORMAT = "rbfctl-params/1"
 MAX_ORDER = 4
 MAX_NEURONS = 16

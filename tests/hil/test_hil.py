@@ -7,6 +7,7 @@ import subprocess
 import time
 
 import numpy as np
+import pytest
 
 from conftest import CHANNEL, REPO
 from host_sim import canbus, hil
@@ -14,12 +15,16 @@ from host_sim.runner import run_case
 from host_sim.sil import SilController
 
 
-def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path) -> None:
-    """Same x and u, bit for bit, as the in-process run; the switching term was exercised."""
+@pytest.mark.parametrize("mode", ["paper", "discrete"])
+def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -> None:
+    """Same x and u, bit for bit, as the in-process run, in both switching modes; the
+    switching term was exercised."""
     sc = short_pulse_scenario
     case = sc.case("pulse_fixed_sw")
-    r = hil.run_hil(sc, case, CHANNEL, "lockstep", tmp_path)
-    s = run_case(sc, case, SilController)
+    p = sc.params()
+    p["switching_mode"] = mode
+    r = hil.run_hil(sc, case, CHANNEL, "lockstep", tmp_path, params=p)
+    s = run_case(sc, case, SilController, params=p)
     assert len(r.t) == len(s.t) == 800
     assert np.array_equal(r.x, s.x)
     assert np.array_equal(r.u, s.col("u"))

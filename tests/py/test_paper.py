@@ -66,3 +66,41 @@ def test_outputs_are_written(report) -> None:
     saved = json.loads((out / "metrics.json").read_text())
     assert all(c["holds"] for c in saved["claims"].values())
     assert "| fixed |" in (out / "metrics.md").read_text()
+
+
+def test_the_discrete_switching_action_measures_better(report) -> None:
+    """Issue 9: the pulse with switching in both modes; the discrete action keeps
+    |S| <= 1.1 S_LIM with far less chatter, the paper's relay stays as it was."""
+    s_lim = report["s_lim"]
+    paper, discrete = report["switching_modes"]["paper"], report["switching_modes"]["discrete"]
+    assert paper["switching_mode"] == "paper" and discrete["switching_mode"] == "discrete"
+    assert paper["peak_abs_S_after_transient"] / s_lim == pytest.approx(1.459, abs=0.01)
+    assert discrete["peak_abs_S_after_transient"] / s_lim <= 1.1
+    assert discrete["steps_above_s_lim"] <= paper["steps_above_s_lim"]
+    assert discrete["tv_u_per_s"] < 0.01 * paper["tv_u_per_s"]
+    assert discrete["u_sw_sign_changes_pct"] < 0.1 * paper["u_sw_sign_changes_pct"]
+    md = (Path(report["out"]) / "metrics.md").read_text()
+    for mode, m in (("paper", paper), ("discrete", discrete)):
+        line = (f"pulse_fixed_sw[{mode}]: peak |S| / S_LIM = "
+                f"{m['peak_abs_S_after_transient'] / s_lim:.3f}, steps above S_LIM = "
+                f"{m['steps_above_s_lim']}, TV(u) = {m['tv_u_per_s']:.1f} per s, "
+                f"u_sw sign changes = {m['u_sw_sign_changes_pct']:.1f} %")
+        assert line in md.splitlines()
+    assert (Path(report["out"]) / "fig6_switching_modes.png").exists()
+
+
+def test_the_nominal_cases_are_the_same_in_both_modes(paper_scenario, paper_params) -> None:
+    """|S| never reaches the discrete action's aim in the nominal run: not worse, identical."""
+    import copy
+
+    import numpy as np
+
+    from host_sim.runner import run_case
+    from host_sim.sil import SilController
+    runs = {}
+    for mode in ("paper", "discrete"):
+        p = copy.deepcopy(paper_params)
+        p["switching_mode"] = mode
+        runs[mode] = run_case(paper_scenario, paper_scenario.case("adapt_sw"), SilController,
+                              params=p)
+    assert np.array_equal(runs["paper"].record, runs["discrete"].record)
