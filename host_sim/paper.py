@@ -8,6 +8,7 @@ Claims checked (README, "The paper reproduced"):
 """
 from __future__ import annotations
 
+import copy
 import json
 import sys
 from pathlib import Path
@@ -105,6 +106,25 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
     if r.interrupted:
         raise PaperInterrupted(r, paths)
     runs[other.name] = r
+    # the adaptation through a saturation that the relay causes, under each anti-windup
+    # policy: the switching pulse with a slow adaptation (gamma = 1), so that |S| does pass
+    # S_LIM while the estimates adapt
+    slow = copy.deepcopy(tr.params)
+    slow["f"]["gamma"] = slow["g"]["gamma"] = 1.0
+    policy_runs = []
+    for policy in ("freeze", "uc", "none"):
+        c = sc.case(MODES_CASE)
+        case = scenario.Case(name=f"{MODES_CASE}_slow_adapt_{policy}",
+                             title="Pulse, slow adaptation (gamma = 1), switching",
+                             overrides={**c.overrides, "adapt": True,
+                                        "actuator.antiwindup": policy},
+                             pulses=list(c.pulses))
+        say(f"case {case.name}: {case.title}, antiwindup {policy}")
+        r = run_case(sc, case, SilController, params=slow, progress=progress)
+        paths = r.save(out)
+        if r.interrupted:
+            raise PaperInterrupted(r, paths)
+        policy_runs.append(r)
     figs.append(plots.fig_tracking([runs[n] for n in TRACKING_CASES], out))
     figs.append(plots.fig_control([runs[n] for n in TRACKING_CASES], out))
     pulse_starts = [p["start_s"] for n in PULSE_CASES for p in sc.case(n).pulses]
@@ -112,6 +132,7 @@ def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,
     window = (min(pulse_starts) - 0.3, max(pulse_ends) + 0.3)
     figs.append(plots.fig_pulse([runs[n] for n in PULSE_CASES], out, window))
     figs.append(plots.fig_modes(runs[MODES_CASE], runs[f"{MODES_CASE}_discrete"], out, window))
+    figs.append(plots.fig_policies(policy_runs, out, window))
     s_lim = float(tr.params["s_lim"])
     metrics = {n: run_metrics(r, sc.transient_s) for n, r in runs.items()}
     table_cases = [n for n in runs if n != f"{MODES_CASE}_discrete"]

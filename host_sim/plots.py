@@ -238,3 +238,32 @@ def fig_modes(paper: RunResult, discrete: RunResult, out: Path,
     savefig_atomic(fig, p, dpi=110)
     plt.close(fig)
     return p
+
+
+def fig_policies(runs: Sequence[RunResult], out: Path, window: tuple[float, float]) -> Path:
+    """Fig. 7: S, u and theta_g through the pulse under each anti-windup policy."""
+    fig, axes = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
+    s_lim = float(runs[0].params["s_lim"])
+    for r, ls in zip(runs, STYLES):
+        m = (r.t >= window[0]) & (r.t <= window[1])
+        policy = r.params["actuator"].get("antiwindup", "freeze")
+        frozen = int(r.counters["frozen_steps"])
+        label = f"antiwindup = {policy} ({frozen} periods held)"
+        axes[0].plot(r.t[m], r.col("S")[m], lw=0.9, ls=ls, label=label)
+        axes[1].plot(r.t[m], r.col("u")[m], lw=0.8, ls=ls)
+        axes[2].plot(r.t[m], r.theta("g")[m, 0], lw=0.9, ls=ls)
+    draw_s_lim(axes[0], s_lim)
+    u_max = float(runs[0].params["actuator"]["u_max"])
+    for i, v in enumerate((u_max, -u_max)):
+        axes[1].axhline(v, color="r", ls="--", lw=0.7, label="±u_max" if i == 0 else None)
+    axes[0].set_ylabel(f"S [{UNIT_S}]")
+    axes[1].set_ylabel(f"u applied [{UNIT_U}]")
+    axes[2].set_ylabel(f"theta_g [{UNIT_G}]")
+    axes[2].set_xlabel("t [s]")
+    axes[0].set_title("Fig. 7: the adaptation through a saturation the relay causes, under "
+                      f"each anti-windup policy\n({runs[0].title.lower()})")
+    _legend_below(fig, axes, ncol=2)
+    p = out / "fig7_antiwindup_policies.png"
+    savefig_atomic(fig, p, dpi=110)
+    plt.close(fig)
+    return p

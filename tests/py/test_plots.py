@@ -110,3 +110,21 @@ def test_fig5_title_matches_the_plot_and_marks_u_max(figures, short_runs, tmp_pa
     labels = [t.get_text() for t in fig.legends[0].get_texts()]
     assert "±u_max" in labels
     assert not any(ax.get_legend() for ax in fig.axes)  # the legend is off the data
+
+
+def test_fig6_and_fig7(figures, short_runs, tmp_path) -> None:
+    """Fig. 6 compares the switching modes with a zoom; Fig. 7 the anti-windup policies."""
+    paper = short_runs["pulse_fixed_sw"]
+    plots.fig_modes(paper, paper, tmp_path, (0.1, 0.6))
+    fig = figures["fig6_switching_modes.png"]
+    assert fig.axes[0].get_title().startswith("Fig. 6:")
+    assert len(fig.axes[0].child_axes) == 1 and len(fig.axes[1].child_axes) == 1  # zooms
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert "±S_LIM" in labels and "±u_max" in labels
+    _every_axis_has_units(fig)
+    plots.fig_policies([paper], tmp_path, (0.1, 0.6))
+    fig = figures["fig7_antiwindup_policies.png"]
+    assert fig.axes[0].get_title().startswith("Fig. 7:")
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert any(lab.startswith("antiwindup = freeze (") for lab in labels)
+    _every_axis_has_units(fig)
