@@ -32,6 +32,20 @@ def draw_s_lim(ax, s_lim: float, phi: float | None = None) -> None:
             ax.axhline(v, color="0.4", ls=":", lw=0.8, label="±Phi" if i == 0 else None)
 
 
+def draw_u_max(ax, u_max: float) -> None:
+    """The dashed red +-u_max lines of every command plot."""
+    for i, v in enumerate((u_max, -u_max)):
+        ax.axhline(v, color="r", ls="--", lw=0.7, label="±u_max" if i == 0 else None)
+
+
+def _save(fig, out: Path, name: str, dpi: int = 110) -> Path:
+    """Write the figure (atomically) and close it."""
+    p = out / name
+    savefig_atomic(fig, p, dpi=dpi)
+    plt.close(fig)
+    return p
+
+
 def _legend_below(fig, axes, ncol: int = 3) -> None:
     """One legend for the figure, below the plots (off the data), from every axis's lines."""
     handles, labels = [], []
@@ -109,10 +123,7 @@ def fig_tracking(runs: Sequence[RunResult], out: Path) -> Path:
     axes[2].set_ylabel("x' - y_d' [m/s]")
     axes[2].set_xlabel("t [s]")
     _legend_below(fig, axes[:1], ncol=2)
-    p = out / "fig3_error_metric_tracking.png"
-    savefig_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out, "fig3_error_metric_tracking.png")
 
 
 def fig_control(runs: Sequence[RunResult], out: Path) -> Path:
@@ -140,10 +151,7 @@ def fig_control(runs: Sequence[RunResult], out: Path) -> Path:
     axes[2].set_ylabel(f"theta_g [{UNIT_G}]")
     axes[2].set_xlabel("t [s]")
     _legend_below(fig, axes[2:], ncol=2)
-    p = out / "fig4_control_parameters.png"
-    savefig_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out, "fig4_control_parameters.png")
 
 
 def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float]) -> Path:
@@ -159,8 +167,7 @@ def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float])
         if r.params["switching"]:
             peaks.append(float(np.max(np.abs(r.col("S")[m]))))
     draw_s_lim(axes[0], s_lim)
-    for i, v in enumerate((u_max, -u_max)):
-        axes[1].axhline(v, color="r", ls="--", lw=0.7, label="±u_max" if i == 0 else None)
+    draw_u_max(axes[1], u_max)
     axes[0].set_ylabel(f"S [{UNIT_S}]")
     peak = f"; with switching |S| reaches {max(peaks) / s_lim:.2f} S_LIM" if peaks else ""
     axes[0].set_title("Fig. 5: a disturbance pulse far beyond D: without switching |S| runs "
@@ -168,10 +175,7 @@ def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float])
     axes[1].set_ylabel(f"u applied [{UNIT_U}]")
     axes[1].set_xlabel("t [s]")
     _legend_below(fig, axes, ncol=3)
-    p = out / "fig5_disturbance_pulse.png"
-    savefig_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out, "fig5_disturbance_pulse.png")
 
 
 def fig_single(r: RunResult, out: Path) -> Path:
@@ -234,10 +238,7 @@ def fig_modes(paper: RunResult, discrete: RunResult, out: Path,
                       f"with the paper's relay, {peaks[1]:.2f} S_LIM with the discrete action")
     axes[1].set_xlabel("t [s]")
     _legend_below(fig, axes, ncol=3)
-    p = out / "fig6_switching_modes.png"
-    savefig_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out, "fig6_switching_modes.png")
 
 
 def fig_policies(runs: Sequence[RunResult], out: Path, window: tuple[float, float]) -> Path:
@@ -254,8 +255,7 @@ def fig_policies(runs: Sequence[RunResult], out: Path, window: tuple[float, floa
         axes[2].plot(r.t[m], r.theta("g")[m, 0], lw=0.9, ls=ls)
     draw_s_lim(axes[0], s_lim)
     u_max = float(runs[0].params["actuator"]["u_max"])
-    for i, v in enumerate((u_max, -u_max)):
-        axes[1].axhline(v, color="r", ls="--", lw=0.7, label="±u_max" if i == 0 else None)
+    draw_u_max(axes[1], u_max)
     axes[0].set_ylabel(f"S [{UNIT_S}]")
     axes[1].set_ylabel(f"u applied [{UNIT_U}]")
     axes[2].set_ylabel(f"theta_g [{UNIT_G}]")
@@ -263,7 +263,4 @@ def fig_policies(runs: Sequence[RunResult], out: Path, window: tuple[float, floa
     axes[0].set_title("Fig. 7: the adaptation through a saturation the relay causes, under "
                       f"each anti-windup policy\n({runs[0].title.lower()})")
     _legend_below(fig, axes, ncol=2)
-    p = out / "fig7_antiwindup_policies.png"
-    savefig_atomic(fig, p, dpi=110)
-    plt.close(fig)
-    return p
+    return _save(fig, out, "fig7_antiwindup_policies.png")
