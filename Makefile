@@ -43,6 +43,8 @@ ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 CORE_SRC  := $(addprefix firmware/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
 PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c
 PIL_MODES := paper discrete
+# the vectors are made by a pattern rule; keep them (make would delete them as intermediates)
+.SECONDARY: $(addprefix $(TGT)/pil_vectors_,$(addsuffix .c,$(PIL_MODES)))
 QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
              -semihosting-config enable=on,target=native
 # The full image: the firmware, the shared HAL glue and the STM32F4 backend, with the
