@@ -154,6 +154,24 @@ def _cmd_check(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_plants(a: argparse.Namespace) -> int:
+    from .plantfile import find, library
+    models = [find(a.plant)] if a.plant else library()
+    for m in models:
+        print(f"{m.name}: order {m.order}, {len(m.spec.parameters)} parameters, "
+              f"target {m.spec.target.text}")
+        if a.plant:
+            states = ", ".join(f"x{i + 1} {s.name} [{s.unit}] in {s.region}"
+                               for i, s in enumerate(m.spec.states))
+            print(f"  states: {states}; input {m.spec.input.name} [{m.spec.input.unit}]")
+            for k, v in m.spec.parameters.items():
+                print(f"  {k} = {v.nominal:g} {v.unit} (range {v.range})")
+            if m.f_expr is not None:
+                print(f"  f = {m.f_expr}\n  g = {m.g_expr}")
+            print(f"  source: {m.spec.source}")
+    return 0
+
+
 def _cmd_bench(a: argparse.Namespace) -> int:
     from .bench import main as bench_main
     return bench_main(Path(a.scenario), a.repeat)
@@ -246,6 +264,13 @@ def build_parser() -> argparse.ArgumentParser:
                                    "ctl_validate(); prints the error naming the field if bad.")
     p.add_argument("params", help="PARAMS.json")
     p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("plants", help="list the plant library (or describe one plant file)",
+                       description="One line per plant of host_sim/plants/: name, order, "
+                                   "parameters and the tracking target. With a name or a "
+                                   "plant file: its states, parameters, f, g and source.")
+    p.add_argument("plant", nargs="?", help="a library plant's name or a plant file")
+    p.set_defaults(func=_cmd_plants)
 
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "

@@ -134,6 +134,10 @@ class LinearChain:
 def make_plant(spec: dict) -> tuple[PhaseVariablePlant, object]:
     """Build a plant from a scenario's [plant] table; returns (plant, model)."""
     model_name = spec.get("model")
+    if model_name == "file":
+        from .plantfile import find
+        m = find(str(spec["file"]))
+        return m.plant(spec.get("parameters")), m
     if model_name == "msd":
         try:
             model: object = MassSpringDamper(m=float(spec["m"]), b=float(spec["b"]),
@@ -148,4 +152,4 @@ def make_plant(spec: dict) -> tuple[PhaseVariablePlant, object]:
             raise ValueError("[plant] model 'linear' needs a = [a1, ..., an] and b")
         chain = LinearChain(a=tuple(float(v) for v in spec["a"]), b=float(spec["b"]))
         return chain.plant(), chain
-    raise ValueError(f"[plant] model must be 'msd' or 'linear', got {model_name!r}")
+    raise ValueError(f"[plant] model must be 'file', 'msd' or 'linear', got {model_name!r}")

@@ -117,6 +117,20 @@ class RunResult:
                        fmt="%.9g")
 
 
+def constant_g(spec: dict[str, Any], model: Any) -> float | None:
+    """The true plant's g where it is a constant (for the figures), else None."""
+    kind = spec.get("model")
+    if kind == "msd":
+        return float(model.k) / float(model.m)
+    if kind == "linear":
+        return float(model.b)
+    if kind == "file" and getattr(model, "g_expr", None) is not None:
+        states = {f"x{i + 1}" for i in range(model.order)}
+        if not {str(s) for s in model.g_expr.free_symbols} & states:
+            return float(model.g([0.0] * model.order, model.values(spec.get("parameters"))))
+    return None
+
+
 def case_params(scenario: Scenario, case: Case,
                 params: dict[str, Any] | None = None) -> dict[str, Any]:
     """The parameters a case runs with: the scenario's (or params), the case's overrides, and
@@ -179,10 +193,9 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
         interrupted = signal_name(exc)
     wall = time.perf_counter() - start
     extra: dict[str, Any] = {}
-    if scenario.plant.get("model") == "msd":  # g = k/m is a constant of the true plant
-        extra["g_true"] = float(model.k) / float(model.m)  # type: ignore[attr-defined]
-    elif scenario.plant.get("model") == "linear":
-        extra["g_true"] = float(model.b)  # type: ignore[attr-defined]
+    g_true = constant_g(scenario.plant, model)
+    if g_true is not None:
+        extra["g_true"] = g_true
     if dist.pulses:
         extra["pulse_plateau_s"] = (min(q.start_s + q.rise_s for q in dist.pulses),
                                     max(q.end_s - q.rise_s for q in dist.pulses))

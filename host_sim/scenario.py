@@ -74,8 +74,12 @@ def load(path: str | Path) -> Scenario:
         cases.append(Case(name=c.name, title=c.title or c.name, overrides=overrides,
                           pulses=[p.model_dump() for p in c.pulses]))
     params_path = (path.parent / sc.params).resolve()
+    plant = sc.plant.model_dump(exclude_none=True)
+    if plant["model"] == "file":  # a path relative to the scenario, or a library plant's name
+        rel = path.parent / plant["file"]
+        plant["file"] = str(rel.resolve()) if rel.exists() else plant["file"]
     return Scenario(path=path, name=sc.name or path.stem, description=sc.description,
                     duration_s=sc.duration_s, substeps=sc.substeps, transient_s=sc.transient_s,
-                    params_path=params_path, plant=sc.plant.model_dump(exclude_none=True),
+                    params_path=params_path, plant=plant,
                     reference=sc.reference.model_dump(exclude={"comment"}),
                     disturbance=sc.disturbance.model_dump(), cases=cases)

@@ -33,6 +33,16 @@ class LinearPlant(Strict):
     x0: list[float] | None = None
 
 
+class FilePlant(Strict):
+    """[plant] model = "file": a plant file (path relative to the scenario, or a library name)
+    with the true values of some of its parameters (the others: their nominal values)."""
+
+    model: Literal["file"]
+    file: str
+    parameters: dict[str, float] = {}
+    x0: list[float] | None = None
+
+
 class Pulse(Strict):
     """A disturbance pulse: amplitude from start_s to end_s, with linear ramps of rise_s."""
 
@@ -98,7 +108,7 @@ class ScenarioFile(Strict):
     substeps: Annotated[int, Field(ge=1)] = 4
     transient_s: NonNegative = 0.0
     params: str
-    plant: Annotated[MsdPlant | LinearPlant, Field(discriminator="model")]
+    plant: Annotated[MsdPlant | LinearPlant | FilePlant, Field(discriminator="model")]
     reference: Reference
     disturbance: Disturbance = Disturbance()
     cases: Annotated[list[Case], Field(min_length=1)] = [Case(name="default")]
