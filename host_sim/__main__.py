@@ -172,6 +172,18 @@ def _cmd_plants(a: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_design(a: argparse.Namespace) -> int:
+    from .plant_design import design
+    from .plantfile import find
+    model = find(a.plant)
+    s = design(model, Path(a.out or f"out/design/{model.name}"), progress=not a.quiet)
+    print(f"wrote {s['params']}, {s['scenario']} and the report "
+          f"{Path(s['params']).parent / (model.name + '_design.md')}")
+    print(f"design {model.name}: target {'met' if s['target_met'] else 'missed'} "
+          f"({s['figure']})")
+    return 0 if s["target_met"] else 3
+
+
 def _cmd_bench(a: argparse.Namespace) -> int:
     from .bench import main as bench_main
     return bench_main(Path(a.scenario), a.repeat)
@@ -271,6 +283,16 @@ def build_parser() -> argparse.ArgumentParser:
                                    "plant file: its states, parameters, f, g and source.")
     p.add_argument("plant", nargs="?", help="a library plant's name or a plant file")
     p.set_defaults(func=_cmd_plants)
+
+    p = sub.add_parser("design", help="a controller from a plant file: train, check, SIL run",
+                       description="Train the RBF networks and boxes from a plant file's "
+                                   "ranges, check the design, write a complete PARAMS.json "
+                                   "and a scenario, run SIL on the nominal plant and report "
+                                   "whether the plant's tracking target holds (exit 3 if not).")
+    p.add_argument("plant", help="a plant file, or a library plant's name (host_sim plants)")
+    p.add_argument("-o", "--out", help="output folder (default out/design/NAME)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_design)
 
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "

@@ -2,7 +2,7 @@
 host_sim/plants/msd.toml and README ("Your own plant")."""
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
@@ -55,6 +55,45 @@ class Target(Strict):
     rms_e_max: Annotated[float, Field(gt=0)]
 
 
+class DesignReference(Strict):
+    """[design.reference]: y_d = offset + sum A_j sin(w_j t + p_j), at most 4 sines."""
+
+    amplitude: Annotated[list[float], Field(max_length=4)]
+    omega_rad_s: Annotated[list[float], Field(max_length=4)]
+    phase_rad: Annotated[list[float], Field(max_length=4)]
+    offset: float = 0.0
+
+
+class Design(Strict):
+    """[design]: the choices `host_sim design` makes a controller from (defaults in brackets)."""
+
+    train_at: dict[str, float] = {}   # parameter values the network is fitted to [nominal]
+    grid: list[Annotated[int, Field(ge=1)]] | None = None  # neurons per state [by order]
+    width_factor: Annotated[float, Field(gt=0)] = 1.5
+    samples: Annotated[int, Field(ge=2)] | None = None    # training samples per state
+    ridge: Annotated[float, Field(ge=0)] = 1e-6
+    box_margin: Annotated[float, Field(ge=0)] = 0.1
+    delta_fraction: Annotated[float, Field(gt=0)] = 0.1
+    range_draws: Annotated[int, Field(ge=0)] = 64      # random parameter draws beside corners
+    ts_s: Annotated[float, Field(gt=0)] = 0.001
+    lambda_: Annotated[float, Field(ge=0, alias="lambda")] = 10.0
+    k_s: Annotated[float, Field(gt=0)] = 20.0
+    phi: Annotated[float, Field(gt=0)] = 0.01
+    s_lim: Annotated[float, Field(gt=0)] = 0.1
+    g_m: Annotated[float, Field(gt=0)] | None = None   # [half the smallest g]
+    d: Annotated[float, Field(ge=0)] = 0.01
+    d_f: Annotated[float, Field(ge=0)] = 0.01
+    d_g: Annotated[float, Field(ge=0)] = 1e-4
+    gamma_f: Annotated[float, Field(gt=0)] = 2000.0
+    gamma_g: Annotated[float, Field(gt=0)] = 2000.0
+    u_max: Annotated[float, Field(gt=0)]
+    slew_per_s: Annotated[float, Field(gt=0)]
+    switching_mode: Literal["discrete", "paper"] = "discrete"
+    duration_s: Annotated[float, Field(gt=0)] = 10.0
+    transient_s: Annotated[float, Field(ge=0)] = 2.0
+    reference: DesignReference
+
+
 class PlantFile(Strict):
     """A whole plant file: expressions ([dynamics]) or a Python class (python = "mod:Class")."""
 
@@ -68,6 +107,7 @@ class PlantFile(Strict):
     dynamics: Dynamics | None = None
     python: Annotated[str, Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")] | None = None
     target: Target
+    design: Design | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> PlantFile:

@@ -1,0 +1,99 @@
+"""host_sim design: training for orders 1..4 against plants whose f and g are known exactly,
+and the paper's plant designed from its plant file as the training file designs it."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import PAPER_PARAMS, REPO
+from host_sim import plantfile
+from host_sim.plant_design import design, train, training_samples
+from host_sim.rbf_train import fit_weights, regressor_matrix
+
+
+def _chain(order: int) -> str:
+    """x^(n) = c + b u: f and g known exactly, parameters with ranges."""
+    states = ",\n  ".join(f'{{ name = "s{i}", unit = "m/s^{i}", region = [-1.0, 1.0] }}'
+                          for i in range(order))
+    return f"""name = "chain{order}"
+source = "a test plant"
+order = {order}
+states = [
+  {states},
+]
+[dynamics]
+f = "c"
+g = "b"
+[parameters]
+c = {{ nominal = 1.5, range = [1.0, 2.0] }}
+b = {{ nominal = 2.0, range = [1.0, 4.0] }}
+[target]
+text = "RMS e <= 0.02"
+rms_e_max = 0.02
+[design]
+u_max = 50.0
+slew_per_s = 1e5
+duration_s = 4.0
+transient_s = 1.0
+reference = {{ amplitude = [0.3], omega_rad_s = [1.0], phase_rad = [0.0] }}
+"""
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_training_against_a_known_plant(tmp_path, order: int) -> None:
+    path = tmp_path / f"chain{order}.toml"
+    path.write_text(_chain(order))
+    model = plantfile.load(path)
+    tr = train(model)
+    f, g = tr.params["f"], tr.params["g"]
+    # f = c is exactly representable (the bias): the fit error is rounding and the ridge
+    assert tr.rms_error < 1e-4 * 1.5 and tr.max_error < 1e-3 * 1.5
+    # the box holds the weights refitted on the training grid at both ends of c's range, and
+    # every weight's box has a width that means something (the Gaussians' weights, which
+    # the ranges barely move, get the median span)
+    x = training_samples(model)
+    phi = regressor_matrix(x, np.array(f["centres"]), np.array(f["sigma"]))
+    lower, upper = np.array(f["lower"]), np.array(f["upper"])
+    for c in (1.0, 2.0):
+        w = fit_weights(phi, np.full(len(x), c), 1e-6)
+        assert np.all(lower <= w + 1e-9) and np.all(w <= upper + 1e-9)
+        assert np.max(np.abs(phi @ w - c)) < 1e-3 * c
+    assert np.all(upper - lower > 0.1) and f["delta"] > 0.0
+    # g = b: bias-only, the box the range of b widened by the 10% margin, delta inside it
+    assert g["lower"] == [pytest.approx(0.9)] and g["upper"] == [pytest.approx(4.4)]
+    assert 0.0 < g["delta"] < g["lower"][0]
+    assert tr.params["g_m"] == pytest.approx(0.5)
+    assert len(f["centres"]) <= 16 and len(f["centres"][0]) == order
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4])
+def test_design_meets_the_target_for_every_order(tmp_path, order: int) -> None:
+    path = tmp_path / f"chain{order}.toml"
+    path.write_text(_chain(order))
+    s = design(plantfile.load(path), tmp_path / "out", progress=False)
+    assert s["target_met"], s
+    p = json.loads((tmp_path / "out" / f"chain{order}_params.json").read_text())
+    assert p["order"] == order and p["reference"]["amplitude"] == [0.3]
+
+
+def test_the_papers_plant_file_designs_the_papers_controller(tmp_path) -> None:
+    """msd.toml's [design] reproduces what paper_train.toml trains (boxes to rounding)."""
+    tr = train(plantfile.find("msd"))
+    shipped = json.loads(PAPER_PARAMS.read_text())
+    for key in ("theta0", "lower", "upper"):
+        assert np.allclose(tr.params["f"][key], shipped["f"][key], atol=1e-5), key
+    assert tr.params["g"]["lower"] == shipped["g"]["lower"]
+    assert tr.params["g"]["upper"] == shipped["g"]["upper"]
+
+
+def test_design_command_line(tmp_path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "design", "msd", "-o",
+                           str(tmp_path), "-q"], capture_output=True, text=True, cwd=REPO,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1].startswith("design msd: target met (RMS e = ")
+    assert (tmp_path / "msd_design.md").exists() and (tmp_path / "design.png").exists()
