@@ -43,8 +43,10 @@ ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
 CORE_SRC  := $(addprefix firmware/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
 PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c
 PIL_MODES := paper discrete
+PIL_PLANTS := cruise dcmotor3 twomass
 # the vectors are made by a pattern rule; keep them (make would delete them as intermediates)
-.SECONDARY: $(addprefix $(TGT)/pil_vectors_,$(addsuffix .c,$(PIL_MODES)))
+.SECONDARY: $(addprefix $(TGT)/pil_vectors_,$(addsuffix .c,$(PIL_MODES) \
+             $(addprefix plant_,$(PIL_PLANTS))))
 QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial none \
              -semihosting-config enable=on,target=native
 # The full image: the firmware, the shared HAL glue and the STM32F4 backend, with the
@@ -228,8 +230,13 @@ $(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard firmware/*.h hal/
 	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
 	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil_$*.map $(PIL_SRC) \
 	  $(TGT)/pil_vectors_$*.c -lm -o $@
-pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES)))
-	@set -e; $(foreach m,$(PIL_MODES),echo "== pil, switching mode $(m)"; \
+# and one per library plant of orders 1, 3 and 4, from its host_sim design, 2 s from the start
+$(TGT)/pil_vectors_plant_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
+                            host_sim/plants/%.toml host_sim/plant_design.py
+	@mkdir -p $(TGT)
+	$(PY) tools/pil/make_vectors.py $@ --plant $* --switching-mode discrete --start 0
+pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS))))
+	@set -e; $(foreach m,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS)),echo "== pil $(m)"; \
 	  timeout 300 $(QEMU_M4) -icount shift=0 -kernel $(TGT)/pil_$(m).elf;)
 
 # Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an

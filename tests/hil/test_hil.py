@@ -37,6 +37,31 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
         assert "100" in text and "180" in text
 
 
+@pytest.mark.parametrize("name", ["cruise", "dcmotor3", "twomass"])
+def test_lockstep_is_sil_for_orders_1_3_and_4(tmp_path, name: str) -> None:
+    """The protocol carries 1 to 4 states: library plants of orders 1, 3 and 4, designed by
+    host_sim design, run over the bus bit for bit as in SIL."""
+    from host_sim import params as params_mod
+    from host_sim import plantfile
+    from host_sim import scenario as scenario_mod
+    from host_sim.plant_design import scenario_text, train
+    model = plantfile.find(name)
+    tr = train(model)
+    p_path = tmp_path / "p.json"
+    params_mod.save(tr.params, p_path)
+    sc_path = tmp_path / "s.toml"
+    sc_path.write_text(scenario_text(model, p_path.name))
+    sc = scenario_mod.load(sc_path)
+    sc.duration_s = 0.5
+    case = sc.case("design")
+    r = hil.run_hil(sc, case, CHANNEL, "lockstep", tmp_path / "out", params=tr.params)
+    s = run_case(sc, case, SilController, params=tr.params)
+    assert r.x.shape == s.x.shape == (500, model.order)
+    assert np.array_equal(r.x, s.x)
+    assert np.array_equal(r.u, s.col("u"))
+    assert r.firmware["controlled"] == 500
+
+
 def test_stale_state_commands_safe_output_and_recovers(rig) -> None:
     """No fresh sample for stale_periods lockstep time-outs: u = 0 with the stale bit; a new
     sample clears it."""

@@ -97,3 +97,15 @@ def test_design_command_line(tmp_path) -> None:
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1].startswith("design msd: target met (RMS e = ")
     assert (tmp_path / "msd_design.md").exists() and (tmp_path / "design.png").exists()
+
+
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass"])
+def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -> None:
+    model = plantfile.find(name)
+    s = design(model, tmp_path, progress=False)
+    assert s["target_met"], s
+    assert s["order"] == model.order
+
+
+def test_the_library_covers_orders_1_to_4() -> None:
+    assert sorted(m.order for m in plantfile.library()) == [1, 2, 3, 4]

@@ -6,6 +6,8 @@ import os
 import subprocess
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -51,3 +53,24 @@ def test_a_configuration_the_firmware_rejects_builds_no_image(tmp_path: Path) ->
         assert message in proc.stderr
         assert "No rule to make target" not in proc.stderr
         assert not (tgt / "rbfctl.elf").exists() and not (tgt / "fw_config.c").exists()
+
+
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass"])
+def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: str) -> None:
+    """make target with a controller designed for a library plant of each order 1..4: the
+    report (which fails the build over a budget) passes."""
+    import sys
+    sys.path.insert(0, str(REPO))
+    from host_sim import params as params_mod
+    from host_sim import plantfile
+    from host_sim.plant_design import train
+    params = train(plantfile.find(name)).params
+    p = tmp_path / f"{name}.json"
+    params_mod.save(params, p)
+    tgt = tmp_path / "target"
+    proc = subprocess.run(["make", "-s", "-C", str(REPO), f"TGT={tgt}", f"TARGET_PARAMS={p}",
+                           "target"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    report = json.loads((tgt / "report.json").read_text())
+    assert report["flash_bytes"] < 32768 and report["tick_stack_bytes"] < 1024
+    assert f".order = {params['order']}U" in (tgt / "fw_config.c").read_text()
