@@ -99,7 +99,7 @@ def test_design_command_line(tmp_path) -> None:
     assert (tmp_path / "msd_design.md").exists() and (tmp_path / "design.png").exists()
 
 
-@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass"])
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor2", "dcmotor3", "twomass"])
 def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -> None:
     model = plantfile.find(name)
     s = design(model, tmp_path, progress=False)
@@ -108,4 +108,4 @@ def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -
 
 
 def test_the_library_covers_orders_1_to_4() -> None:
-    assert sorted(m.order for m in plantfile.library()) == [1, 2, 3, 4]
+    assert sorted(m.order for m in plantfile.library()) == [1, 2, 2, 3, 4]
