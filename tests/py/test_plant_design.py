@@ -109,3 +109,26 @@ def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -
 
 def test_the_library_covers_orders_1_to_4() -> None:
     assert sorted(m.order for m in plantfile.library()) == [1, 2, 2, 3, 4]
+
+
+@pytest.mark.parametrize("name", ["cruise", "twomass"])
+def test_ctl_replay_reproduces_a_designed_run(tmp_path, name: str) -> None:
+    """The designed PARAMS.json drives ctl_replay too: the SIL run's inputs give its outputs."""
+    import io
+
+    from host_sim import scenario
+    from host_sim.runner import run_case
+    from host_sim.sil import SilController
+    model = plantfile.find(name)
+    s = design(model, tmp_path, progress=False)
+    sc = scenario.load(s["scenario"])
+    sc.duration_s = 1.0
+    r = run_case(sc, sc.case("design"), SilController)
+    r.inputs_csv(tmp_path / "in.csv")
+    r.params_json(tmp_path / "p.json")
+    proc = subprocess.run([str(REPO / "build" / "host" / "ctl_replay"), str(tmp_path / "p.json")],
+                          input=(tmp_path / "in.csv").read_text(), capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    out = np.loadtxt(io.StringIO(proc.stdout), delimiter=",", skiprows=1)
+    assert np.allclose(out, r.record, rtol=2e-8, atol=1e-12)
