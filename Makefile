@@ -35,7 +35,7 @@ TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
 .PHONY: all test test-c test-py test-hil cppcheck lint target-check target target-boot pil bench \
-        paper hil fuzz fuzz-burst clean distclean help FORCE
+        paper designs hil fuzz fuzz-burst clean distclean help FORCE
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
@@ -91,6 +91,8 @@ help:
 	@echo "                comparison; it also builds the MCU image (make target), runs the PIL"
 	@echo "                and a HIL run (in the emulated kernel where there is no vcan)"
 	@echo "make paper      reproduce the paper's Section 4 into out/paper/ (SIL)"
+	@echo "make designs    rewrite host_sim/plants/designs/ (PARAMS.json and scenario of every"
+	@echo "                library plant) from the plant files"
 	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
 	@echo "                or an emulated kernel when this one has no vcan) into out/hil/"
 	@echo "make clean      remove build/ and out/, except build/vm (the downloaded kernel of the"
@@ -294,6 +296,17 @@ bench: all
 
 paper: all
 	$(PY) -m host_sim paper --out out/paper
+
+# The library's designs (PARAMS.json and scenario per plant), as tests/py expects them.
+designs: all
+	$(PY) -c 'from pathlib import Path; from host_sim import plantfile, params as pm; \
+	from host_sim.plant_design import train, scenario_text; \
+	from host_sim.atomic import write_text_atomic; out = Path("host_sim/plants/designs"); \
+	[(pm.save(train(m).params, out / f"{m.name}_params.json"), \
+	  write_text_atomic(out / f"{m.name}_scenario.toml", \
+	                    scenario_text(m, f"{m.name}_params.json", out)), print(m.name)) \
+	 for m in plantfile.library()]'
+	$(PY) -m host_sim plants
 
 clean:
 	rm -rf build/host build/gen build/target build/fuzz build/bench-hil out

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -145,8 +146,9 @@ def train(model: PlantModel) -> Trained:
                    float(np.max(np.abs(y))))
 
 
-def scenario_text(model: PlantModel, params_name: str) -> str:
-    """A scenario for the designed controller: the nominal plant, starting on the reference."""
+def scenario_text(model: PlantModel, params_name: str, folder: Path | None = None) -> str:
+    """A scenario for the designed controller: the nominal plant, starting on the reference.
+    The plant file is named relative to folder (where the scenario goes), else absolutely."""
     d = model.spec.design
     assert d is not None
     from .reference import MultiSine
@@ -154,10 +156,12 @@ def scenario_text(model: PlantModel, params_name: str) -> str:
                     tuple(d.reference.phase_rad), d.reference.offset)
     x0 = ref.derivatives(0.0, model.order)[:model.order]
     values = ", ".join(f"{k} = {v!r}" for k, v in model.nominal().items())
+    plant_ref = (os.path.relpath(model.path.resolve(), folder.resolve()) if folder is not None
+                 else str(model.path.resolve()))
     return (f'# Written by host_sim design for {model.name}; the nominal plant of '
             f'{model.path.name}.\nname = "{model.name}"\nduration_s = {d.duration_s!r}\n'
             f'transient_s = {d.transient_s!r}\nparams = "{params_name}"\n\n[plant]\n'
-            f'model = "file"\nfile = "{model.path.resolve()}"\nparameters = {{ {values} }}\n'
+            f'model = "file"\nfile = "{plant_ref}"\nparameters = {{ {values} }}\n'
             f'x0 = {json.dumps(x0)}\n\n[reference]\namplitude = {list(d.reference.amplitude)}\n'
             f'omega_rad_s = {list(d.reference.omega_rad_s)}\n'
             f'phase_rad = {list(d.reference.phase_rad)}\noffset = {d.reference.offset!r}\n\n'
@@ -185,7 +189,7 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
     for w in warnings:
         say(f"warning: {w}")
     sc_path = out / f"{model.name}_scenario.toml"
-    write_text_atomic(sc_path, scenario_text(model, params_path.name))
+    write_text_atomic(sc_path, scenario_text(model, params_path.name, out))
     sc = scenario.load(sc_path)
     say(f"design {model.name}: SIL run, {sc.duration_s:g} s")
     r = run_case(sc, sc.case("design"), SilController, params=tr.params, progress=progress)

@@ -194,20 +194,27 @@ def _gone(pid: int, timeout: float) -> bool:
     return False
 
 
-def _start_hil(tmp_path) -> tuple[subprocess.Popen, list[int]]:
-    """host_sim hil in lockstep, long enough to be interrupted; returns it and its children
-    (the firmware and the bus logger) once the run is under way."""
+def _start_hil(tmp_path) -> tuple[subprocess.Popen, list[int], list[str]]:
+    """host_sim hil in lockstep, long enough to be interrupted; returns it, its children
+    (the firmware and the bus logger) and its stderr lines (read by a thread) once the
+    lockstep loop has reported progress, i.e. the run is really under way."""
+    import threading
     proc = subprocess.Popen([str(REPO / ".venv" / "bin" / "python"), "-m", "host_sim", "hil",
-                             "-c", CHANNEL, "--mode", "lockstep", "--out", str(tmp_path)],
+                             "-c", CHANNEL, "--mode", "lockstep", "--steps", "4000", "--out",
+                             str(tmp_path)],
                             cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True)
-    end = time.monotonic() + 120
-    while time.monotonic() < end and len(_children(proc.pid)) < 2:
-        time.sleep(0.2)
-    time.sleep(3.0)  # into the run
+    lines: list[str] = []
+    assert proc.stderr is not None
+    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")),
+                              daemon=True)
+    reader.start()
+    end = time.monotonic() + 180
+    while time.monotonic() < end and not any("lockstep adapt_sw: 10%" in ln for ln in lines):
+        time.sleep(0.1)
     kids = _children(proc.pid)
-    assert len(kids) == 2, kids
-    return proc, kids
+    assert len(kids) == 2, (kids, lines)
+    return proc, kids, lines
 
 
 def test_sigterm_to_hil_stops_every_child_and_keeps_the_partial_run(tmp_path) -> None:
@@ -215,25 +222,27 @@ def test_sigterm_to_hil_stops_every_child_and_keeps_the_partial_run(tmp_path) ->
     left no fw.json."""
     import json
     import signal
-    proc, kids = _start_hil(tmp_path)
+    proc, kids, lines = _start_hil(tmp_path)
     proc.send_signal(signal.SIGTERM)
-    _out, err = proc.communicate(timeout=120)
+    proc.wait(timeout=120)
+    time.sleep(0.5)  # the reader thread drains the pipe
+    err = "".join(lines)
     assert proc.returncode == 143, err
     assert "Traceback" not in err and "interrupted by SIGTERM at step" in err
     assert all(_gone(k, 10.0) for k in kids)
     fw = json.loads((tmp_path / "adapt_sw_lockstep_fw.json").read_text())
     assert fw["why"] == "SIGINT" and fw["controlled"] > 0
     partial = json.loads((tmp_path / "adapt_sw_lockstep.partial.json").read_text())
-    assert partial["interrupted_by"] == "SIGTERM" and 0 < partial["steps"] < 20000
+    assert partial["interrupted_by"] == "SIGTERM" and 0 < partial["steps"] < 4000
     assert (tmp_path / "adapt_sw_lockstep_bus.asc").exists()
 
 
 def test_children_die_with_a_killed_hil(tmp_path) -> None:
     """Even SIGKILL, which no handler sees, leaves no orphan: the children get SIGTERM."""
     import signal
-    proc, kids = _start_hil(tmp_path)
+    proc, kids, _lines = _start_hil(tmp_path)
     proc.send_signal(signal.SIGKILL)
-    proc.communicate(timeout=60)
+    proc.wait(timeout=60)
     assert all(_gone(k, 15.0) for k in kids)
 
 

@@ -132,3 +132,16 @@ def test_ctl_replay_reproduces_a_designed_run(tmp_path, name: str) -> None:
     assert proc.returncode == 0, proc.stderr
     out = np.loadtxt(io.StringIO(proc.stdout), delimiter=",", skiprows=1)
     assert np.allclose(out, r.record, rtol=2e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor2", "dcmotor3", "twomass"])
+def test_the_shipped_designs_are_what_design_makes(name: str) -> None:
+    """host_sim/plants/designs/ holds each plant's PARAMS.json and scenario (make designs
+    writes them); they must be what the plant file gives today."""
+    from host_sim.plant_design import scenario_text
+    folder = REPO / "host_sim" / "plants" / "designs"
+    model = plantfile.find(name)
+    shipped = json.loads((folder / f"{name}_params.json").read_text())
+    assert shipped == json.loads(json.dumps(train(model).params))
+    text = (folder / f"{name}_scenario.toml").read_text()
+    assert text == scenario_text(model, f"{name}_params.json", folder)
