@@ -28,7 +28,7 @@ from . import params as params_mod
 from .atomic import output_dir, write_text_atomic
 from .design import gain_warnings
 from .plantfile import PlantModel
-from .rbf_train import fit_weights, grid_centres, regressor_matrix
+from .rbf_train import fit_weights, grid_centres, regressor_matrix, weight_boxes
 
 DEFAULT_GRID = {1: [8], 2: [4, 2], 3: [2, 2, 2], 4: [2, 2, 2, 2]}
 DEFAULT_SAMPLES = {1: 201, 2: 41, 3: 15, 4: 9}
@@ -94,16 +94,8 @@ def train(model: PlantModel) -> Trained:
     err = phi @ theta0 - y
     draws = _parameter_draws(model, d.range_draws)
     weights = np.array([fit(p) for p in draws] + [theta0])
-    lo, hi = weights.min(axis=0), weights.max(axis=0)
-    span = hi - lo
-    # a weight that the ranges move by less than a thousandth of the most moved one
-    fixed = span <= 1e-3 * max(float(np.max(span)), 1e-12)
-    median_span = float(np.median(span[~fixed])) if np.any(~fixed) else max(
-        float(np.max(np.abs(y))), 1.0)
-    lo = np.where(fixed, lo - 0.5 * median_span, lo)
-    hi = np.where(fixed, hi + 0.5 * median_span, hi)
-    span = hi - lo
-    lower_f, upper_f = lo - d.box_margin * span, hi + d.box_margin * span
+    lower_f, upper_f = weight_boxes(weights.min(axis=0), weights.max(axis=0), d.box_margin,
+                                    fallback_span=max(float(np.max(np.abs(y))), 1.0))
     delta_f = max(d.delta_fraction * float(np.median(upper_f - lower_f)), 1e-6)
 
     g_values = np.concatenate([np.broadcast_to(np.asarray(model.g(xs, p), dtype=float),

@@ -85,6 +85,22 @@ def regressor_matrix(x: np.ndarray, centres: np.ndarray, widths: np.ndarray) -> 
     return np.hstack([gauss, np.ones((len(x), 1))])
 
 
+def weight_boxes(lo: np.ndarray, hi: np.ndarray, margin: float,
+                 fallback_span: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Boxes (A4) from each weight's extremes over the parameter ranges, widened by margin of
+    their span. A weight that the ranges move by less than a thousandth of the most moved one
+    (the paper's f bias: f of (33) has no constant term) would get a box of (almost) zero
+    width and live in the projection band for good; it gets a box of the median span of the
+    others (fallback_span if none moves), centred on its value, instead."""
+    span = hi - lo
+    fixed = span <= 1e-3 * max(float(np.max(span)), 1e-12)
+    median_span = float(np.median(span[~fixed])) if np.any(~fixed) else fallback_span
+    lo = np.where(fixed, lo - 0.5 * median_span, lo)
+    hi = np.where(fixed, hi + 0.5 * median_span, hi)
+    span = hi - lo
+    return lo - margin * span, hi + margin * span
+
+
 def fit_weights(phi: np.ndarray, y: np.ndarray, ridge: float) -> np.ndarray:
     """Ridge least squares: argmin |phi w - y|^2 + ridge |w|^2."""
     a = phi.T @ phi + ridge * np.eye(phi.shape[1])
@@ -140,17 +156,7 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
                for combo in itertools.product(*(rng_vals[k] for k in PHYS))]
     corners_arr = np.array(corners)
     margin = float(net["box_margin"])
-    lo_f, hi_f = corners_arr.min(axis=0), corners_arr.max(axis=0)
-    # A weight that no corner moves (the bias: f of (33) has no constant term) would get a box
-    # of zero width and live in the projection band for good; it gets a box of the median
-    # span, centred on its fitted value, instead.
-    span = hi_f - lo_f
-    fixed = span <= 1e-9 * max(float(np.max(span)), 1.0)
-    median_span = float(np.median(span[~fixed])) if np.any(~fixed) else 1.0
-    lo_f = np.where(fixed, lo_f - 0.5 * median_span, lo_f)
-    hi_f = np.where(fixed, hi_f + 0.5 * median_span, hi_f)
-    span = hi_f - lo_f
-    lower_f, upper_f = lo_f - margin * span, hi_f + margin * span
+    lower_f, upper_f = weight_boxes(corners_arr.min(axis=0), corners_arr.max(axis=0), margin)
     delta_fraction = float(net["delta_fraction"])
     delta_f = delta_fraction * float(np.median(upper_f - lower_f))
 
