@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from .common import Range, Strict
+from .common import Range, Reference, Strict
 
 NAME = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
 
@@ -55,15 +55,6 @@ class Target(Strict):
     rms_e_max: Annotated[float, Field(gt=0)]
 
 
-class DesignReference(Strict):
-    """[design.reference]: y_d = offset + sum A_j sin(w_j t + p_j), at most 4 sines."""
-
-    amplitude: Annotated[list[float], Field(max_length=4)]
-    omega_rad_s: Annotated[list[float], Field(max_length=4)]
-    phase_rad: Annotated[list[float], Field(max_length=4)]
-    offset: float = 0.0
-
-
 class Design(Strict):
     """[design]: the choices `host_sim design` makes a controller from (defaults in brackets)."""
 
@@ -91,7 +82,7 @@ class Design(Strict):
     switching_mode: Literal["discrete", "paper"] = "discrete"
     duration_s: Annotated[float, Field(gt=0)] = 10.0
     transient_s: Annotated[float, Field(ge=0)] = 2.0
-    reference: DesignReference
+    reference: Reference  # y_d = offset + sum A_j sin(w_j t + p_j), at most 4 sines
 
 
 class PlantFile(Strict):
