@@ -184,6 +184,23 @@ def _cmd_design(a: argparse.Namespace) -> int:
     return 0 if s["target_met"] else 3
 
 
+def _cmd_campaign(a: argparse.Namespace) -> int:
+    from . import campaign
+    c = campaign.load(a.file)
+    if a.runs is not None:
+        c["runs"] = a.runs
+    out = Path(a.out or f"out/campaign/{c['name']}")
+    s = campaign.run(c, out, workers=a.workers, scheduler=a.scheduler, progress=not a.quiet)
+    lo, hi = s["clopper_pearson_95"]
+    print(f"campaign {s['name']}: {s['passed']} of {s['runs']} runs passed "
+          f"({100 * (s['success_rate'] or 0):.2f}%, 95% [{100 * lo:.2f}%, {100 * hi:.2f}%]) in "
+          f"{s['wall_s']:.1f} s on {s['workers']} workers; report {out / 'report.md'}")
+    if s["interrupted_by"]:
+        import signal
+        return 128 + int(signal.Signals[s["interrupted_by"]])
+    return 0
+
+
 def _cmd_bench(a: argparse.Namespace) -> int:
     from .bench import main as bench_main
     return bench_main(Path(a.scenario), a.repeat)
@@ -293,6 +310,24 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--out", help="output folder (default out/design/NAME)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_design)
+
+    p = sub.add_parser("campaign", help="a robustness campaign: many runs over the "
+                                        "uncertainty, on Dask",
+                       description="Sample plants, initial states and disturbances from a "
+                                   "campaign file, run them as batches on Dask workers, and "
+                                   "write runs.parquet, a report with the success rate and "
+                                   "its Clopper-Pearson 95% bound, and the worst runs as "
+                                   "replayable scenarios.")
+    p.add_argument("file", help="campaign TOML (e.g. host_sim/campaigns/paper.toml)")
+    p.add_argument("--runs", type=_count(1, 1_000_000), help="instead of the file's runs")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=_count(1, 256), default=2,
+                       help="worker processes of the embedded cluster (default 2)")
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="an existing Dask scheduler (tcp://host:port) instead")
+    p.add_argument("-o", "--out", help="output folder (default out/campaign/NAME)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_campaign)
 
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "

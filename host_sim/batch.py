@@ -114,11 +114,12 @@ class BatchResult:
 
 def run_batch(scenario: Scenario, case: Case, model: PlantModel,
               values: Sequence[Mapping[str, float]], params: dict[str, Any] | None = None,
-              x0: np.ndarray | None = None, noise_seeds: Sequence[int] | None = None
-              ) -> BatchResult:
+              x0: np.ndarray | None = None, noise_seeds: Sequence[int] | None = None,
+              dist_scale: np.ndarray | None = None) -> BatchResult:
     """Run len(values) closed loops of the scenario's case together, run i on the plant file
     with parameter values values[i] (the others nominal), from x0[i] (default: the scenario's
-    x0), with its noise drawn from noise_seeds[i] (default: the scenario's seed)."""
+    x0), with its noise drawn from noise_seeds[i] (default: the scenario's seed) and its
+    bias, sine and pulse amplitudes scaled by dist_scale[i] (default 1)."""
     p = case_params(scenario, case, params)
     n = model.order
     runs = len(values)
@@ -146,12 +147,21 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
                       s=np.empty((steps, runs)), flags=np.empty((steps, runs), dtype=np.uintc),
                       status=np.empty((steps, runs), dtype=np.intc))
 
+    scale = np.ones(runs) if dist_scale is None else np.asarray(dist_scale, dtype=float)
+    bias = dist.bias * scale
+    sine_amp = [a * scale for a in dist.sine_amplitude]
+    pulse_amp = [q.amplitude * scale for q in dist.pulses]
+
     def d_at(t: float, noise_k: np.ndarray) -> np.ndarray:
-        d = dist.bias + noise_k  # the order of host_sim.disturbance's sum
-        for a, w, ph in zip(dist.sine_amplitude, dist.sine_omega_rad_s, dist.sine_phase_rad):
+        d = bias + noise_k  # the order of host_sim.disturbance's sum
+        for a, w, ph in zip(sine_amp, dist.sine_omega_rad_s, dist.sine_phase_rad):
             d = d + a * math.sin(w * t + ph)
-        for pulse in dist.pulses:
-            d = d + pulse.value(t)
+        for q, amp in zip(dist.pulses, pulse_amp):  # Pulse.value with per-run amplitudes
+            if q.start_s <= t < q.end_s:
+                if q.rise_s <= 0.0:
+                    d = d + amp
+                else:
+                    d = d + amp * min((t - q.start_s) / q.rise_s, (q.end_s - t) / q.rise_s, 1.0)
         return d
 
     def deriv(xs: np.ndarray, u: np.ndarray, d: np.ndarray) -> np.ndarray:

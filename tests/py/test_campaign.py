@@ -1,0 +1,117 @@
+"""Campaigns: results independent of the workers and the chunking (embedded cluster with 1
+and 2 workers, and a real dask scheduler with two dask workers on 127.0.0.1), worst runs
+replayed exactly, the success bound."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from conftest import REPO
+from host_sim import campaign, scenario
+from host_sim.runner import run_case
+from host_sim.sil import SilController
+
+CAMPAIGN = REPO / "host_sim" / "campaigns" / "paper.toml"
+
+
+def _small(runs: int = 6) -> dict:
+    c = campaign.load(CAMPAIGN)
+    c.update(runs=runs, duration_s=0.4, transient_s=0.1, worst=2)
+    return c
+
+
+def _table(out) -> list[dict]:
+    return pq.read_table(out / "runs.parquet").to_pylist()
+
+
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory):
+    out = tmp_path_factory.mktemp("one")
+    campaign.run(_small(), out, workers=1, progress=False)
+    return out
+
+
+def test_the_results_do_not_depend_on_the_workers(one_worker, tmp_path) -> None:
+    campaign.run(_small(), tmp_path, workers=2, progress=False)
+    a, b = _table(one_worker), _table(tmp_path)
+    assert len(a) == 6 and a == b
+    assert len({r["p_m"] for r in a}) == 6  # the runs did draw different plants
+    # and chunking is not what decides: a run is its own seed's, in a larger campaign too
+    assert campaign.sample(_small(), campaign._setup(_small())[2], [-0.5, 0.0], 3)["values"] \
+        == {k[2:]: v for k, v in a[3].items() if k.startswith("p_")}
+
+
+def test_an_external_dask_scheduler_gives_the_same_table(one_worker, tmp_path) -> None:
+    dask = str(REPO / ".venv" / "bin" / "dask")
+    sfile = tmp_path / "scheduler.json"
+    sched = subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", "0",
+                              "--no-dashboard", "--scheduler-file", str(sfile)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = None
+    try:
+        end = time.monotonic() + 60
+        while not sfile.exists() and time.monotonic() < end:
+            time.sleep(0.2)
+        address = json.loads(sfile.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        worker = subprocess.Popen([dask, "worker", address, "--nworkers", "2", "--nthreads",
+                                   "1", "--no-dashboard", "--host", "127.0.0.1"],
+                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                  cwd=REPO)
+        from dask.distributed import Client
+        with Client(address) as client:
+            client.wait_for_workers(2, timeout=60)
+        out = tmp_path / "ext"
+        s = campaign.run(_small(), out, scheduler=address, progress=False)
+        assert s["workers"] == 2
+        assert _table(out) == _table(one_worker)
+    finally:
+        for p in (worker, sched):
+            if p is not None:
+                p.terminate()
+                p.wait(timeout=30)
+
+
+def test_the_worst_runs_replay_exactly(one_worker) -> None:
+    rows = {r["run"]: r for r in _table(one_worker)}
+    summary = json.loads((one_worker / "summary.json").read_text())
+    assert len(summary["worst"]) == 2
+    for idx in summary["worst"]:
+        sc = scenario.load(one_worker / "worst" / f"run-{idx:06d}.toml")
+        r = run_case(sc, sc.case("adapt_sw"), SilController)
+        after = r.t >= sc.transient_s
+        assert np.max(np.abs(r.col("S")[after])) / 0.1 == rows[idx]["peak_S_over_S_LIM"]
+    report = (one_worker / "report.md").read_text()
+    assert "Clopper-Pearson 95%" in report and (one_worker / "campaign.png").exists()
+
+
+def test_clopper_pearson() -> None:
+    lo, hi = campaign.clopper_pearson(40, 40)
+    assert hi == 1.0 and lo == pytest.approx(0.0881 ** 0 * (0.025 ** (1 / 40)), rel=1e-9)
+    lo, hi = campaign.clopper_pearson(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 10), rel=1e-9)
+    lo, hi = campaign.clopper_pearson(5, 10)
+    assert lo < 0.5 < hi and lo == pytest.approx(1 - hi, rel=1e-9)
+
+
+def test_a_scenario_without_a_plant_file_is_refused(tmp_path) -> None:
+    bad = tmp_path / "c.toml"
+    sc = tmp_path / "s.toml"
+    sc.write_text((REPO / "host_sim" / "scenarios" / "paper.toml").read_text()
+                  .replace('model = "file"', 'model = "msd"\nm = 0.1\nb = 0.5\nk0 = 0.05\n'
+                           'k1 = 5.0\nk = 1.0').replace('file = "../plants/msd.toml"\n', "")
+                  .replace("parameters = { m = 0.1, b = 0.5, k0 = 0.05, k1 = 5.0, k = 1.0 }\n",
+                           "").replace('params = "paper_params.json"', 'params = "'
+                           + str(REPO / "host_sim" / "scenarios" / "paper_params.json") + '"'))
+    bad.write_text(f'name = "x"\nscenario = "{sc}"\ncase = "adapt"\nruns = 2\n')
+    with pytest.raises(ValueError, match="must be a plant file"):
+        campaign._setup(campaign.load(bad))
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "campaign", str(bad), "--runs",
+                           "0"], capture_output=True, text=True, cwd=REPO, timeout=60)
+    assert proc.returncode == 2 and "--runs: 0 is outside" in proc.stderr
