@@ -43,4 +43,23 @@ def main(scenario_path: Path, repeat: int = 3) -> int:
           f"{t_c / n * 1e6:.2f} us/step, numpy {t_np / n * 1e6:.2f} us/step, "
           f"numpy/firmware-via-ctypes ratio {t_np / t_c:.1f}x (see ctl_bench above for the "
           "firmware step without the Python call)")
+    campaign_bench(best / sc.duration_s)
     return 0
+
+
+def campaign_bench(sil_s_per_sim_s: float, runs: int = 200, duration_s: float = 20.0) -> None:
+    """The paper campaign at paper length on the embedded cluster with 1 and 2 workers."""
+    import tempfile
+
+    from . import campaign
+    c = campaign.load(Path(__file__).resolve().parent / "campaigns" / "paper.toml")
+    c.update(runs=runs, duration_s=duration_s, worst=0)
+    steps = runs * int(round(duration_s / 0.001))
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            s = campaign.run(c, Path(tmp), workers=workers, progress=False)
+        w = s["wall_s"]
+        one_run = sil_s_per_sim_s * duration_s * runs  # the same runs one by one in SIL
+        print(f"campaign: {runs} runs of {duration_s:g} s in {w:.1f} s ({runs / w:.1f} runs/s, "
+              f"{steps / w:.3g} controller steps/s), workers {workers}, vs one-run SIL "
+              f"{one_run / w:.1f}x")

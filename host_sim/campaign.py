@@ -131,8 +131,10 @@ def clopper_pearson(k: int, n: int, level: float = 0.95) -> tuple[float, float]:
 
 
 def chunks(runs: int, workers: int) -> list[tuple[int, int]]:
-    """Chunks of runs: a few per worker, at most 500 runs each, so scheduling costs little."""
-    size = max(1, min(500, math.ceil(runs / (4 * max(workers, 1)))))
+    """Chunks of runs: one batch costs about the same per period whatever its size (numpy's
+    per-call overhead), so chunks are as large as the workers allow, at most 200 runs (a
+    batch keeps its trajectories in memory), at least two per worker once runs allow."""
+    size = max(1, min(200, math.ceil(runs / (2 * max(workers, 1)))))
     return [(a, min(a + size, runs)) for a in range(0, runs, size)]
 
 
