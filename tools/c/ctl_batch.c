@@ -13,6 +13,7 @@
 #include <stdlib.h>
 
 #include "app.h"
+#include "ctl_record.h"
 #include "params_json.h"
 
 typedef struct {
@@ -110,13 +111,6 @@ int sil_batch_counters(const void *h, unsigned i, unsigned long long out[10])
     if (i >= b->count) {
         return -1;
     }
-    const ctl_counters_t *c = &b->ctl[i].count;
-    const uint32_t v[10] = {c->steps,           c->rejected_nonfinite, c->rejected_time,
-                            c->numeric_faults,  c->clamps_f,           c->clamps_g,
-                            c->switching_steps, c->mag_limited_steps,  c->slew_limited_steps,
-                            c->frozen_steps};
-    for (unsigned k = 0U; k < 10U; k++) {
-        out[k] = v[k];
-    }
+    ctl_record_counters(&b->ctl[i], out);
     return 10;
 }

@@ -59,3 +59,15 @@ unsigned ctl_record_values(const ctl_t *c, double t_s, const ctl_output_t *o, do
                 (double)c->count.numeric_faults;
     return k;
 }
+
+void ctl_record_counters(const ctl_t *c, unsigned long long out[10])
+{
+    const ctl_counters_t *k = &c->count;
+    const uint32_t v[10] = {k->steps,           k->rejected_nonfinite, k->rejected_time,
+                            k->numeric_faults,  k->clamps_f,           k->clamps_g,
+                            k->switching_steps, k->mag_limited_steps,  k->slew_limited_steps,
+                            k->frozen_steps};
+    for (unsigned i = 0U; i < 10U; i++) {
+        out[i] = v[i];
+    }
+}

@@ -27,4 +27,7 @@ int ctl_record_name(const ctl_t *c, unsigned i, char *buf, size_t len);
 /** Values of all columns after a step at time t_s; returns the count written to vals. */
 unsigned ctl_record_values(const ctl_t *c, double t_s, const ctl_output_t *o, double vals[]);
 
+/** The event counters of c in the order of ctl_counters_t (the SIL shims' layout). */
+void ctl_record_counters(const ctl_t *c, unsigned long long out[10]);
+
 #endif /* CTL_RECORD_H */

@@ -100,14 +100,7 @@ int sil_step(void *h, unsigned long long t_us, const double *x, const double *yd
 /** Counters in the order of ctl_counters_t. */
 int sil_counters(const void *h, unsigned long long out[10])
 {
-    const ctl_counters_t *c = &((const sil_t *)h)->ctl.count;
-    const uint32_t v[10] = {c->steps,           c->rejected_nonfinite, c->rejected_time,
-                            c->numeric_faults,  c->clamps_f,           c->clamps_g,
-                            c->switching_steps, c->mag_limited_steps,  c->slew_limited_steps,
-                            c->frozen_steps};
-    for (unsigned i = 0U; i < 10U; i++) {
-        out[i] = v[i];
-    }
+    ctl_record_counters(&((const sil_t *)h)->ctl, out);
     return 10;
 }
 
