@@ -203,7 +203,7 @@ def _cmd_campaign(a: argparse.Namespace) -> int:
 
 def _cmd_bench(a: argparse.Namespace) -> int:
     from .bench import main as bench_main
-    return bench_main(Path(a.scenario), a.repeat)
+    return bench_main(Path(a.scenario), a.repeat, a.campaign_runs, a.scaling_runs)
 
 
 def _count(lo: int, hi: int) -> Callable[[str], int]:
@@ -335,6 +335,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML")
     p.add_argument("--repeat", type=_count(1, 1000), default=3,
                    help="repetitions, best is reported")
+    p.add_argument("--campaign-runs", type=_count(0, 1_000_000), default=10_000,
+                   help="runs of the paper-length campaign on 2 workers (default 10000, "
+                        "about a minute; 0 skips it)")
+    p.add_argument("--scaling-runs", type=_count(0, 1_000_000), default=2_000,
+                   help="runs timed on 1 and on 2 workers for the speed-up (default 2000; "
+                        "0 skips it)")
     p.set_defaults(func=_cmd_bench)
     return ap
 

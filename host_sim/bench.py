@@ -19,7 +19,8 @@ def _time_law(factory, params: dict, inputs) -> float:
     return time.perf_counter() - start
 
 
-def main(scenario_path: Path, repeat: int = 3) -> int:
+def main(scenario_path: Path, repeat: int = 3, campaign_runs: int = 10_000,
+         scaling_runs: int = 2_000) -> int:
     """Print the SIL and numpy figures for the scenario's adapt_sw case (or its first case)."""
     sc = scenario.load(scenario_path)
     names = [c.name for c in sc.cases]
@@ -43,23 +44,38 @@ def main(scenario_path: Path, repeat: int = 3) -> int:
           f"{t_c / n * 1e6:.2f} us/step, numpy {t_np / n * 1e6:.2f} us/step, "
           f"numpy/firmware-via-ctypes ratio {t_np / t_c:.1f}x (see ctl_bench above for the "
           "firmware step without the Python call)")
-    campaign_bench(best / sc.duration_s)
+    campaign_bench(best / sc.duration_s, campaign_runs, scaling_runs)
     return 0
 
 
-def campaign_bench(sil_s_per_sim_s: float, runs: int = 200, duration_s: float = 20.0) -> None:
-    """The paper campaign at paper length on the embedded cluster with 1 and 2 workers."""
+def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int = 2_000,
+                   duration_s: float = 20.0) -> None:
+    """The paper campaign at paper length on the embedded cluster: scaling_runs on 1 and on
+    2 workers (the speed-up), then runs on 2 workers (issue 11's goal), each with the cost
+    split and the peak resident memory of all processes."""
     import tempfile
 
     from . import campaign
     c = campaign.load(Path(__file__).resolve().parent / "campaigns" / "paper.toml")
-    c.update(runs=runs, duration_s=duration_s, worst=0)
-    steps = runs * int(round(duration_s / 0.001))
-    for workers in (1, 2):
+    rates = {}
+    for n_runs, workers in ((scaling_runs, 1), (scaling_runs, 2), (runs, 2)):
+        if n_runs <= 0:
+            continue
+        c.update(runs=n_runs, duration_s=duration_s, worst=0)
+        steps = n_runs * int(round(duration_s / 0.001))
         with tempfile.TemporaryDirectory() as tmp:
             s = campaign.run(c, Path(tmp), workers=workers, progress=False)
         w = s["wall_s"]
-        one_run = sil_s_per_sim_s * duration_s * runs  # the same runs one by one in SIL
-        print(f"campaign: {runs} runs of {duration_s:g} s in {w:.1f} s ({runs / w:.1f} runs/s, "
-              f"{steps / w:.3g} controller steps/s), workers {workers}, vs one-run SIL "
-              f"{one_run / w:.1f}x")
+        rates[(n_runs, workers)] = n_runs / w
+        one_run = sil_s_per_sim_s * duration_s * n_runs  # the same runs one by one in SIL
+        print(f"campaign: {n_runs} runs of {duration_s:g} s in {w:.1f} s ({n_runs / w:.1f} "
+              f"runs/s, {steps / w:.3g} controller steps/s), workers {workers}, vs one-run "
+              f"SIL {one_run / w:.1f}x", flush=True)
+        print("campaign cost split (s, summed over the workers): " + ", ".join(
+            f"{k} {v:.1f}" for k, v in s["cost_s"].items()), flush=True)
+        print(f"campaign peak resident memory: {s['peak_rss_bytes'] / 2**20:.0f} MiB in all "
+              f"processes together (largest worker {s['worker_peak_rss_bytes'] / 2**20:.0f} "
+              "MiB)", flush=True)
+    if (scaling_runs, 1) in rates and (scaling_runs, 2) in rates:
+        print(f"campaign speed-up from 1 to 2 workers ({scaling_runs} runs): "
+              f"{rates[(scaling_runs, 2)] / rates[(scaling_runs, 1)]:.2f}x", flush=True)

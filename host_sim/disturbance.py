@@ -7,6 +7,10 @@ its amplitude over rise_s from start_s, holds, and ramps back to 0 over rise_s b
 (rise_s = 0 gives a rectangle).
 bound() is the bound of the continuous part, which assumption (A2) compares with D; pulses
 are deliberately outside it.
+
+Measurement noise is separate: measured(x) is the state the controller sees, x_j + v_j with
+v_j uniform in [-measurement_noise_j, measurement_noise_j], drawn once per control period from
+its own stream (numpy's default_rng([seed, 1])), so adding it leaves the d(t) stream as it was.
 """
 from __future__ import annotations
 
@@ -46,8 +50,10 @@ class DisturbanceModel:
     noise: float = 0.0
     seed: int = 0
     pulses: tuple[Pulse, ...] = ()
+    measurement_noise: tuple[float, ...] = ()
     _noise_k: float = field(default=0.0, init=False)
     _rng: np.random.Generator = field(init=False, repr=False)
+    _rng_measure: np.random.Generator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not (len(self.sine_amplitude) == len(self.sine_omega_rad_s) == len(self.sine_phase_rad)):
@@ -61,7 +67,11 @@ class DisturbanceModel:
             if p.rise_s < 0.0 or 2.0 * p.rise_s > p.end_s - p.start_s:
                 raise ValueError(f"disturbance: pulse {p}: rise_s must be in [0, (end_s - "
                                  "start_s) / 2]")
+        if any(not (w >= 0.0 and math.isfinite(w)) for w in self.measurement_noise):
+            raise ValueError("disturbance: measurement_noise must be finite and >= 0, got "
+                             f"{list(self.measurement_noise)}")
         self._rng = np.random.default_rng(self.seed)
+        self._rng_measure = np.random.default_rng([self.seed, 1])
 
     def bound(self) -> float:
         """Bound on |d| without the pulses (compare with D, assumption (A2))."""
@@ -70,6 +80,17 @@ class DisturbanceModel:
     def begin_period(self, k: int) -> None:  # noqa: ARG002 - k documents the call site
         """Draw the noise held over control period k (calls must come in order)."""
         self._noise_k = float(self._rng.uniform(-self.noise, self.noise)) if self.noise > 0 else 0.0
+
+    def measured(self, x: list[float]) -> list[float]:
+        """The state the controller sees this period (call once per period, in order)."""
+        if not self.measurement_noise:
+            return x
+        if len(self.measurement_noise) != len(x):
+            raise ValueError(f"disturbance: measurement_noise has {len(self.measurement_noise)}"
+                             f" values for a plant of order {len(x)}")
+        w = np.asarray(self.measurement_noise)
+        v = self._rng_measure.uniform(-w, w)
+        return [x[j] + float(v[j]) for j in range(len(x))]
 
     def __call__(self, t: float) -> float:
         """d(t) within the current period."""
@@ -99,4 +120,5 @@ def make_disturbance(spec: dict, extra_pulses: list[dict] | None = None) -> Dist
                             sine_omega_rad_s=vec("sine_omega_rad_s"),
                             sine_phase_rad=vec("sine_phase_rad"),
                             noise=float(spec.get("noise", 0.0)), seed=int(spec.get("seed", 0)),
-                            pulses=tuple(pulses))
+                            pulses=tuple(pulses),
+                            measurement_noise=vec("measurement_noise"))

@@ -243,11 +243,12 @@ class BusPlant:
             if on_step is not None:
                 on_step(self, k)
             act, sent = None, 0.0
+            xm = self.dist.measured(x)  # once per period, resent as it is
             outage_end = time.monotonic() + max_outage_s
             while act is None:
                 counter = (counter + 1) & 0xFF
                 flags = FLAG_LOCKSTEP | (FLAG_RESTART if k == 0 else 0)
-                sent = self.send_sample(counter, k * self.ts_us, x, flags)
+                sent = self.send_sample(counter, k * self.ts_us, xm, flags)
                 act = self._await_echo(counter, answer_timeout_s)
                 if act is None:
                     self.outages += 1
@@ -307,7 +308,8 @@ class BusPlant:
                         latest = act
                         u, status = act.u, act.status
                 counter = (k + 1) & 0xFF
-                sent_at[counter] = self.send_sample(counter, k * self.ts_us, x,
+                sent_at[counter] = self.send_sample(counter, k * self.ts_us,
+                                                    self.dist.measured(x),
                                                     FLAG_RESTART if k == 0 else 0)
                 lat = (latest.timestamp - sent_at.get(latest.echo, np.nan)) if latest else np.nan
                 t = k * self.ts

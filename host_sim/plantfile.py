@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 import sympy
 from sympy.parsing.sympy_parser import parse_expr, standard_transformations
+from sympy.printing.numpy import NumPyPrinter
+from sympy.printing.pycode import PythonCodePrinter
 
 from .plant import PhaseVariablePlant
 from .schemas import common as schema
@@ -94,6 +96,36 @@ def parse_expression(text: str, symbols: Mapping[str, sympy.Symbol], where: str)
 Func = Callable[..., Any]
 
 
+class _IntegerPowers(PythonCodePrinter):
+    """Small integer powers as products, x**3 -> (x*x*x), x**-1 -> (1/(x)): the same
+    arithmetic on floats and on arrays (numpy's printer would write m**(-1.0), a pow() where
+    math's writes a division), and no libm pow(), about 100 ns for a negative base."""
+
+    def _print_Pow(self, expr: sympy.Pow, rational: bool = False) -> str:  # noqa: N802
+        e = expr.exp
+        if e.is_Integer and 1 <= abs(int(e)) <= 6:
+            base = self.parenthesize(expr.base, sympy.printing.precedence.PRECEDENCE["Atom"])
+            prod = "*".join([base] * abs(int(e)))
+            return f"({prod})" if int(e) > 0 else f"(1/({prod}))"
+        return super()._print_Pow(expr, rational=rational)
+
+
+class _MathPrinter(_IntegerPowers, PythonCodePrinter):
+    """lambdify's printer for modules="math", with products for integer powers."""
+
+
+class _NumPyPrinter(_IntegerPowers, NumPyPrinter):
+    """lambdify's printer for modules="numpy", with products for integer powers."""
+
+
+def lambdify(args: list[sympy.Symbol], expr: sympy.Expr, modules: str) -> Func:
+    """sympy.lambdify for "math" (floats) or "numpy" (arrays), integer powers as products."""
+    cls = _MathPrinter if modules == "math" else _NumPyPrinter
+    printer = cls({"fully_qualified_modules": False, "inline": True,  # as lambdify's own
+                   "allow_unknown_functions": True})
+    return sympy.lambdify(args, expr, modules=modules, printer=printer)
+
+
 @dataclass
 class PlantModel:
     """A loaded plant file: its description and f(x, p), g(x, p) for floats and arrays."""
@@ -105,6 +137,15 @@ class PlantModel:
     f_expr: sympy.Expr | None = None
     g_expr: sympy.Expr | None = None
     fast: tuple[Func, Func] | None = None  # f, g lambdified with math: (x1..xn, p1..pm)
+    vector: tuple[Func, Func] | None = None  # f, g lambdified with numpy: (x1..xn, p1..pm)
+
+    def depends_on_state(self, which: str) -> bool:
+        """Whether f ('f') or g ('g') depends on the states (True when unknown: a class)."""
+        expr = self.f_expr if which == "f" else self.g_expr
+        if expr is None:
+            return True
+        return bool({str(s) for s in expr.free_symbols} & {f"x{i + 1}" for i in
+                                                           range(self.order)})
 
     @property
     def name(self) -> str:
@@ -154,8 +195,8 @@ class PlantModel:
 
 
 def _lambdified(expr: sympy.Expr, xs: list[sympy.Symbol], ps: list[sympy.Symbol]) -> Func:
-    fm = sympy.lambdify(xs + ps, expr, modules="math")
-    fn = sympy.lambdify(xs + ps, expr, modules="numpy")
+    fm = lambdify(xs + ps, expr, modules="math")
+    fn = lambdify(xs + ps, expr, modules="numpy")
     return _caller(fm, fn, [str(p) for p in ps])
 
 
@@ -209,8 +250,10 @@ def load(path: str | Path) -> PlantModel:
         f_expr = parse_expression(spec.dynamics.f, symbols, f"{path}: dynamics.f")
         g_expr = parse_expression(spec.dynamics.g, symbols, f"{path}: dynamics.g")
         model = PlantModel(path, spec, _lambdified(f_expr, xs, ps), _lambdified(g_expr, xs, ps),
-                           f_expr, g_expr, (sympy.lambdify(xs + ps, f_expr, modules="math"),
-                                            sympy.lambdify(xs + ps, g_expr, modules="math")))
+                           f_expr, g_expr, (lambdify(xs + ps, f_expr, modules="math"),
+                                            lambdify(xs + ps, g_expr, modules="math")),
+                           (lambdify(xs + ps, f_expr, modules="numpy"),
+                            lambdify(xs + ps, g_expr, modules="numpy")))
     else:
         assert spec.python is not None
         mod_name, cls_name = spec.python.split(":")

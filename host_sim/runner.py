@@ -62,6 +62,12 @@ class RunResult:
     extra: dict[str, Any] = field(default_factory=dict)
     steps_planned: int = 0
     interrupted: str | None = None   # the signal's name when a signal ended the run early
+    x_measured: np.ndarray | None = None  # (N, n) what the controller saw, if not x (noise)
+
+    @property
+    def x_in(self) -> np.ndarray:
+        """The states the controller was given: x plus the measurement noise, if any."""
+        return self.x if self.x_measured is None else self.x_measured
 
     @property
     def stem(self) -> str:
@@ -81,7 +87,7 @@ class RunResult:
         """Write the controller's inputs in ctl_replay's format (t, x1..xn, yd0..ydn)."""
         n = self.x.shape[1]
         header = ["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
-        data = np.hstack([self.t[:, None], self.x, self.yd])
+        data = np.hstack([self.t[:, None], self.x_in, self.yd])
         savetxt_atomic(Path(path), data, delimiter=",", header=",".join(header), comments="",
                        fmt="%.17g")
 
@@ -163,6 +169,7 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
         raise ValueError(f"{scenario.path}: [plant] x0 needs {n} values, got {len(x0)}")
     t_log = np.arange(steps) * ts
     x_log = np.empty((steps, n))
+    xm_log = np.empty((steps, n)) if dist.measurement_noise else None
     yd_log = np.empty((steps, n + 1))
     d_log = np.empty(steps)
     rec = np.empty((steps, len(ctl.columns)))
@@ -177,8 +184,11 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
         for k in range(steps):
             t = k * ts
             yd = reference(k * ts_us)
-            ctl.step(k * ts_us, x, yd)
+            xm = dist.measured(x)
+            ctl.step(k * ts_us, xm, yd)
             r = ctl.record
+            if xm_log is not None:
+                xm_log[k] = xm
             rec[k] = r
             x_log[k] = x
             yd_log[k] = yd
@@ -202,4 +212,5 @@ def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], C
     return RunResult(scenario=scenario.name, case=case.name, title=case.title, params=p,
                      t=t_log[:done], x=x_log[:done], yd=yd_log[:done], d=d_log[:done],
                      record=rec[:done], columns=list(ctl.columns), counters=ctl.counters(),
-                     wall_s=wall, extra=extra, steps_planned=steps, interrupted=interrupted)
+                     wall_s=wall, extra=extra, steps_planned=steps, interrupted=interrupted,
+                     x_measured=None if xm_log is None else xm_log[:done])

@@ -14,7 +14,10 @@ class Sampling(Strict):
     stress: Annotated[float, Field(ge=1.0)] = 1.0   # parameter ranges widened about their centre
     x0_spread: list[Annotated[float, Field(ge=0)]] = []  # +- around the scenario's x0, per state
     disturbance_scale: Range = [1.0, 1.0]   # each run's bias, sines and pulses scaled by this
-    noise_seeds: bool = True                # a noise stream per run (else the scenario's)
+    noise_seeds: bool = True                # noise streams per run (else the scenario's)
+    reference_scale: Range = [1.0, 1.0]     # each run's reference amplitudes scaled by this
+    measurement_noise: list[Annotated[float, Field(ge=0)]] | None = None  # +- per state the
+    # controller sees, instead of the scenario's [disturbance] measurement_noise
 
 
 class Criteria(Strict):

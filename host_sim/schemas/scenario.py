@@ -68,6 +68,7 @@ class Disturbance(Strict):
     noise: NonNegative = 0.0
     seed: int = 0
     pulses: list[Pulse] = []
+    measurement_noise: list[NonNegative] = []  # +- on each state the controller sees
 
     @model_validator(mode="after")
     def _same_lengths(self) -> Disturbance:

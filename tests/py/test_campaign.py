@@ -23,6 +23,7 @@ CAMPAIGN = REPO / "host_sim" / "campaigns" / "paper.toml"
 def _small(runs: int = 6) -> dict:
     c = campaign.load(CAMPAIGN)
     c.update(runs=runs, duration_s=0.4, transient_s=0.1, worst=2)
+    c["sampling"].update(measurement_noise=[1e-4, 1e-3], reference_scale=[0.6, 1.0])
     return c
 
 
@@ -87,8 +88,32 @@ def test_the_worst_runs_replay_exactly(one_worker) -> None:
         r = run_case(sc, sc.case("adapt_sw"), SilController)
         after = r.t >= sc.transient_s
         assert np.max(np.abs(r.col("S")[after])) / 0.1 == rows[idx]["peak_S_over_S_LIM"]
+        assert sc.disturbance["measurement_noise"] == [1e-4, 1e-3]
+        assert sc.reference["amplitude"] == [0.5 * rows[idx]["reference_scale"]]
+    assert all(x["agrees"] for x in summary["worst_replayed"])
     report = (one_worker / "report.md").read_text()
     assert "Clopper-Pearson 95%" in report and (one_worker / "campaign.png").exists()
+    assert (one_worker / "worst.png").exists() and "2 of 2 give the campaign's peak" in report
+
+
+def test_the_campaign_says_where_time_and_memory_went(one_worker) -> None:
+    s = json.loads((one_worker / "summary.json").read_text())
+    cost = s["cost_s"]
+    assert set(cost) == {"setup", "controller", "plant", "metrics",
+                         "transfer, scheduling and idle"}
+    assert cost["controller"] > 0 and cost["plant"] > 0
+    # the embedded cluster's processes are children of this one: more than one interpreter
+    assert s["peak_rss_bytes"] > s["worker_peak_rss_bytes"] > 20 * 2**20
+    rows = _table(one_worker)
+    assert len({r["reference_scale"] for r in rows}) == 6
+    assert all(0.6 <= r["reference_scale"] <= 1.0 for r in rows)
+
+
+def test_measurement_noise_must_match_the_order(tmp_path) -> None:
+    c = _small()
+    c["sampling"]["measurement_noise"] = [1e-3]
+    with pytest.raises(ValueError, match="needs 2 values"):
+        campaign._setup(c)
 
 
 def test_clopper_pearson() -> None:
