@@ -190,7 +190,8 @@ def _cmd_campaign(a: argparse.Namespace) -> int:
     if a.runs is not None:
         c["runs"] = a.runs
     out = Path(a.out or f"out/campaign/{c['name']}")
-    s = campaign.run(c, out, workers=a.workers, scheduler=a.scheduler, progress=not a.quiet)
+    s = campaign.run(c, out, workers=a.workers, scheduler=a.scheduler, progress=not a.quiet,
+                     chunk=a.chunk)
     lo, hi = s["clopper_pearson_95"]
     print(f"campaign {s['name']}: {s['passed']} of {s['runs']} runs passed "
           f"({100 * (s['success_rate'] or 0):.2f}%, 95% [{100 * lo:.2f}%, {100 * hi:.2f}%]) in "
@@ -325,6 +326,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="worker processes of the embedded cluster (default 2)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="an existing Dask scheduler (tcp://host:port) instead")
+    p.add_argument("--chunk", type=_count(1, 100_000), metavar="RUNS",
+                   help="runs per chunk (default: up to 1000, at least two chunks per "
+                        "worker); Ctrl-C loses at most the chunks in flight")
     p.add_argument("-o", "--out", help="output folder (default out/campaign/NAME)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_campaign)
@@ -338,8 +342,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--campaign-runs", type=_count(0, 1_000_000), default=10_000,
                    help="runs of the paper-length campaign on 2 workers (default 10000, "
                         "about a minute; 0 skips it)")
-    p.add_argument("--scaling-runs", type=_count(0, 1_000_000), default=2_000,
-                   help="runs timed on 1 and on 2 workers for the speed-up (default 2000; "
+    p.add_argument("--scaling-runs", type=_count(0, 1_000_000), default=4_000,
+                   help="runs timed on 1 and on 2 workers for the speed-up (default 4000; "
                         "0 skips it)")
     p.set_defaults(func=_cmd_bench)
     return ap

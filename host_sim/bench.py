@@ -20,7 +20,7 @@ def _time_law(factory, params: dict, inputs) -> float:
 
 
 def main(scenario_path: Path, repeat: int = 3, campaign_runs: int = 10_000,
-         scaling_runs: int = 2_000) -> int:
+         scaling_runs: int = 4_000) -> int:
     """Print the SIL and numpy figures for the scenario's adapt_sw case (or its first case)."""
     sc = scenario.load(scenario_path)
     names = [c.name for c in sc.cases]
@@ -48,7 +48,7 @@ def main(scenario_path: Path, repeat: int = 3, campaign_runs: int = 10_000,
     return 0
 
 
-def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int = 2_000,
+def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int = 4_000,
                    duration_s: float = 20.0) -> None:
     """The paper campaign at paper length on the embedded cluster: scaling_runs on 1 and on
     2 workers (the speed-up), then runs on 2 workers (issue 11's goal), each with the cost

@@ -218,6 +218,29 @@ class _MemorySampler:
         return self.peak
 
 
+def _quiet_worker() -> None:
+    """In an embedded worker: Dask's own log at errors only."""
+    import logging
+    logging.getLogger("distributed").setLevel(logging.ERROR)
+
+
+def _local_cluster(local_cluster: Any, workers: int) -> Any:
+    """The embedded cluster: one single-threaded worker process per worker, on 127.0.0.1.
+    The workers are started with SIGINT ignored (they inherit it), so that Ctrl-C, which the
+    terminal sends to every process of the group, is the client's alone to handle: it keeps
+    what is done and closes the cluster, and the workers print no KeyboardInterrupt."""
+    import signal
+    import threading
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return local_cluster(n_workers=workers, threads_per_worker=1, processes=True,
+                             host="127.0.0.1", dashboard_address=None)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+
+
 def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = None,
         progress: bool = True, chunk: int | None = None) -> dict[str, Any]:
     """Run a campaign on Dask (an embedded LocalCluster, or the scheduler at ADDRESS)."""
@@ -235,9 +258,9 @@ def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = 
     memory = _MemorySampler()
     cluster = None
     if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=None)
+        cluster = _local_cluster(LocalCluster, workers)
         client = Client(cluster)
+        client.run(_quiet_worker)  # a chunk cancelled by Ctrl-C is not worth a warning
     else:
         client = Client(scheduler)
     start = time.perf_counter()

@@ -140,3 +140,36 @@ def test_a_scenario_without_a_plant_file_is_refused(tmp_path) -> None:
     proc = subprocess.run([sys.executable, "-m", "host_sim", "campaign", str(bad), "--runs",
                            "0"], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert proc.returncode == 2 and "--runs: 0 is outside" in proc.stderr
+
+
+def test_ctrl_c_keeps_the_finished_chunks(tmp_path) -> None:
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) in the middle of a
+    campaign: exit 130, the finished chunks in runs.parquet, the report says it was
+    interrupted, and no process prints a traceback."""
+    import os
+    import signal
+    camp = tmp_path / "c.toml"
+    camp.write_text(CAMPAIGN.read_text().replace('"../scenarios/paper.toml"', '"' + str(
+        REPO / "host_sim" / "scenarios" / "paper.toml") + '"'))
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "host_sim", "campaign", str(camp), "--runs",
+                             "400", "--chunk", "2", "--workers", "2", "-q", "-o", str(out)],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    try:
+        end = time.monotonic() + 120
+        while time.monotonic() < end and len(list((out / "parts").glob("*.parquet"))) < 2:
+            time.sleep(0.2)
+        assert len(list((out / "parts").glob("*.parquet"))) >= 2, "no chunk finished"
+        os.killpg(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    rows = _table(out)
+    assert 4 <= len(rows) < 400 and len(rows) % 2 == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["interrupted_by"] == "SIGINT" and s["runs"] == len(rows)
+    assert "(interrupted by SIGINT)" in (out / "report.md").read_text()
