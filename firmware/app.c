@@ -131,7 +131,7 @@ static void queue_telemetry(app_t *a)
     queue(a, &f);
 }
 
-void app_tick(app_t *a)
+static void tick(app_t *a, bool sync, uint32_t fw_time_us)
 {
     proto_frame_t f;
     a->ticks++;
@@ -162,10 +162,25 @@ void app_tick(app_t *a)
     proto_encode_actuator(&f, a->tx_counter, a->u, a->status, a->echo);
     a->tx_counter++;
     queue(a, &f);
+    if (sync) { /* right behind the command: the plant's period starts with both */
+        proto_encode_sync(&f, a->sync_counter, fw_time_us);
+        a->sync_counter++;
+        queue(a, &f);
+    }
     if ((a->ticks % a->telemetry_divider) == 0U) {
         queue_telemetry(a);
         a->tlm_count++;
     }
+}
+
+void app_tick(app_t *a)
+{
+    tick(a, false, 0U);
+}
+
+void app_tick_sync(app_t *a, uint32_t fw_time_us)
+{
+    tick(a, true, fw_time_us);
 }
 
 unsigned app_take_tx(app_t *a, proto_frame_t out[], unsigned max)

@@ -3,9 +3,19 @@
  * @brief The firmware application: plant samples in over CAN, the controller, the actuator
  *        command and telemetry out, the stale-state fault. The same code on Linux and the MCU.
  *
- * The HAL calls app_on_frame() for every received frame and app_tick() once per control
- * period (real time), or when a sample completes and when a lockstep time-out passes
- * (lockstep); then it sends the frames app_take_tx() hands out.
+ * The HAL calls app_on_frame() for every received frame and, once per control period on
+ * its timer (real time), app_tick_sync(); or app_tick() when a sample completes and when a
+ * lockstep time-out passes (lockstep, where the plant is the time master). Then it sends
+ * the frames app_take_tx() hands out, in order.
+ *
+ * Real time, the firmware is the time master: each tick sends FW_ACTUATOR and then FW_SYNC.
+ * The plant samples on FW_SYNC k and answers with sample k, which tick k + 1 controls; the
+ * plant has a whole period to answer, and the phase of the two clocks cannot drift:
+ *
+ *     firmware tick:   k                       k + 1                   k + 2
+ *     bus:             |ACT(k-1) SYNC(k)       |ACT(k) SYNC(k+1)       |
+ *     plant:              x(t_k) -> SAMPLE(k)     x(t_k+1) -> SAMPLE(k+1)
+ *     controlled:                              sample k -> u(k)        sample k+1 -> u(k+1)
  *
  * Per tick: a fresh sample is controlled: the reference y_d^(0..n) is computed at the sample's
  * time, ctl_step() runs, and FW_ACTUATOR carries u, the status bits and the sample's counter.
@@ -26,7 +36,7 @@
 #include "protocol.h"
 #include "reference.h"
 
-/** Largest number of frames one tick queues (actuator + a telemetry group). */
+/** Largest number of frames one tick queues (actuator, sync and a telemetry group). */
 #define APP_MAX_TX 8U
 
 /** Fault state reported in FW_TLM_HEALTH. */
@@ -71,6 +81,7 @@ typedef struct {
     uint8_t status;          /**< PROTO_STATUS_* of the last command */
     uint8_t echo;            /**< counter of the sample u answers */
     uint8_t tx_counter;      /**< alive counter of FW_ACTUATOR */
+    uint8_t sync_counter;    /**< counter of the next FW_SYNC */
     ctl_output_t out;        /**< last controller output */
     uint32_t ticks;
     uint32_t controlled;     /**< ticks that ran the controller */
@@ -93,6 +104,10 @@ bool app_on_frame(app_t *a, uint32_t id, uint8_t len, const uint8_t data[]);
 /** One control period (see the file comment). Queues FW_ACTUATOR and, every
  *  telemetry_divider ticks, the telemetry group. */
 void app_tick(app_t *a);
+
+/** app_tick() and then FW_SYNC with the firmware's time fw_time_us (us, low 32 bits),
+ *  queued right behind FW_ACTUATOR: the real-time period clock (see the file comment). */
+void app_tick_sync(app_t *a, uint32_t fw_time_us);
 
 /** Move up to max queued frames to out; returns how many. */
 unsigned app_take_tx(app_t *a, proto_frame_t out[], unsigned max);

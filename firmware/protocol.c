@@ -7,6 +7,7 @@
 #include "ctl_math.h"
 #include "rbfctl_can.h" /* generated from rbfctl.dbc at build time */
 
+CTL_STATIC_ASSERT(RBFCTL_CAN_FW_SYNC_FRAME_ID == PROTO_ID_SYNC, id_sync);
 CTL_STATIC_ASSERT(RBFCTL_CAN_PLANT_TIME_FRAME_ID == PROTO_ID_PLANT_TIME, id_time);
 CTL_STATIC_ASSERT(RBFCTL_CAN_PLANT_X1_FRAME_ID == PROTO_ID_PLANT_X1, id_x1);
 CTL_STATIC_ASSERT(RBFCTL_CAN_PLANT_X4_FRAME_ID == PROTO_ID_PLANT_X1 + 3U, id_x4);
@@ -167,6 +168,16 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
 }
 
 /* ---- transmit ---------------------------------------------------------------------------- */
+
+void proto_encode_sync(proto_frame_t *f, uint8_t counter, uint32_t time_us)
+{
+    struct rbfctl_can_fw_sync_t m;
+    (void)rbfctl_can_fw_sync_init(&m);
+    m.counter = counter;
+    m.time_us = time_us;
+    (void)rbfctl_can_fw_sync_pack(f->data, &m, 8U);
+    seal(f, PROTO_ID_SYNC);
+}
 
 void proto_encode_actuator(proto_frame_t *f, uint8_t counter, float u, uint8_t status,
                            uint8_t echo)

@@ -32,6 +32,7 @@
 #include "ctl_config.h"
 
 /** Frame ids (the DBC's; checked against the generated header in protocol.c). */
+#define PROTO_ID_SYNC 0x080U
 #define PROTO_ID_PLANT_TIME 0x100U
 #define PROTO_ID_PLANT_X1 0x101U
 #define PROTO_ID_ACTUATOR 0x180U
@@ -110,6 +111,8 @@ bool proto_rx_frame(proto_rx_t *rx, uint32_t id, uint8_t len, const uint8_t data
 uint8_t proto_frame_crc(uint32_t id, const uint8_t data[8]);
 
 /* Encoders. Each fills a complete 8-byte frame, with counter and CRC where the DBC has them. */
+/** FW_SYNC: the period clock, with its counter and the firmware's time (us, low 32 bits). */
+void proto_encode_sync(proto_frame_t *f, uint8_t counter, uint32_t time_us);
 void proto_encode_actuator(proto_frame_t *f, uint8_t counter, float u, uint8_t status,
                            uint8_t echo);
 void proto_encode_tlm_metric(proto_frame_t *f, float s, float s_delta);

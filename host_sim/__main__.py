@@ -109,7 +109,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
         for mode in a.mode:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
-                        progress=not a.quiet)
+                        progress=not a.quiet, rate_hz=a.rate)
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -128,15 +128,21 @@ def _cmd_hil(a: argparse.Namespace) -> int:
             if mode == "realtime":
                 line += (f", firmware loop late p50/p99/max {fw.get('late_p50_us')}/"
                          f"{fw.get('late_p99_us')}/{fw.get('late_max_us')} us, deadline misses "
-                         f"{fw.get('deadline_misses')}, plant missed {s['plant_missed_deadlines']}")
+                         f"{fw.get('deadline_misses')}, plant missed {s['plant_missed_deadlines']}"
+                         f", {s['uncontrolled_periods_after_start']} periods after the first "
+                         f"not controlled, plant cpu {s['plant_cpu_percent']:.1f} %")
             print(line)
-            if mode == "lockstep" and a.compare_sil:
+            if mode == "realtime" and not a.quiet:
+                print("  plant real-time settings: " + "; ".join(
+                    f"{k}: {v}" for k, v in s["plant_rt_settings"].items()))
+            if a.compare_sil and (mode == "lockstep" or (
+                    r.controlled is not None and bool(np.all(r.controlled[1:])))):
                 ref = run_case(sc, case, SilController, params=base)
                 k = len(r.t)
                 dx = float(np.max(np.abs(r.x - ref.x[:k])))
                 du = float(np.max(np.abs(r.u - ref.col("u")[:k])))
                 same = dx == 0.0 and du == 0.0
-                print(f"  lockstep vs SIL over {k} steps: max |dx| {dx:g}, max |du| {du:g}: "
+                print(f"  {mode} vs SIL over {k} steps: max |dx| {dx:g}, max |du| {du:g}: "
                       f"{'identical' if same else 'DIFFERENT'}")
                 status = status or (0 if same else 4)
     return status
@@ -285,6 +291,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="periods to run (default: the whole scenario)")
     p.add_argument("--compare-sil", action="store_true",
                    help="also run SIL and check the lockstep run is identical (exit 4 if not)")
+    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+                   help="real time: the firmware's tick rate instead of 1/Ts. The plant "
+                        "integrates on the firmware's FW_SYNC in the firmware's Ts whatever "
+                        "the rate, so a slower rate is the same run, slowed down")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_hil)

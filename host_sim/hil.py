@@ -3,15 +3,21 @@
 Lockstep: the plant sends a sample (PLANT_TIME with its time + PLANT_X1..Xn), waits for the
 FW_ACTUATOR frame that echoes the sample's counter, then integrates one period. The firmware's
 tick is driven by the samples, so the run is the SIL run, number for number.
-Real time: the plant runs its own clock at the scenario rate and applies the latest actuator
-frame; the firmware runs its own periodic loop. The report gives loop jitter, latency from
-state frame to actuator frame, and missed deadlines, from both sides.
+Real time: the firmware is the time master. Its periodic loop sends FW_ACTUATOR and then
+FW_SYNC at each tick; on FW_SYNC the plant integrates one period with the command it holds,
+samples and answers, and the firmware controls that sample at its next tick (the timing
+diagram is in firmware/app.h and README.md). The plant's time is k Ts whatever the wall
+clock does, so a run in which every period is controlled is the SIL run; the report counts
+the periods that were not, the plant's answer times, the latency from sample to actuator
+frame, the firmware's loop lateness and the plant's CPU share.
 Every run records the bus (candump .log and .asc) beside the signals.
 """
 from __future__ import annotations
 
 import json
+import math
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -22,6 +28,7 @@ from typing import Any
 import can
 import numpy as np
 
+from . import fastcodec, rt
 from . import params as params_mod
 from .atomic import output_dir, savefig_atomic, savetxt_atomic, write_text_atomic
 from .canbus import (
@@ -78,9 +85,16 @@ class HilResult:
     u: np.ndarray
     status: np.ndarray
     latency_s: np.ndarray          # state frame sent -> matching actuator frame received
-    plant_late_s: np.ndarray       # real time: plant wake-up lateness per period
+    plant_late_s: np.ndarray       # real time: FW_SYNC received -> sample sent, per period
+    controlled: np.ndarray | None = None  # real time: the period's sample was controlled
+    fw_t: np.ndarray | None = None        # real time: the firmware's clock at the period's
+    #                                       FW_SYNC, s since the first (the figures' axis)
     telemetry: list[dict] = field(default_factory=list)
     firmware: dict[str, Any] = field(default_factory=dict)
+    lost_sync: int = 0
+    bad_sync: int = 0
+    plant_cpu: float = 0.0
+    rt_settings: dict[str, str] = field(default_factory=dict)
     outages: int = 0
     missed_deadlines: int = 0
     wall_s: float = 0.0
@@ -187,6 +201,10 @@ class BusPlant:
         self.bus = open_bus(bus.channel, bus.interface, bus.bitrate)
         self.telemetry: list[dict] = []
         self.outages = 0
+        self.bad_sync = 0      # FW_SYNC frames with a bad CRC
+        self.lost_sync = 0     # FW_SYNC counters skipped (periods the plant never saw)
+        self.plant_cpu = 0.0   # real time: the plant's CPU time / wall time
+        self.rt_settings: dict[str, str] = {}
 
     def close(self) -> None:
         """Release the bus."""
@@ -278,52 +296,133 @@ class BusPlant:
             if act is not None and act.echo == counter and not act.has("stale"):
                 return act
 
+    def _raw(self) -> tuple[Any, Any]:
+        """send(id, payload) and recv(timeout) -> (id, payload, perf_counter time) | None:
+        straight on python-can's SocketCAN socket where there is one (no Message objects in
+        the loop), else through python-can."""
+        sock = getattr(self.bus, "socket", None)
+        if sock is not None:
+            frame = struct.Struct("=IB3x8s")
+
+            def send(fid: int, data: bytes) -> None:
+                sock.send(frame.pack(fid, 8, data))
+
+            def recv(timeout: float) -> tuple[int, bytes, float] | None:
+                sock.settimeout(timeout)
+                try:
+                    raw = sock.recv(16)
+                except (TimeoutError, BlockingIOError):  # (timeout 0: non-blocking)
+                    return None
+                fid, dlc, data = frame.unpack(raw)
+                if fid & 0xE0000000:  # error, remote or extended frame: not the protocol's
+                    return (-1, b"", time.perf_counter())
+                return fid, data[:dlc], time.perf_counter()
+            return send, recv
+
+        def send_can(fid: int, data: bytes) -> None:
+            self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
+
+        def recv_can(timeout: float) -> tuple[int, bytes, float] | None:
+            msg = self.bus.recv(timeout=timeout)
+            if msg is None:
+                return None
+            if msg.is_error_frame or msg.is_extended_id or msg.is_remote_frame:
+                return (-1, b"", time.perf_counter())
+            return msg.arbitration_id, bytes(msg.data), time.perf_counter()
+        return send_can, recv_can
+
     def run_realtime(self, steps: int | None = None, progress: bool = False) -> HilResult:
-        """Real-time run on the plant's own clock at 1/Ts."""
+        """Real time on the firmware's clock: on each FW_SYNC the plant advances one period
+        with the command it holds (FW_ACTUATOR, sent just before the SYNC), samples and
+        answers; the firmware controls that sample at its next tick (firmware/app.h has the
+        timing diagram). The plant runs with host_sim.rt's settings where permitted."""
         steps = steps or int(round(self.scenario.duration_s / self.ts))
-        n = self.n
+        n, ts = self.n, self.ts
         x = [float(v) for v in self.scenario.plant.get("x0", [0.0] * n)]
         log = _Log(steps, n)
-        sent_at: dict[int, float] = {}
-        u, status = float(self.params["u_safe"]), 0
-        latest: Actuator | None = None
-        missed = 0
-        start = time.perf_counter()
-        deadline = start
-        try:
-            for k in range(steps):
-                deadline += self.ts
-                now = time.perf_counter()
-                if deadline > now:
-                    time.sleep(deadline - now)
-                late = time.perf_counter() - deadline
-                if late > self.ts:
-                    missed += 1
-                for _ in range(64):  # bounded: a slow plant must not spin on a busy bus forever
-                    msg = self.bus.recv(timeout=0.0)
-                    if msg is None:
+        lay = fastcodec.layouts()
+        sync_l, act_l = lay["FW_SYNC"], lay["FW_ACTUATOR"]
+        enc = fastcodec.SampleEncoder(n)
+        send, recv = self._raw()
+        u, status, echo = float(self.params["u_safe"]), 0, -1
+        k, sent_counter, sent_at, act_at = 0, -1, math.nan, math.nan
+        last_sync, fw_epoch, fw_last, fw_first = -1, 0, -1, -1
+        raw_tlm: list[tuple[float, int, bytes]] = []
+        while recv(0.0) is not None:  # SYNCs queued while the plant started are stale
+            pass
+        start, cpu0 = time.perf_counter(), time.process_time()
+        every = max(steps // 10, 1)
+        with rt.realtime() as got:
+            self.rt_settings = got
+            try:
+                while k <= steps:
+                    item = recv(1.0)
+                    if item is None:
+                        raise FirmwareNotAnswering(
+                            f"no FW_SYNC for 1 s after period {k}: is the firmware running "
+                            "in real time on this channel?")
+                    fid, data, t_rx = item
+                    if fid == act_l.frame_id:
+                        if act_l.check_crc(data):
+                            v = act_l.decode(data)
+                            u, status, echo, act_at = v["U"], int(v["Status"]), int(v["Echo"]), t_rx
+                        continue
+                    if fid != sync_l.frame_id:
+                        if 0x200 <= fid <= 0x205:
+                            raw_tlm.append((t_rx, fid, data))
+                        continue
+                    if not sync_l.check_crc(data):
+                        self.bad_sync += 1
+                        continue
+                    sv = sync_l.decode(data)
+                    c, fw_us = int(sv["Counter"]), int(sv["TimeUs"])
+                    if last_sync >= 0 and (c - last_sync) & 0xFF != 1:
+                        self.lost_sync += ((c - last_sync) & 0xFF) - 1
+                    last_sync = c
+                    if fw_last >= 0 and fw_us < fw_last:
+                        fw_epoch += 1 << 32
+                    fw_last = fw_us
+                    fw_now = fw_epoch + fw_us
+                    if fw_first < 0:
+                        fw_first = fw_now
+                    if k > 0:  # period k - 1 ends: log it, then advance with its command
+                        t = (k - 1) * ts
+                        ok = echo == sent_counter
+                        log.add(k - 1, t, x, self.ref.derivatives(t, n), None,
+                                act_at - sent_at if ok else math.nan, u=u, status=status,
+                                late=log.late[k - 1])
+                        log.controlled[k - 1] = ok
+                        self.dist.begin_period(k - 1)
+                        x = self.plant.step(x, u, t, ts, self.scenario.substeps, self.dist)
+                    if k == steps:
                         break
-                    act = self._note(msg)
-                    if act is not None:
-                        latest = act
-                        u, status = act.u, act.status
-                counter = (k + 1) & 0xFF
-                sent_at[counter] = self.send_sample(counter, k * self.ts_us,
-                                                    self.dist.measured(x),
-                                                    FLAG_RESTART if k == 0 else 0)
-                lat = (latest.timestamp - sent_at.get(latest.echo, np.nan)) if latest else np.nan
-                t = k * self.ts
-                log.add(k, t, x, self.ref.derivatives(t, n), None, lat, u=u, status=status,
-                        late=late)
-                self.dist.begin_period(k)
-                x = self.plant.step(x, u, t, self.ts, self.scenario.substeps, self.dist)
-                if progress and (k + 1) % max(steps // 10, 1) == 0:
-                    print(f"  hil real time {self.case.name}: {100 * (k + 1) // steps}%",
-                          file=sys.stderr, flush=True)
-        except INTERRUPTIONS as exc:
-            log.interrupted = signal_name(exc)
-        res = log.result(self, "realtime", time.perf_counter() - start)
-        res.missed_deadlines = missed
+                    log.fw_t[k], log.sync_rx[k] = (fw_now - fw_first) * 1e-6, t_rx
+                    sent_counter = (k + 1) & 0xFF
+                    for fid2, d2 in enc.frames(sent_counter, k * self.ts_us,
+                                               self.dist.measured(x),
+                                               FLAG_RESTART if k == 0 else 0):
+                        send(fid2, d2)
+                    sent_at = time.perf_counter()
+                    log.late[k] = sent_at - t_rx  # the plant's answer time
+                    k += 1
+                    if progress and k % every == 0:
+                        print(f"  hil real time {self.case.name}: {100 * k // steps}%",
+                              file=sys.stderr, flush=True)
+            except INTERRUPTIONS as exc:
+                log.interrupted = signal_name(exc)
+        wall = time.perf_counter() - start
+        self.plant_cpu = (time.process_time() - cpu0) / wall if wall > 0 else 0.0
+        by_id = {m.frame_id: m for m in lay.values()}
+        seen = np.isfinite(log.sync_rx)
+        sync_rx, fw_t = log.sync_rx[seen], log.fw_t[seen]
+        for t_rx, fid, data in raw_tlm:  # decoded after the run, off the hot path
+            m = by_id.get(fid)
+            if m is not None and len(data) == 8:
+                j = int(np.searchsorted(sync_rx, t_rx, side="right")) - 1  # its tick's SYNC
+                self.telemetry.append({"t": t_rx, "fw_t": float(fw_t[j]) if j >= 0 else
+                                       math.nan, "name": m.name, **m.decode(data)})
+        res = log.result(self, "realtime", wall)
+        res.missed_deadlines = int(np.sum(res.plant_late_s > ts))
         return res
 
 
@@ -336,6 +435,9 @@ class _Log:
         self.status = np.zeros(steps, dtype=int)
         self.lat = np.full(steps, np.nan)
         self.late = np.zeros(steps)
+        self.controlled = np.ones(steps, dtype=bool)  # real time: the firmware answered it
+        self.fw_t = np.full(steps, np.nan)           # real time: firmware clock at its SYNC
+        self.sync_rx = np.full(steps, np.nan)        # real time: when that SYNC arrived
         self.k = 0
         self.steps = steps
         self.interrupted: str | None = None
@@ -354,13 +456,17 @@ class _Log:
         return HilResult(case=plant.case.name, mode=mode, params=plant.params, t=self.t[:k],
                          x=self.x[:k], yd=self.yd[:k], u=self.u[:k], status=self.status[:k],
                          latency_s=self.lat[:k], plant_late_s=self.late[:k],
+                         controlled=self.controlled[:k] if mode == "realtime" else None,
+                         fw_t=self.fw_t[:k] if mode == "realtime" else None,
                          telemetry=plant.telemetry, outages=plant.outages, wall_s=wall,
+                         lost_sync=plant.lost_sync, bad_sync=plant.bad_sync,
+                         plant_cpu=plant.plant_cpu, rt_settings=dict(plant.rt_settings),
                          steps_planned=self.steps, interrupted=self.interrupted)
 
 
 def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path,
             params: dict[str, Any] | None = None, steps: int | None = None,
-            progress: bool = False) -> HilResult:
+            progress: bool = False, rate_hz: float | None = None) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
@@ -380,8 +486,9 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     plant: BusPlant | None = None
     res: HilResult | None = None
     try:
+        extra = ["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else None
         fw = Firmware(p_path, bus.channel, mode == "lockstep",
-                      out / f"{case.name}_{mode}_fw.json")
+                      out / f"{case.name}_{mode}_fw.json", extra=extra)
         plant = BusPlant(scenario, case, p, bus)
         plant.wait_for_firmware()
         res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
@@ -410,29 +517,41 @@ def where_measured() -> str:
 
 
 def plot_result(r: HilResult, out: Path) -> Path:
-    """S against S_LIM, tracking, command and the g estimate (from telemetry) of a HIL run."""
+    """S against S_LIM, tracking, command and the g estimate (from telemetry) of a HIL run.
+    Real time: on the firmware's clock (FW_SYNC), with the periods whose sample was not
+    controlled marked; lockstep: on the plant's time."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     s_lim = float(r.params["s_lim"])
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     from .plots import draw_s_lim
-    axes[0].plot(r.t, r.s(), lw=0.9)
+    realtime = r.fw_t is not None and r.controlled is not None
+    t = r.fw_t if realtime and r.fw_t is not None else r.t
+    axes[0].plot(t, r.s(), lw=0.9, label="S")
     draw_s_lim(axes[0], s_lim)
     axes[0].set_ylabel("S (plant side)")
     axes[0].set_title(f"HIL {r.mode}, {r.case}: {r.firmware.get('where', where_measured())}")
-    axes[1].plot(r.t, r.x[:, 0], lw=0.9, label="x1")
-    axes[1].plot(r.t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
-    axes[1].legend(fontsize=8)
-    axes[2].plot(r.t, r.u, lw=0.8)
+    axes[1].plot(t, r.x[:, 0], lw=0.9, label="x1")
+    axes[1].plot(t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
+    axes[2].plot(t, r.u, lw=0.8, label="u")
     axes[2].set_ylabel("u (FW_ACTUATOR)")
-    tg = [(m["t"], m["Value"]) for m in r.telemetry
+    if realtime and r.controlled is not None and np.any(~r.controlled):
+        miss = t[~r.controlled]
+        for ax in axes[:3]:
+            ax.plot(miss, np.full(miss.shape, ax.get_ylim()[0]), "|", color="r", ms=8,
+                    label=f"not controlled ({miss.size} periods)")
+    for ax in axes[:3]:
+        ax.legend(fontsize=8, loc="upper right")
+    key = "fw_t" if realtime else "t"
+    tg = [(m[key], m["Value"]) for m in r.telemetry
           if m["name"] == "FW_TLM_THETA" and m.get("Net") == 1 and m.get("Index") == 0]
     if tg:
-        t0 = r.telemetry[0]["t"]
+        t0 = 0.0 if realtime else r.telemetry[0]["t"]
         axes[3].plot([a - t0 for a, _ in tg], [b for _, b in tg], ".", ms=2)
     axes[3].set_ylabel("theta_g (FW_TLM_THETA)")
-    axes[3].set_xlabel("t [s] (telemetry: wall time since its first frame)")
+    axes[3].set_xlabel("t [s], the firmware's clock (FW_SYNC)" if realtime else
+                       "t [s], plant time (telemetry: wall time since its first frame)")
     fig.tight_layout()
     path = out / f"{r.stem}.png"
     savefig_atomic(fig, path, dpi=100)
@@ -444,8 +563,11 @@ def save_result(r: HilResult, out: Path) -> None:
     """Write the signals CSV and a JSON summary of a HIL run."""
     n = r.x.shape[1]
     header = (["t"] + [f"x{i + 1}" for i in range(n)] + [f"yd{i}" for i in range(n + 1)]
-              + ["u", "status", "latency_s", "plant_late_s"])
-    data = np.column_stack([r.t, r.x, r.yd, r.u, r.status, r.latency_s, r.plant_late_s])
+              + ["u", "status", "latency_s", "plant_late_s", "fw_t", "controlled"])
+    nan = np.full(len(r.t), np.nan)
+    data = np.column_stack([r.t, r.x, r.yd, r.u, r.status, r.latency_s, r.plant_late_s,
+                            r.fw_t if r.fw_t is not None else nan,
+                            r.controlled if r.controlled is not None else nan])
     savetxt_atomic(out / f"{r.stem}.csv", data, delimiter=",", header=",".join(header),
                    comments="", fmt="%.9g")
     write_text_atomic(out / f"{r.stem}.json", json.dumps(summary(r), indent=1) + "\n")
@@ -475,6 +597,13 @@ def summary(r: HilResult) -> dict[str, Any]:
                           "p99": float(np.percentile(r.plant_late_s, 99) * 1e3),
                           "max": float(np.max(r.plant_late_s) * 1e3)} if len(r.t) else None,
         "plant_missed_deadlines": r.missed_deadlines, "outages": r.outages,
+        "controlled_periods": (int(np.sum(r.controlled)) if r.controlled is not None
+                               else None),
+        "uncontrolled_periods_after_start": (
+            int(np.sum(~r.controlled[1:])) if r.controlled is not None and len(r.t) > 1
+            else None),
+        "lost_sync": r.lost_sync, "bad_sync": r.bad_sync,
+        "plant_cpu_percent": 100.0 * r.plant_cpu, "plant_rt_settings": r.rt_settings,
         "telemetry_frames": len(r.telemetry),
         "firmware": {k: v for k, v in r.firmware.items() if k != "stderr"},
         "bus_logs": r.bus_logs,

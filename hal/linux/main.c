@@ -265,7 +265,7 @@ static void realtime_tick(void *p)
         return;
     }
     app_bridge_hal_stats(c->app);
-    app_tick(c->app);
+    app_tick_sync(c->app, (uint32_t)hal_time_us()); /* FW_SYNC: the plant's period clock */
     app_bridge_send(c->app);
 }
 

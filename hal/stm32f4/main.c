@@ -29,13 +29,13 @@ static app_t app;
 static clock_tree_t clk;
 
 /* The control tick, in the SysTick interrupt: frames in, one period of the application, frames
- * out. A closed CAN channel only means no frames: the application then goes to u_safe. */
+ * out, FW_SYNC behind the command (the firmware is the time master, see app.h). A closed CAN channel only means no frames: the application then goes to u_safe. */
 static void control_tick(void *ctx)
 {
     app_t *a = (app_t *)ctx;
     (void)app_bridge_drain(a, false, APP_BRIDGE_FRAMES_PER_TICK);
     app_bridge_hal_stats(a);
-    app_tick(a);
+    app_tick_sync(a, (uint32_t)hal_time_us()); /* FW_SYNC: the plant's period clock */
     app_bridge_send(a);
 }
 

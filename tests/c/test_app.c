@@ -158,6 +158,38 @@ static void telemetry_every_divider_ticks(void **state)
     assert_int_equal(groups, 2);
 }
 
+/* Real time: FW_SYNC right behind FW_ACTUATOR, ahead of the telemetry, with its counter and
+ * the firmware's time; a sample answering SYNC k is controlled at the next tick. */
+static void sync_follows_the_command_each_tick(void **state)
+{
+    (void)state;
+    proto_frame_t out[APP_MAX_TX];
+    for (unsigned k = 0U; k < 8U; k++) {
+        if (k > 0U) {
+            feed((uint8_t)k, (k - 1U) * 1000U, 0.01f, 0.0f, (k == 1U) ? PROTO_FLAG_RESTART : 0U);
+        }
+        app_tick_sync(&app, 5000U + 1000U * k);
+        const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
+        assert_true(n == 2U || n == 8U); /* + the telemetry group every 4th tick */
+        assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
+        assert_int_equal(out[1].id, PROTO_ID_SYNC);
+        assert_int_equal(out[1].len, 8U);
+        assert_int_equal(out[1].data[0], (uint8_t)k);                           /* counter */
+        assert_int_equal(out[1].data[1], proto_frame_crc(PROTO_ID_SYNC, out[1].data)); /* CRC */
+        uint32_t t;
+        memcpy(&t, &out[1].data[4], sizeof t);
+        assert_int_equal(t, 5000U + 1000U * k);
+        if (k > 0U) {
+            assert_int_equal(out[0].data[7], (uint8_t)k); /* echoes the sample of SYNC k-1 */
+        }
+        if (n == 8U) {
+            assert_int_equal(out[2].id, PROTO_ID_TLM_FIRST);
+        }
+    }
+    assert_int_equal(app.controlled, 7);
+    assert_int_equal(app.hal.tx_dropped, 0);
+}
+
 static void bad_configuration_is_rejected(void **state)
 {
     (void)state;
@@ -187,6 +219,7 @@ int main(void)
         cmocka_unit_test_setup(the_stale_fault_moves_to_u_safe_at_the_slew_limit, setup),
         cmocka_unit_test_setup(plant_restart_keeps_the_controller_clock_increasing, setup),
         cmocka_unit_test_setup(telemetry_every_divider_ticks, setup),
+        cmocka_unit_test_setup(sync_follows_the_command_each_tick, setup),
         cmocka_unit_test_setup(bad_configuration_is_rejected, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import os
 import struct
 import subprocess
 import time
@@ -307,7 +308,8 @@ def test_candump_shows_traffic_and_cansend_injects(make_rig) -> None:
 
 
 def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path) -> None:
-    """Both clocks free-running: actuator frames arrive, latency and jitter are reported."""
+    """At 1 kHz: the plant answers every FW_SYNC, actuator frames arrive, latency, the
+    firmware's lateness, the plant's answer time and CPU share are reported."""
     sc = short_pulse_scenario
     r = hil.run_hil(sc, sc.case("adapt"), CHANNEL, "realtime", tmp_path, steps=300)
     s = hil.summary(r)
@@ -316,6 +318,26 @@ def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path)
     assert r.firmware["periods"] > 0
     assert s["latency_ms"] is not None and s["latency_ms"]["p50"] > 0
     assert np.all(np.isfinite(r.x))
+    assert r.fw_t is not None and np.all(np.diff(r.fw_t) > 0)  # the firmware's clock
+    assert 0 < s["plant_cpu_percent"] <= 100.0 * os.cpu_count()
+    assert set(s["plant_rt_settings"]) == {"SCHED_FIFO", "mlockall", "timer slack",
+                                           "garbage collector"}
+
+
+def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tmp_path) -> None:
+    """The firmware is the time master (FW_SYNC): at a rate the plant keeps up with (25 Hz
+    under software emulation), every period after the first is controlled, on the
+    firmware's clock, and the trajectory is the SIL run's, number for number."""
+    sc = short_pulse_scenario
+    case = sc.case("pulse_fixed_sw")
+    r = hil.run_hil(sc, case, CHANNEL, "realtime", tmp_path, steps=200, rate_hz=25.0)
+    assert r.controlled is not None and bool(np.all(r.controlled[1:])), \
+        int(np.sum(~r.controlled[1:]))
+    assert r.firmware["stale_faults"] == 0
+    assert r.fw_t is not None and np.allclose(np.diff(r.fw_t), 0.04, atol=0.02)
+    ref = run_case(sc, case, SilController)
+    assert np.array_equal(r.x, ref.x[:200])
+    assert np.array_equal(r.u[1:], ref.col("u")[1:200])
 
 
 def test_crc_matches_the_reference_check_value() -> None:
