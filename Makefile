@@ -62,7 +62,17 @@ TGT_LDFLAGS := $(ARM_FLAGS) -nostartfiles --specs=nano.specs --specs=nosys.specs
 TARGET_PARAMS ?=
 vpath %.c firmware $(GEN) hal hal/stm32f4 $(TGT)
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
-     $(BUILD)/firmware $(TEST_BIN)
+     $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub
+
+# The socket-level stand-in for CAN_RAW (timing instrument for kernels without CAN; see
+# tools/canshim/canshim.c): LD_PRELOAD library and its hub. Linux-only host tools.
+# glibc declares bind, sendto and recvfrom with a transparent union under _GNU_SOURCE (needed
+# for RTLD_NEXT), which -pedantic rejects in their redefinitions: -Wno-pedantic here only.
+SHIM_CFLAGS := $(WARN) $(OPT) -D_GNU_SOURCE -Wno-pedantic
+$(BUILD)/canshim.so: tools/canshim/canshim.c tools/canshim/canshim.h | $(BUILD)
+	$(CC) $(SHIM_CFLAGS) -fPIC -shared $< -o $@ -ldl
+$(BUILD)/canshim_hub: tools/canshim/canshim_hub.c tools/canshim/canshim.h | $(BUILD)
+	$(CC) $(SHIM_CFLAGS) $< -o $@
 
 help:
 	@echo "make            build host artefacts into $(BUILD)/"
@@ -208,7 +218,7 @@ test-c: $(TEST_BIN)
 cppcheck:
 	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
 	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c -Ihal \
-	  -Ihal/linux firmware tools/c hal
+	  -Ihal/linux firmware tools/c tools/canshim hal
 
 # The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
 target-check: $(GEN)/rbfctl_can.h
@@ -293,6 +303,7 @@ bench: all
 	@$(MAKE) -s target | sed -n '2,5p'
 	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
 	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
+	$(PY) -m host_sim rtbench
 
 paper: all
 	$(PY) -m host_sim paper --out out/paper

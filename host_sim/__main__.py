@@ -109,7 +109,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
         for mode in a.mode:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
-                        progress=not a.quiet, rate_hz=a.rate)
+                        progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log)
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -146,6 +146,12 @@ def _cmd_hil(a: argparse.Namespace) -> int:
                       f"{'identical' if same else 'DIFFERENT'}")
                 status = status or (0 if same else 4)
     return status
+
+
+def _cmd_rtbench(a: argparse.Namespace) -> int:
+    from .rtbench import main as rtbench_main
+    return rtbench_main(a.transport or ["canshim", "vcan"], a.seconds, a.lockstep_steps,
+                        inside_ns=a.inside)
 
 
 def _cmd_check(a: argparse.Namespace) -> int:
@@ -295,6 +301,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="real time: the firmware's tick rate instead of 1/Ts. The plant "
                         "integrates on the firmware's FW_SYNC in the firmware's Ts whatever "
                         "the rate, so a slower rate is the same run, slowed down")
+    p.add_argument("--no-bus-log", action="store_true",
+                   help="do not record the bus (the recorder is one more process on the CPUs)")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_hil)
@@ -342,6 +350,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--out", help="output folder (default out/campaign/NAME)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_campaign)
+
+    p = sub.add_parser("rtbench", help="real time at 1 kHz and lockstep round trips, per "
+                                       "transport (figures printed)",
+                       description="Run the firmware's real-time loop against the plant for "
+                                   "SECONDS at 1 kHz, then lockstep, on each transport: "
+                                   "canshim (a socket-level stand-in for CAN_RAW in a private "
+                                   "network namespace, for timing only; needs root) and vcan "
+                                   "(where this kernel has vcan0).")
+    p.add_argument("--transport", action="append", choices=("canshim", "vcan"),
+                   help="repeatable; default both")
+    p.add_argument("--seconds", type=float, default=60.0, help="real-time run (default 60)")
+    p.add_argument("--lockstep-steps", type=_count(1, 10**7), default=20_000,
+                   help="lockstep round trips (default 20000)")
+    p.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)
+    p.set_defaults(func=_cmd_rtbench)
 
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import math
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -34,11 +35,11 @@ from .atomic import output_dir, savefig_atomic, savetxt_atomic, write_text_atomi
 from .canbus import (
     FLAG_LOCKSTEP,
     FLAG_RESTART,
+    STATUS_BITS,
     Actuator,
     decode_actuator,
     decode_telemetry,
     open_bus,
-    sample_frames,
 )
 from .disturbance import make_disturbance
 from .interrupt import INTERRUPTIONS, signal_name, signals_deferred
@@ -95,6 +96,7 @@ class HilResult:
     bad_sync: int = 0
     plant_cpu: float = 0.0
     rt_settings: dict[str, str] = field(default_factory=dict)
+    startup_resends: int = 0
     outages: int = 0
     missed_deadlines: int = 0
     wall_s: float = 0.0
@@ -205,6 +207,10 @@ class BusPlant:
         self.lost_sync = 0     # FW_SYNC counters skipped (periods the plant never saw)
         self.plant_cpu = 0.0   # real time: the plant's CPU time / wall time
         self.rt_settings: dict[str, str] = {}
+        self.startup_resends = 0  # real time: sample 0 sent again before the first answer
+        self._enc = fastcodec.SampleEncoder(self.n)
+        self._io: tuple[Any, Any] | None = None  # (send, recv) on the socket, made once
+        self._raw_tlm: list[tuple[float, int, bytes]] = []
 
     def close(self) -> None:
         """Release the bus."""
@@ -229,11 +235,22 @@ class BusPlant:
                                    "firmware running on this channel?")
 
     def send_sample(self, counter: int, t_us: int, x: list[float], flags: int) -> float:
-        """Send one sample; returns the send time (monotonic clock of the bus timestamps)."""
-        sent = time.time()
-        for f in sample_frames(counter, t_us, x, flags):
-            self.bus.send(f)
-        return sent
+        """Send one sample (the fast codec, straight on the socket); returns the send time
+        (time.perf_counter, the clock of the received frames' times)."""
+        if self._io is None:
+            self._io = self._raw()
+        send = self._io[0]
+        for fid, data in self._enc.frames(counter, t_us, x, flags):
+            send(fid, data)
+        return time.perf_counter()
+
+    def _decode_telemetry(self, raw: list[tuple[float, int, bytes]]) -> None:
+        """Telemetry frames kept raw in the loops, decoded after the run."""
+        by_id = {m.frame_id: m for m in fastcodec.layouts().values()}
+        for t_rx, fid, data in raw:
+            m = by_id.get(fid)
+            if m is not None and len(data) == 8:
+                self.telemetry.append({"t": t_rx, "name": m.name, **m.decode(data)})
 
     def run_lockstep(self, steps: int | None = None, answer_timeout_s: float = 2.0,
                      max_outage_s: float = 30.0, progress: bool = False,
@@ -250,7 +267,9 @@ class BusPlant:
                                 progress, on_step)
         except INTERRUPTIONS as exc:
             log.interrupted = signal_name(exc)
-        return log.result(self, "lockstep", time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        self._decode_telemetry(self._raw_tlm)
+        return log.result(self, "lockstep", wall)
 
     def _lockstep_loop(self, steps: int, x: list[float], log: _Log, counter: int,
                        answer_timeout_s: float, max_outage_s: float, progress: bool,
@@ -284,34 +303,45 @@ class BusPlant:
                       file=sys.stderr, flush=True)
 
     def _await_echo(self, counter: int, timeout_s: float) -> Actuator | None:
+        if self._io is None:
+            self._io = self._raw()
+        recv = self._io[1]
+        act_l = fastcodec.layouts()["FW_ACTUATOR"]
         end = time.monotonic() + timeout_s
-        while True:
-            remaining = end - time.monotonic()
-            if remaining <= 0:
-                return None
-            msg = self.bus.recv(timeout=remaining)
-            if msg is None:
-                return None
-            act = self._note(msg)
-            if act is not None and act.echo == counter and not act.has("stale"):
-                return act
+        while time.monotonic() < end:
+            item = recv(True)  # at most 1 s
+            if item is None:
+                continue
+            fid, data, t_rx = item
+            if fid == act_l.frame_id:
+                if len(data) == 8 and act_l.check_crc(data):
+                    v = act_l.decode(data)
+                    act = Actuator(counter=int(v["Counter"]), u=v["U"], status=int(v["Status"]),
+                                   echo=int(v["Echo"]), timestamp=t_rx)
+                    if act.echo == counter and not act.has("stale"):
+                        return act
+            elif 0x200 <= fid <= 0x205:
+                self._raw_tlm.append((t_rx, fid, data))
+        return None
 
     def _raw(self) -> tuple[Any, Any]:
-        """send(id, payload) and recv(timeout) -> (id, payload, perf_counter time) | None:
-        straight on python-can's SocketCAN socket where there is one (no Message objects in
-        the loop), else through python-can."""
+        """send(id, payload) and recv(wait) -> (id, payload, perf_counter time) | None, where
+        wait is False (poll) or True (up to 1 s): straight on python-can's SocketCAN socket
+        where there is one (one syscall a frame, no Message objects), else through
+        python-can."""
         sock = getattr(self.bus, "socket", None)
         if sock is not None:
             frame = struct.Struct("=IB3x8s")
+            sock.settimeout(None)  # blocking, with the kernel's own 1 s receive time-out
+            sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVTIMEO, struct.pack("ll", 1, 0))
 
             def send(fid: int, data: bytes) -> None:
                 sock.send(frame.pack(fid, 8, data))
 
-            def recv(timeout: float) -> tuple[int, bytes, float] | None:
-                sock.settimeout(timeout)
+            def recv(wait: bool) -> tuple[int, bytes, float] | None:
                 try:
-                    raw = sock.recv(16)
-                except (TimeoutError, BlockingIOError):  # (timeout 0: non-blocking)
+                    raw = sock.recv(16, 0 if wait else socket.MSG_DONTWAIT)
+                except (BlockingIOError, TimeoutError):
                     return None
                 fid, dlc, data = frame.unpack(raw)
                 if fid & 0xE0000000:  # error, remote or extended frame: not the protocol's
@@ -322,8 +352,8 @@ class BusPlant:
         def send_can(fid: int, data: bytes) -> None:
             self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
 
-        def recv_can(timeout: float) -> tuple[int, bytes, float] | None:
-            msg = self.bus.recv(timeout=timeout)
+        def recv_can(wait: bool) -> tuple[int, bytes, float] | None:
+            msg = self.bus.recv(timeout=1.0 if wait else 0.0)
             if msg is None:
                 return None
             if msg.is_error_frame or msg.is_extended_id or msg.is_remote_frame:
@@ -342,13 +372,22 @@ class BusPlant:
         log = _Log(steps, n)
         lay = fastcodec.layouts()
         sync_l, act_l = lay["FW_SYNC"], lay["FW_ACTUATOR"]
-        enc = fastcodec.SampleEncoder(n)
-        send, recv = self._raw()
+        enc = self._enc
+        if self._io is None:
+            self._io = self._raw()
+        send, recv = self._io
         u, status, echo = float(self.params["u_safe"]), 0, -1
-        k, sent_counter, sent_at, act_at = 0, -1, math.nan, math.nan
+        k, sent_counter, act_at = 0, -1, math.nan
+        sent_at = [math.nan] * 256   # when each counter's sample went out
+        started = False              # the firmware has answered the first sample
+        attempts, max_attempts = 0, max(100, int(round(1.0 / ts)))  # start-up: up to ~1 s
+        xm: list[float] = []
+        xm_k = -1
         last_sync, fw_epoch, fw_last, fw_first = -1, 0, -1, -1
         raw_tlm: list[tuple[float, int, bytes]] = []
-        while recv(0.0) is not None:  # SYNCs queued while the plant started are stale
+        self.plant.step(list(x), 0.0, 0.0, ts, self.scenario.substeps)  # warm the paths up
+        self.ref.derivatives(0.0, n)
+        while recv(False) is not None:  # SYNCs queued while the plant started are stale
             pass
         start, cpu0 = time.perf_counter(), time.process_time()
         every = max(steps // 10, 1)
@@ -356,7 +395,7 @@ class BusPlant:
             self.rt_settings = got
             try:
                 while k <= steps:
-                    item = recv(1.0)
+                    item = recv(True)
                     if item is None:
                         raise FirmwareNotAnswering(
                             f"no FW_SYNC for 1 s after period {k}: is the firmware running "
@@ -383,27 +422,33 @@ class BusPlant:
                         fw_epoch += 1 << 32
                     fw_last = fw_us
                     fw_now = fw_epoch + fw_us
-                    if fw_first < 0:
-                        fw_first = fw_now
-                    if k > 0:  # period k - 1 ends: log it, then advance with its command
+                    if k == 1 and not started and echo != sent_counter and \
+                            attempts < max_attempts:
+                        k = 0  # start-up: sample 0 again, under a new counter, until answered
+                        attempts += 1
+                    elif k > 0:  # period k - 1 ends: log it, then advance with its command
+                        started = True
                         t = (k - 1) * ts
                         ok = echo == sent_counter
                         log.add(k - 1, t, x, self.ref.derivatives(t, n), None,
-                                act_at - sent_at if ok else math.nan, u=u, status=status,
-                                late=log.late[k - 1])
+                                act_at - sent_at[echo] if echo >= 0 else math.nan, u=u,
+                                status=status, late=log.late[k - 1])
                         log.controlled[k - 1] = ok
                         self.dist.begin_period(k - 1)
                         x = self.plant.step(x, u, t, ts, self.scenario.substeps, self.dist)
                     if k == steps:
                         break
+                    if k == 0:  # the run's clock starts at the sample it sends now
+                        fw_first = fw_now
                     log.fw_t[k], log.sync_rx[k] = (fw_now - fw_first) * 1e-6, t_rx
-                    sent_counter = (k + 1) & 0xFF
-                    for fid2, d2 in enc.frames(sent_counter, k * self.ts_us,
-                                               self.dist.measured(x),
+                    sent_counter = (sent_counter + 1) & 0xFF
+                    if xm_k != k:  # the measurement noise is drawn once a period
+                        xm, xm_k = self.dist.measured(x), k
+                    for fid2, d2 in enc.frames(sent_counter, k * self.ts_us, xm,
                                                FLAG_RESTART if k == 0 else 0):
                         send(fid2, d2)
-                    sent_at = time.perf_counter()
-                    log.late[k] = sent_at - t_rx  # the plant's answer time
+                    sent_at[sent_counter] = time.perf_counter()
+                    log.late[k] = sent_at[sent_counter] - t_rx  # the plant's answer time
                     k += 1
                     if progress and k % every == 0:
                         print(f"  hil real time {self.case.name}: {100 * k // steps}%",
@@ -421,6 +466,7 @@ class BusPlant:
                 j = int(np.searchsorted(sync_rx, t_rx, side="right")) - 1  # its tick's SYNC
                 self.telemetry.append({"t": t_rx, "fw_t": float(fw_t[j]) if j >= 0 else
                                        math.nan, "name": m.name, **m.decode(data)})
+        self.startup_resends = attempts
         res = log.result(self, "realtime", wall)
         res.missed_deadlines = int(np.sum(res.plant_late_s > ts))
         return res
@@ -461,12 +507,14 @@ class _Log:
                          telemetry=plant.telemetry, outages=plant.outages, wall_s=wall,
                          lost_sync=plant.lost_sync, bad_sync=plant.bad_sync,
                          plant_cpu=plant.plant_cpu, rt_settings=dict(plant.rt_settings),
+                         startup_resends=plant.startup_resends,
                          steps_planned=self.steps, interrupted=self.interrupted)
 
 
 def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path,
             params: dict[str, Any] | None = None, steps: int | None = None,
-            progress: bool = False, rate_hz: float | None = None) -> HilResult:
+            progress: bool = False, rate_hz: float | None = None,
+            record: bool = True) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
@@ -481,7 +529,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
     params_mod.save(p, p_path)
-    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus")
+    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus") if record else None
     fw: Firmware | None = None
     plant: BusPlant | None = None
     res: HilResult | None = None
@@ -498,10 +546,11 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
             if plant is not None:
                 plant.close()
             res_fw = fw.stop() if fw is not None else {}
-            recorder.close()
+            if recorder is not None:
+                recorder.close()
             if res is not None:
                 res.firmware = res_fw
-                res.bus_logs = recorder.paths
+                res.bus_logs = recorder.paths if recorder is not None else []
                 save_result(res, out)
     assert res is not None
     return res
@@ -511,6 +560,10 @@ def where_measured() -> str:
     """Where this process runs: the emulated kernel of tools/vm/run-in-vm.sh, or this host."""
     import os
     import platform
+    if os.environ.get("RBFCTL_TRANSPORT") == "canshim":
+        return (f"canshim: CAN_RAW sockets mapped onto AF_UNIX datagrams in a private network "
+                f"namespace, host kernel Linux {platform.release()} (a timing instrument, not "
+                "CAN)")
     if os.environ.get("RBFCTL_IN_VM"):
         return f"vcan in an emulated kernel (qemu tcg, Linux {platform.release()})"
     return f"vcan on the host kernel (Linux {platform.release()})"
@@ -602,7 +655,11 @@ def summary(r: HilResult) -> dict[str, Any]:
         "uncontrolled_periods_after_start": (
             int(np.sum(~r.controlled[1:])) if r.controlled is not None and len(r.t) > 1
             else None),
+        "stale_faults_in_run": (int(np.sum(np.diff((r.status & STATUS_BITS["stale"]) > 0,
+                                                   prepend=False) > 0))
+                                if len(r.t) else 0),
         "lost_sync": r.lost_sync, "bad_sync": r.bad_sync,
+        "startup_resends": r.startup_resends,
         "plant_cpu_percent": 100.0 * r.plant_cpu, "plant_rt_settings": r.rt_settings,
         "telemetry_frames": len(r.telemetry),
         "firmware": {k: v for k, v in r.firmware.items() if k != "stderr"},

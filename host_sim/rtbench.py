@@ -1,0 +1,109 @@
+"""The real-time benchmark: the firmware's 1 kHz loop against the Python plant for 60 s, and
+lockstep round trips, printed per transport (`make bench`, `python -m host_sim rtbench`).
+
+Transports:
+- canshim: on a kernel without SocketCAN, tools/canshim maps both processes' CAN_RAW
+  sockets onto AF_UNIX datagrams through a hub, in a private network namespace (unshare -n,
+  as root). A timing instrument only, not CAN: every line it prints says canshim.
+- vcan: where this kernel has vcan (vcan0 up), the same runs on it.
+Under software emulation (tools/vm) the timing would measure the emulator, so it is not run
+there.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+SHIM = REPO / "build" / "host" / "canshim.so"
+HUB = REPO / "build" / "host" / "canshim_hub"
+
+
+def realtime_line(transport: str, s: dict, seconds: float, rate_hz: float) -> str:
+    """The issue's form of the real-time line, from a `hil` JSON summary. Stale faults are
+    those the plant saw during the run (FW_ACTUATOR's stale bit): the firmware's own count
+    also has the one when the plant stops first, at the end."""
+    fw = s["firmware"]
+    return (f"realtime[{transport}]: {seconds:g} s at {rate_hz:g} Hz, controlled "
+            f"{s['controlled_periods']} of {s['steps']}, stale faults {s['stale_faults_in_run']}, "
+            f"plant misses {s['plant_missed_deadlines']}, firmware late p50/p99/max "
+            f"{fw.get('late_p50_us')}/{fw.get('late_p99_us')}/{fw.get('late_max_us')} us, "
+            f"plant cpu {s['plant_cpu_percent']:.1f} %")
+
+
+def lockstep_line(transport: str, s: dict) -> str:
+    """The issue's form of the lockstep line."""
+    return f"lockstep[{transport}]: {s['round_trips_per_s']:.0f} round trips/s"
+
+
+def _hil(out: Path, mode: str, steps: int, env: dict[str, str]) -> dict:
+    cmd = [sys.executable, "-m", "host_sim", "hil", "--mode", mode, "--steps", str(steps),
+           "--out", str(out), "-q", "--no-bus-log"]
+    proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
+                          timeout=steps * 0.01 + 120)
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
+    return json.loads((out / f"adapt_sw_{mode}.json").read_text())
+
+
+def inside(transport: str, seconds: float, lockstep_steps: int) -> int:
+    """Run both benchmarks on a transport that is ready (the shim's hub is up, or vcan0)."""
+    env = dict(os.environ)
+    if transport == "canshim":
+        env["LD_PRELOAD"] = str(SHIM)
+        env["RBFCTL_TRANSPORT"] = "canshim"
+    with tempfile.TemporaryDirectory() as tmp:
+        s = _hil(Path(tmp) / "rt", "realtime", int(round(seconds * 1000)), env)
+        print(realtime_line(transport, s, seconds, 1000.0), flush=True)
+        print("  plant real-time settings: " + "; ".join(
+            f"{k}: {v}" for k, v in s["plant_rt_settings"].items()), flush=True)
+        s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env)
+        print(lockstep_line(transport, s), flush=True)
+    return 0
+
+
+def run_canshim(seconds: float, lockstep_steps: int) -> int:
+    """The shim's run, in a private network namespace with its hub."""
+    if not (SHIM.exists() and HUB.exists()):
+        print(f"realtime[canshim]: skipped: {SHIM.name} or {HUB.name} not built (make all)")
+        return 0
+    if shutil.which("unshare") is None or os.geteuid() != 0:
+        print("realtime[canshim]: skipped: needs root and unshare for a private network "
+              "namespace")
+        return 0
+    script = (f"chrt -f 60 {HUB} >/dev/null & hub=$!; sleep 0.2; "
+              f"{sys.executable} -m host_sim rtbench --transport canshim --inside "
+              f"--seconds {seconds:g} --lockstep-steps {lockstep_steps}; rc=$?; "
+              "kill $hub; wait $hub 2>/dev/null; exit $rc")
+    return subprocess.run(["unshare", "-n", "sh", "-c", script], cwd=REPO).returncode
+
+
+def has_vcan() -> bool:
+    """Whether vcan0 exists on this kernel."""
+    return Path("/sys/class/net/vcan0").exists()
+
+
+def main(transports: list[str], seconds: float, lockstep_steps: int,
+         inside_ns: bool = False) -> int:
+    """Each transport's lines (or why it was skipped)."""
+    rc = 0
+    start = time.perf_counter()
+    for t in transports:
+        if t == "canshim":
+            rc |= inside(t, seconds, lockstep_steps) if inside_ns else \
+                run_canshim(seconds, lockstep_steps)
+        elif t == "vcan":
+            if has_vcan():
+                rc |= inside(t, seconds, lockstep_steps)
+            else:
+                print("realtime[vcan]: skipped: this kernel has no vcan0 (in the emulated "
+                      "kernel the figures would measure the emulator)")
+    if not inside_ns:
+        print(f"rtbench: {time.perf_counter() - start:.0f} s", file=sys.stderr)
+    return rc

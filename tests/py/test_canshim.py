@@ -1,0 +1,76 @@
+"""The socket-level CAN stand-in (tools/canshim, timing instrument): frames reach the other
+sockets, not the sender; CAN_RAW_FILTER applies; python-can works over it."""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from conftest import REPO
+
+SHIM = REPO / "build" / "host" / "canshim.so"
+HUB = REPO / "build" / "host" / "canshim_hub"
+
+pytestmark = pytest.mark.skipif(
+    os.geteuid() != 0 or shutil.which("unshare") is None or not SHIM.exists(),
+    reason="needs root, unshare (a private network namespace) and make all")
+
+SCRIPT = textwrap.dedent("""
+    import socket, struct, can
+    F = struct.Struct("=IB3x8s")
+    def sock():
+        s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+        s.bind(("vcan0",))
+        return s
+    a, b = sock(), sock()
+    a.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x180, 0x7FF))
+    bus = can.Bus(interface="socketcan", channel="vcan0", receive_own_messages=False)
+    b.send(F.pack(0x100, 8, bytes(range(8))))
+    b.send(F.pack(0x180, 8, bytes(8)))
+    fid = F.unpack(a.recv(16))[0]
+    print("a got", hex(fid))
+    try:
+        b.recv(16, socket.MSG_DONTWAIT)
+        print("b got its own frame")
+    except BlockingIOError:
+        print("b got nothing")
+    m1, m2 = bus.recv(1.0), bus.recv(1.0)
+    print("bus got", hex(m1.arbitration_id), bytes(m1.data).hex(), m1.timestamp > 0,
+          hex(m2.arbitration_id))
+    bus.send(can.Message(arbitration_id=0x180, data=b"\\x01" * 8, is_extended_id=False))
+    print("a got", hex(F.unpack(a.recv(16))[0]))
+    bus.shutdown()
+""")
+
+
+def test_frames_filters_and_python_can_over_the_shim(tmp_path) -> None:
+    script = tmp_path / "s.py"
+    script.write_text(SCRIPT)
+    sh = (f"{HUB} > {tmp_path}/hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} "
+          f"timeout 30 {sys.executable} {script}; rc=$?; kill $hub; wait $hub; exit $rc")
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[0] == "a got 0x180"       # 0x100 did not pass a's filter
+    assert lines[1] == "b got nothing"     # a CAN socket does not hear itself
+    assert lines[2] == "bus got 0x100 0001020304050607 True 0x180"
+    assert lines[3] == "a got 0x180"
+    hub = (tmp_path / "hub.log").read_text()
+    assert "frames forwarded" in hub
+
+
+def test_the_firmware_runs_over_the_shim(tmp_path) -> None:
+    """The firmware opens its socket, filters and all, and stops cleanly on SIGINT."""
+    params = REPO / "host_sim" / "scenarios" / "paper_params.json"
+    fw = REPO / "build" / "host" / "firmware"
+    sh = (f"{HUB} >/dev/null & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} {fw} -c vcan0 --params "
+          f"{params} --duration 0.3 --no-rt; rc=$?; kill $hub; wait $hub; exit $rc")
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    assert "ticks" in proc.stderr

@@ -1,0 +1,293 @@
+/**
+ * @file canshim.c
+ * @brief A socket-level stand-in for SocketCAN raw sockets, for timing on kernels without
+ *        CAN (LD_PRELOAD). NOT CAN: an instrument for measuring the real-time loop natively.
+ *
+ * socket(PF_CAN, SOCK_RAW, CAN_RAW) returns an AF_UNIX datagram socket instead. bind()
+ * autobinds it and registers it with the hub (tools/canshim/canshim_hub.c), which forwards
+ * every 16-byte struct can_frame a member sends to all the other members, as a CAN bus
+ * delivers a frame to every other socket on the interface. The socket's CAN_RAW_FILTER list
+ * is applied on receipt, as the kernel does; SIOCGIFINDEX and SIOCGIFFLAGS answer for any
+ * interface name (index 1, up). Abstract AF_UNIX names belong to a network namespace, so
+ * every process of one run shares a private namespace (unshare -n) and no other run sees it.
+ * read, recv, recvfrom, recvmsg, write, send, sendto and sendmsg are redirected for these
+ * sockets only; every other socket goes to libc untouched.
+ */
+#include <dlfcn.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
+
+#include "canshim.h"
+
+#define MAX_FD 1024
+#define MAX_FILTERS 64
+
+typedef struct {
+    int active;
+    int have_filters;
+    unsigned n_filters;
+    struct can_filter filters[MAX_FILTERS];
+} shim_sock_t;
+
+static shim_sock_t socks[MAX_FD];
+
+#define REAL(name, ret, ...)                                                                  \
+    static ret (*real_##name)(__VA_ARGS__);                                                   \
+    static void load_##name(void)                                                             \
+    {                                                                                         \
+        if (real_##name == NULL) {                                                            \
+            void *sym = dlsym(RTLD_NEXT, #name); /* memcpy: ISO C has no such cast */        \
+            memcpy(&real_##name, &sym, sizeof sym);                                           \
+        }                                                                                     \
+    }
+
+REAL(socket, int, int, int, int)
+REAL(bind, int, int, const struct sockaddr *, socklen_t)
+REAL(setsockopt, int, int, int, int, const void *, socklen_t)
+REAL(close, int, int)
+REAL(read, ssize_t, int, void *, size_t)
+REAL(write, ssize_t, int, const void *, size_t)
+REAL(recv, ssize_t, int, void *, size_t, int)
+REAL(recvfrom, ssize_t, int, void *, size_t, int, struct sockaddr *, socklen_t *)
+REAL(recvmsg, ssize_t, int, struct msghdr *, int)
+REAL(send, ssize_t, int, const void *, size_t, int)
+REAL(sendto, ssize_t, int, const void *, size_t, int, const struct sockaddr *, socklen_t)
+REAL(sendmsg, ssize_t, int, const struct msghdr *, int)
+REAL(ioctl, int, int, unsigned long, void *)
+
+static int is_shim(int fd)
+{
+    return (fd >= 0) && (fd < MAX_FD) && socks[fd].active;
+}
+
+static socklen_t hub_address(struct sockaddr_un *a)
+{
+    memset(a, 0, sizeof *a);
+    a->sun_family = AF_UNIX;
+    memcpy(a->sun_path, CANSHIM_HUB, sizeof CANSHIM_HUB - 1U); /* abstract: leading NUL */
+    return (socklen_t)(offsetof(struct sockaddr_un, sun_path) + sizeof CANSHIM_HUB - 1U);
+}
+
+/* Whether the socket's CAN_RAW_FILTER list lets the frame through (none set: all). */
+static int passes(const shim_sock_t *s, const struct can_frame *f)
+{
+    if (!s->have_filters) {
+        return 1;
+    }
+    for (unsigned i = 0U; i < s->n_filters; i++) {
+        const struct can_filter *q = &s->filters[i];
+        const int inv = (q->can_id & CAN_INV_FILTER) != 0U;
+        const int hit = ((f->can_id & q->can_mask) == (q->can_id & ~CAN_INV_FILTER & q->can_mask));
+        if (hit != inv) {
+            return 1;
+        }
+    }
+    return 0;
+}
+
+int socket(int domain, int type, int protocol)
+{
+    load_socket();
+    if ((domain == PF_CAN) && ((type & 0xF) == SOCK_RAW) && (protocol == CAN_RAW)) {
+        const int fd = real_socket(AF_UNIX, SOCK_DGRAM | (type & (SOCK_NONBLOCK | SOCK_CLOEXEC)), 0);
+        if ((fd >= 0) && (fd < MAX_FD)) {
+            memset(&socks[fd], 0, sizeof socks[fd]);
+            socks[fd].active = 1;
+        }
+        return fd;
+    }
+    return real_socket(domain, type, protocol);
+}
+
+int bind(int fd, const struct sockaddr *addr, socklen_t len)
+{
+    load_bind();
+    if (!is_shim(fd)) {
+        return real_bind(fd, addr, len);
+    }
+    struct sockaddr_un me;
+    memset(&me, 0, sizeof me);
+    me.sun_family = AF_UNIX;
+    if (real_bind(fd, (struct sockaddr *)&me, sizeof(sa_family_t)) < 0) { /* autobind */
+        return -1;
+    }
+    struct sockaddr_un hub;
+    const socklen_t hl = hub_address(&hub);
+    load_sendto();
+    if (real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl) != 1) {
+        errno = ENODEV; /* no hub: as if the interface did not exist */
+        return -1;
+    }
+    return 0;
+}
+
+int setsockopt(int fd, int level, int name, const void *val, socklen_t len)
+{
+    load_setsockopt();
+    if (!is_shim(fd)) {
+        return real_setsockopt(fd, level, name, val, len);
+    }
+    if (level == SOL_CAN_RAW) {
+        if (name == CAN_RAW_FILTER) {
+            const unsigned n = (unsigned)(len / sizeof(struct can_filter));
+            if (n > MAX_FILTERS) {
+                errno = EINVAL;
+                return -1;
+            }
+            socks[fd].have_filters = 1;
+            socks[fd].n_filters = n;
+            if (n > 0U) {
+                memcpy(socks[fd].filters, val, n * sizeof(struct can_filter));
+            }
+        }
+        return 0; /* error filter, own messages, FD frames: nothing to emulate */
+    }
+    const int r = real_setsockopt(fd, level, name, val, len);
+    return (r < 0 && errno == ENOPROTOOPT) ? 0 : r;
+}
+
+int ioctl(int fd, unsigned long req, ...)
+{
+    va_list ap;
+    va_start(ap, req);
+    void *arg = va_arg(ap, void *);
+    va_end(ap);
+    load_ioctl();
+    if (is_shim(fd) && ((req == SIOCGIFINDEX) || (req == SIOCGIFFLAGS))) {
+        struct ifreq *ifr = (struct ifreq *)arg;
+        if (req == SIOCGIFINDEX) {
+            ifr->ifr_ifindex = 1;
+        } else {
+            ifr->ifr_flags = (short)(IFF_UP | IFF_RUNNING | IFF_NOARP);
+        }
+        return 0;
+    }
+    return real_ioctl(fd, req, arg);
+}
+
+int close(int fd)
+{
+    load_close();
+    if (is_shim(fd)) {
+        struct sockaddr_un hub;
+        const socklen_t hl = hub_address(&hub);
+        load_sendto();
+        (void)real_sendto(fd, "B", 1U, MSG_DONTWAIT, (struct sockaddr *)&hub, hl);
+        socks[fd].active = 0;
+    }
+    return real_close(fd);
+}
+
+/* One frame for a member socket: datagrams the filters reject are dropped here. */
+static ssize_t shim_recvmsg(int fd, struct msghdr *m, int flags)
+{
+    load_recvmsg();
+    for (;;) {
+        const ssize_t n = real_recvmsg(fd, m, flags);
+        if (n < (ssize_t)sizeof(struct can_frame) || m->msg_iovlen == 0U ||
+            m->msg_iov[0].iov_len < sizeof(struct can_frame)) {
+            return n;
+        }
+        struct can_frame f;
+        memcpy(&f, m->msg_iov[0].iov_base, sizeof f);
+        if (passes(&socks[fd], &f)) {
+            return n;
+        }
+    }
+}
+
+static ssize_t shim_recv(int fd, void *buf, size_t len, int flags)
+{
+    struct iovec v = {buf, len};
+    struct msghdr m;
+    memset(&m, 0, sizeof m);
+    m.msg_iov = &v;
+    m.msg_iovlen = 1U;
+    return shim_recvmsg(fd, &m, flags);
+}
+
+static ssize_t shim_send(int fd, const void *buf, size_t len, int flags)
+{
+    struct sockaddr_un hub;
+    const socklen_t hl = hub_address(&hub);
+    load_sendto();
+    return real_sendto(fd, buf, len, flags, (struct sockaddr *)&hub, hl);
+}
+
+ssize_t read(int fd, void *buf, size_t len)
+{
+    load_read();
+    return is_shim(fd) ? shim_recv(fd, buf, len, 0) : real_read(fd, buf, len);
+}
+
+ssize_t recv(int fd, void *buf, size_t len, int flags)
+{
+    load_recv();
+    return is_shim(fd) ? shim_recv(fd, buf, len, flags) : real_recv(fd, buf, len, flags);
+}
+
+ssize_t recvfrom(int fd, void *buf, size_t len, int flags, struct sockaddr *a, socklen_t *al)
+{
+    load_recvfrom();
+    if (!is_shim(fd)) {
+        return real_recvfrom(fd, buf, len, flags, a, al);
+    }
+    if (al != NULL) {
+        *al = 0;
+    }
+    return shim_recv(fd, buf, len, flags);
+}
+
+ssize_t recvmsg(int fd, struct msghdr *m, int flags)
+{
+    load_recvmsg();
+    if (!is_shim(fd)) {
+        return real_recvmsg(fd, m, flags);
+    }
+    m->msg_name = NULL; /* the hub's address means nothing to a CAN socket */
+    m->msg_namelen = 0;
+    return shim_recvmsg(fd, m, flags);
+}
+
+ssize_t write(int fd, const void *buf, size_t len)
+{
+    load_write();
+    return is_shim(fd) ? shim_send(fd, buf, len, 0) : real_write(fd, buf, len);
+}
+
+ssize_t send(int fd, const void *buf, size_t len, int flags)
+{
+    load_send();
+    return is_shim(fd) ? shim_send(fd, buf, len, flags) : real_send(fd, buf, len, flags);
+}
+
+ssize_t sendto(int fd, const void *buf, size_t len, int flags, const struct sockaddr *a,
+               socklen_t al)
+{
+    load_sendto();
+    return is_shim(fd) ? shim_send(fd, buf, len, flags) : real_sendto(fd, buf, len, flags, a, al);
+}
+
+ssize_t sendmsg(int fd, const struct msghdr *m, int flags)
+{
+    load_sendmsg();
+    if (!is_shim(fd)) {
+        return real_sendmsg(fd, m, flags);
+    }
+    struct sockaddr_un hub;
+    struct msghdr c = *m;
+    c.msg_name = &hub;
+    c.msg_namelen = hub_address(&hub);
+    return real_sendmsg(fd, &c, flags);
+}
