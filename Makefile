@@ -287,9 +287,15 @@ test-py: all
 test-hil: all
 	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
 
+# Real time in the emulated kernel (about 1.5% of real speed) runs the firmware at 25 Hz: the
+# plant integrates in the firmware's Ts on FW_SYNC, so it is the same run, slowed down. There
+# the plant asks for no SCHED_FIFO: at FIFO it delays the emulated kernel's deferred delivery
+# of vcan frames, which then reach the firmware in bursts (measured: 5 of 40 controlled).
 hil: all
 	tools/with-vcan.sh sh -c '$(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil && \
-	  $(PY) -m host_sim hil --mode realtime --steps 5000 --out out/hil'
+	  if [ -n "$$RBFCTL_IN_VM" ]; then rt="--rate 25 --steps 1000 --plant-no-rt"; \
+	  else rt="--steps 5000"; fi; \
+	  $(PY) -m host_sim hil --mode realtime $$rt --compare-sil --out out/hil'
 
 
 bench: all

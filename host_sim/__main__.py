@@ -109,7 +109,8 @@ def _cmd_hil(a: argparse.Namespace) -> int:
         for mode in a.mode:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
-                        progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log)
+                        progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log,
+                        plant_rt=not a.plant_no_rt)
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -301,6 +302,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="real time: the firmware's tick rate instead of 1/Ts. The plant "
                         "integrates on the firmware's FW_SYNC in the firmware's Ts whatever "
                         "the rate, so a slower rate is the same run, slowed down")
+    p.add_argument("--plant-no-rt", action="store_true",
+                   help="real time: the plant asks for no SCHED_FIFO, mlockall or timer slack "
+                        "(in the emulated kernel a SCHED_FIFO plant delays the kernel's own "
+                        "deferred frame delivery; make hil uses this there)")
     p.add_argument("--no-bus-log", action="store_true",
                    help="do not record the bus (the recorder is one more process on the CPUs)")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")

@@ -361,7 +361,8 @@ class BusPlant:
             return msg.arbitration_id, bytes(msg.data), time.perf_counter()
         return send_can, recv_can
 
-    def run_realtime(self, steps: int | None = None, progress: bool = False) -> HilResult:
+    def run_realtime(self, steps: int | None = None, progress: bool = False,
+                     plant_rt: bool = True) -> HilResult:
         """Real time on the firmware's clock: on each FW_SYNC the plant advances one period
         with the command it holds (FW_ACTUATOR, sent just before the SYNC), samples and
         answers; the firmware controls that sample at its next tick (firmware/app.h has the
@@ -391,7 +392,7 @@ class BusPlant:
             pass
         start, cpu0 = time.perf_counter(), time.process_time()
         every = max(steps // 10, 1)
-        with rt.realtime() as got:
+        with (rt.realtime() if plant_rt else rt.none()) as got:
             self.rt_settings = got
             try:
                 while k <= steps:
@@ -514,7 +515,7 @@ class _Log:
 def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path,
             params: dict[str, Any] | None = None, steps: int | None = None,
             progress: bool = False, rate_hz: float | None = None,
-            record: bool = True) -> HilResult:
+            record: bool = True, plant_rt: bool = True) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
@@ -540,7 +541,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
         plant = BusPlant(scenario, case, p, bus)
         plant.wait_for_firmware()
         res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
-               else plant.run_realtime(steps, progress=progress))
+               else plant.run_realtime(steps, progress=progress, plant_rt=plant_rt))
     finally:
         with signals_deferred():  # the clean-up finishes whatever arrives meanwhile
             if plant is not None:

@@ -60,6 +60,13 @@ def realtime(priority: int = PLANT_PRIORITY) -> Iterator[dict[str, str]]:
             os.sched_setscheduler(0, old_policy, old_param)
 
 
+@contextlib.contextmanager
+def none() -> Iterator[dict[str, str]]:
+    """No real-time settings (asked for): says so."""
+    yield {k: "off (not asked for)" for k in ("SCHED_FIFO", "mlockall", "timer slack",
+                                              "garbage collector")}
+
+
 def describe(got: dict[str, str]) -> str:
     """One line: the settings and what happened to each."""
     return "; ".join(f"{k}: {v}" for k, v in got.items())

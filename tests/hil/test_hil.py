@@ -327,17 +327,21 @@ def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path)
 def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tmp_path) -> None:
     """The firmware is the time master (FW_SYNC): at a rate the plant keeps up with (25 Hz
     under software emulation), every period after the first is controlled, on the
-    firmware's clock, and the trajectory is the SIL run's, number for number."""
+    firmware's clock, and the trajectory is the SIL run's, number for number. The plant asks
+    for no SCHED_FIFO here: in the emulated kernel a FIFO plant delays the kernel's deferred
+    delivery of vcan frames, which then reach the firmware in bursts (5 of 40 controlled)."""
     sc = short_pulse_scenario
     case = sc.case("pulse_fixed_sw")
-    r = hil.run_hil(sc, case, CHANNEL, "realtime", tmp_path, steps=200, rate_hz=25.0)
+    r = hil.run_hil(sc, case, CHANNEL, "realtime", tmp_path, steps=200, rate_hz=25.0,
+                    plant_rt=False)
+    assert set(r.rt_settings.values()) == {"off (not asked for)"}
     assert r.controlled is not None and bool(np.all(r.controlled[1:])), \
         int(np.sum(~r.controlled[1:]))
     assert r.firmware["stale_faults"] == 0
     assert r.fw_t is not None and np.allclose(np.diff(r.fw_t), 0.04, atol=0.02)
     ref = run_case(sc, case, SilController)
     assert np.array_equal(r.x, ref.x[:200])
-    assert np.array_equal(r.u[1:], ref.col("u")[1:200])
+    assert np.array_equal(r.u, ref.col("u")[:200])
 
 
 def test_crc_matches_the_reference_check_value() -> None:

@@ -15,9 +15,17 @@ from conftest import REPO
 SHIM = REPO / "build" / "host" / "canshim.so"
 HUB = REPO / "build" / "host" / "canshim_hub"
 
+
+
+def _can_unshare() -> bool:
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        return False
+    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
+
+
 pytestmark = pytest.mark.skipif(
-    os.geteuid() != 0 or shutil.which("unshare") is None or not SHIM.exists(),
-    reason="needs root, unshare (a private network namespace) and make all")
+    not (SHIM.exists() and _can_unshare()),
+    reason="needs make all, and root allowed to make a network namespace (unshare -n)")
 
 SCRIPT = textwrap.dedent("""
     import socket, struct, can

@@ -82,6 +82,7 @@ if [[ ! -f $INITRD || $0 -nt $INITRD ]]; then
 /bin/busybox --install -s /bin
 export PATH=/bin
 mount -t proc proc /proc; mount -t sysfs sys /sys; mount -t devtmpfs dev /dev
+echo "vm: kernel up ($(cut -d' ' -f1 /proc/uptime) s), loading can, can-raw, vcan and 9p"
 for m in $(cat /mods/order); do insmod /mods/$m || echo "vm: insmod $m failed"; done
 job=$(sed -n 's/.*rbfctl_job=\([^ ]*\).*/\1/p' /proc/cmdline)
 if ! mount -t 9p -o trans=virtio,version=9p2000.L,msize=524288,cache=none hostroot /host; then
@@ -93,6 +94,7 @@ mkdir -p /host/dev/shm/tmp
 ip link set lo up
 chroot /host /bin/sh -c "ip link add dev vcan0 type vcan && ip link set up vcan0" \
   || echo "vm: could not create vcan0"
+echo "vm: host root mounted, vcan0 up ($(cut -d' ' -f1 /proc/uptime) s); running the command"
 chroot /host /bin/bash "$job/cmd.sh"
 echo $? > /host/$job/rc
 sync
@@ -113,6 +115,7 @@ fi
 JOB=$(mktemp -d "$VM/job.XXXXXX")
 trap 'rm -rf "$JOB"' EXIT
 {
+  echo ": > $(printf '%q' "$JOB/started")"
   echo "cd $(printf '%q' "$PWD") || exit 125"
   echo "export HOME=$(printf '%q' "${HOME:-/root}") PATH=$(printf '%q' "$PATH") RBFCTL_IN_VM=1"
   # 9p cannot truncate a file that is open but unlinked (pytest's capture does that), so
@@ -122,6 +125,10 @@ trap 'rm -rf "$JOB"' EXIT
   printf '%q ' "$@"; echo
 } > "$JOB/cmd.sh"
 echo "run-in-vm: booting $KVER under qemu (tcg), then: $*" >&2
+# The emulated kernel boots with quiet: while it has not reached the command, say so.
+(t=0; while [[ ! -e $JOB/started ]]; do sleep 10; t=$((t + 10));
+   [[ -e $JOB/started ]] || echo "run-in-vm: still booting ($t s)" >&2; done) &
+ticker=$!
 set +e
 timeout --foreground -k 10 "$TIMEOUT" qemu-system-x86_64 -accel tcg -cpu max -m 2048 -smp 2 \
   -kernel "$VMLINUZ" -initrd "$INITRD" \
@@ -129,6 +136,7 @@ timeout --foreground -k 10 "$TIMEOUT" qemu-system-x86_64 -accel tcg -cpu max -m 
   -virtfs "local,path=/,mount_tag=hostroot,security_model=passthrough,id=hostroot,multidevs=remap" \
   -display none -serial stdio -monitor none -no-reboot < /dev/null
 qrc=$?
+kill "$ticker" 2>/dev/null; wait "$ticker" 2>/dev/null
 set -e
 [[ $qrc -eq 124 ]] && { echo "run-in-vm: timed out after ${TIMEOUT}s" >&2; exit 124; }
 [[ -f $JOB/rc ]] || die "the VM stopped without running the command (qemu exit $qrc)"
