@@ -362,7 +362,7 @@ class BusPlant:
         return send_can, recv_can
 
     def run_realtime(self, steps: int | None = None, progress: bool = False,
-                     plant_rt: bool = True) -> HilResult:
+                     plant_rt: bool = True, rate_hz: float | None = None) -> HilResult:
         """Real time on the firmware's clock: on each FW_SYNC the plant advances one period
         with the command it holds (FW_ACTUATOR, sent just before the SYNC), samples and
         answers; the firmware controls that sample at its next tick (firmware/app.h has the
@@ -469,7 +469,8 @@ class BusPlant:
                                        math.nan, "name": m.name, **m.decode(data)})
         self.startup_resends = attempts
         res = log.result(self, "realtime", wall)
-        res.missed_deadlines = int(np.sum(res.plant_late_s > ts))
+        period = 1.0 / rate_hz if rate_hz else ts  # the firmware's tick: the plant's deadline
+        res.missed_deadlines = int(np.sum(res.plant_late_s > period))
         return res
 
 
@@ -541,7 +542,8 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
         plant = BusPlant(scenario, case, p, bus)
         plant.wait_for_firmware()
         res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
-               else plant.run_realtime(steps, progress=progress, plant_rt=plant_rt))
+               else plant.run_realtime(steps, progress=progress, plant_rt=plant_rt,
+                                       rate_hz=rate_hz))
     finally:
         with signals_deferred():  # the clean-up finishes whatever arrives meanwhile
             if plant is not None:
