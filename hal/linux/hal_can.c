@@ -3,6 +3,7 @@
  * @brief Linux HAL CAN: a SocketCAN raw socket, non-blocking, kernel acceptance filters for
  *        the ids the firmware reads, error frames enabled and counted.
  */
+#define _GNU_SOURCE /* ppoll: microsecond waits */
 #include "hal_can.h"
 
 #include <errno.h>
@@ -16,6 +17,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "hal_linux.h"
@@ -152,8 +154,9 @@ hal_status_t hal_can_send(const hal_can_frame_t *f)
 hal_status_t hal_can_wait(uint32_t timeout_us)
 {
     struct pollfd p = {sock, POLLIN, 0};
-    const int ms = (int)((timeout_us + 999U) / 1000U);
-    const int r = poll(&p, 1, ms);
+    const struct timespec t = {(time_t)(timeout_us / 1000000U),
+                               (long)(timeout_us % 1000000U) * 1000L};
+    const int r = ppoll(&p, 1, &t, NULL);
     return (r > 0) ? HAL_OK : HAL_ERR_TIMEOUT;
 }
 

@@ -68,7 +68,9 @@ static void usage(FILE *to)
             "      --check        load and validate --params, print the verdict, exit\n"
             "      --lockstep     tick on each complete plant sample instead of a timer\n"
             "      --rate HZ      control rate in real-time mode, (0, 100000], whole\n"
-            "                     microseconds per period (default 1/ts_s of PARAMS)\n"
+            "                     microseconds per period (default 1/ts_s of PARAMS). Each\n"
+            "                     tick sends FW_SYNC; a sample that has not arrived by the\n"
+            "                     next tick is waited for, up to 30%% of a period\n"
             "      --lockstep-timeout-ms MS  in lockstep, a time without a complete sample\n"
             "                     after which a tick counts towards the stale fault,\n"
             "                     (0, 60000] (default 50)\n"
@@ -181,6 +183,8 @@ static int parse_args(int argc, char **argv, options_t *o)
     return ok;
 }
 
+static uint32_t late_samples_waited; /* real time: ticks that waited for a late sample */
+
 static void summary(const app_t *app, const options_t *o, double run_s, const char *why)
 {
     hal_can_stats_t cs;
@@ -208,9 +212,11 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
     if (!o->lockstep) {
         fprintf(stderr,
                 "  loop: %u ticks on time, %u periods skipped (their deadline had passed "
-                "when the loop waited), wake-up lateness p50 %u us, p99 %u us, max %u us\n",
+                "when the loop waited), wake-up lateness p50 %u us, p99 %u us, max %u us; "
+                "%u late samples waited for and controlled\n",
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
-                (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us);
+                (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us,
+                (unsigned)late_samples_waited);
     }
     if (o->summary != NULL) {
         /* written under a temporary name, then renamed: a reader never sees half a file */
@@ -230,7 +236,7 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 "\"tx_dropped\": %u, "
                 "\"rejected_inputs\": %u, \"clamps\": %u, \"switching_steps\": %u, "
                 "\"periods\": %u, \"deadline_misses\": %u, \"late_p50_us\": %u, "
-                "\"late_p99_us\": %u, \"late_max_us\": %u}\n",
+                "\"late_p99_us\": %u, \"late_max_us\": %u, \"late_samples_waited\": %u}\n",
                 why, run_s, o->lockstep ? "true" : "false", (unsigned)app->ticks,
                 (unsigned)app->controlled, (int)app->state, (unsigned)app->stale_faults,
                 (unsigned)app->recoveries, (unsigned)app->restarts, (unsigned)cs.rx_frames,
@@ -241,7 +247,8 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 (unsigned)(c->rejected_nonfinite + c->rejected_time + c->numeric_faults),
                 (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
-                (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us);
+                (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us,
+                (unsigned)late_samples_waited);
         const int bad = ferror(f) | fclose(f);
         if ((bad != 0) || (rename(tmp, o->summary) != 0)) {
             fprintf(stderr, "firmware: cannot write %s: %s\n", o->summary, strerror(errno));
@@ -254,6 +261,8 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
 typedef struct {
     app_t *app;
     int read_failed;
+    uint32_t window_us;     /* wait this long past the deadline for a late sample */
+    uint32_t waited;        /* ticks that waited for their sample and got it */
 } tick_ctx_t;
 
 /* Real time: runs from hal_timer_wait() after each deadline. */
@@ -263,6 +272,21 @@ static void realtime_tick(void *p)
     if (app_bridge_drain(c->app, false, APP_BRIDGE_FRAMES_PER_TICK) < 0) {
         c->read_failed = 1;
         return;
+    }
+    /* The sample answering the last FW_SYNC is late (the last tick was late, or the plant
+     * was): wait for it a bounded time, sleeping, so a late tick does not cost a period. */
+    if (!c->app->fresh && (c->app->state == APP_RUNNING) && (c->window_us > 0U)) {
+        const uint64_t end = hal_time_us() + c->window_us;
+        uint64_t now = hal_time_us();
+        while (!c->app->fresh && (now < end)) {
+            (void)hal_can_wait((uint32_t)(end - now));
+            if (app_bridge_drain(c->app, false, APP_BRIDGE_FRAMES_PER_TICK) < 0) {
+                c->read_failed = 1;
+                return;
+            }
+            now = hal_time_us();
+        }
+        c->waited += c->app->fresh ? 1U : 0U;
     }
     app_bridge_hal_stats(c->app);
     app_tick_sync(c->app, (uint32_t)hal_time_us()); /* FW_SYNC: the plant's period clock */
@@ -299,12 +323,13 @@ static const char *run_lockstep(app_t *app, const options_t *o, uint64_t end)
     return "signal";
 }
 
-static const char *run_realtime(app_t *app, uint64_t end)
+static const char *run_realtime(app_t *app, uint64_t end, uint32_t period_us)
 {
-    tick_ctx_t tick = {app, 0};
+    tick_ctx_t tick = {app, 0, period_us / 10U * 3U, 0U}; /* wait up to 30% of a period */
     hal_timer_on_tick(realtime_tick, &tick);
     while (stop_signal == 0) {
         (void)hal_timer_wait(); /* runs realtime_tick(); returns early on a signal */
+        late_samples_waited = tick.waited;
         if (tick.read_failed) {
             return "CAN read error";
         }
@@ -385,7 +410,8 @@ int main(int argc, char **argv)
         hal_can_close();
         return 4;
     }
-    const char *why = o.lockstep ? run_lockstep(&app, &o, end) : run_realtime(&app, end);
+    const char *why = o.lockstep ? run_lockstep(&app, &o, end)
+                                 : run_realtime(&app, end, period_us);
     if (stop_signal != 0) {
         why = (stop_signal == SIGINT) ? "SIGINT" : (stop_signal == SIGTERM) ? "SIGTERM" : "SIGHUP";
     }

@@ -322,6 +322,8 @@ def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path)
     assert 0 < s["plant_cpu_percent"] <= 100.0 * os.cpu_count()
     assert set(s["plant_rt_settings"]) == {"SCHED_FIFO", "mlockall", "timer slack",
                                            "garbage collector"}
+    assert r.firmware["late_samples_waited"] >= 0  # the firmware's window for late samples
+    assert "late samples waited for and controlled" in r.firmware["stderr"]
 
 
 def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tmp_path) -> None:
