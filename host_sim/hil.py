@@ -174,7 +174,9 @@ class BusRecorder:
             time.sleep(0.05)
 
     def close(self) -> None:
-        """Stop the logger (SIGINT flushes its file) and write the .asc copy."""
+        """Stop the logger (SIGINT flushes its file), mark each frame's direction from this
+        node's point of view (the plant's: its own frames Tx, the firmware's Rx, by the
+        DBC's senders) in the .log, and write the .asc copy."""
         if self.proc.poll() is None:
             self.proc.send_signal(signal.SIGINT)
         try:
@@ -182,9 +184,28 @@ class BusRecorder:
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
+        msgs = [mark_direction(m) for m in can.LogReader(self.paths[0])]
+        tmp = self.paths[0] + ".part"
+        with can.CanutilsLogWriter(tmp) as log:
+            for m in msgs:
+                log.on_message_received(m)
+        Path(tmp).replace(self.paths[0])
         with can.ASCWriter(self.paths[1]) as asc:
-            for msg in can.LogReader(self.paths[0]):
-                asc.on_message_received(msg)
+            for m in msgs:
+                asc.on_message_received(m)
+
+
+_SENDERS: dict[int, list[str]] | None = None
+
+
+def mark_direction(msg: can.Message, node: str = "PLANT") -> can.Message:
+    """msg with is_rx False when node sends its id (the DBC's senders), True otherwise."""
+    global _SENDERS  # noqa: PLW0603
+    if _SENDERS is None:
+        from .canbus import database
+        _SENDERS = {m.frame_id: list(m.senders) for m in database().messages}
+    msg.is_rx = node not in _SENDERS.get(msg.arbitration_id, [])
+    return msg
 
 
 class BusPlant:

@@ -7,6 +7,7 @@ import struct
 import subprocess
 import time
 
+import can
 import numpy as np
 import pytest
 
@@ -33,9 +34,12 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
     assert fw["controlled"] == 800 and fw["switching_steps"] > 0
     assert fw["bad_crc"] == fw["bad_counter"] == fw["bad_value"] == fw["incomplete"] == 0
     assert any(t["name"] == "FW_TLM_METRIC" for t in r.telemetry)
-    for path in r.bus_logs:  # the bus was recorded
+    for path in r.bus_logs:  # the bus was recorded, plant frames Tx and firmware frames Rx
         text = open(path).read()
         assert "100" in text and "180" in text
+        msgs = list(can.LogReader(path))
+        assert {m.is_rx for m in msgs if m.arbitration_id == 0x100} == {False}
+        assert {m.is_rx for m in msgs if m.arbitration_id == 0x180} == {True}
 
 
 @pytest.mark.parametrize("name", ["cruise", "dcmotor3", "twomass"])
