@@ -17,20 +17,25 @@ WARN := -std=c99 -Wall -Wextra -Werror -pedantic -Wdouble-promotion -Wconversion
         -Wpointer-arith -Wcast-qual -Wwrite-strings -Wnull-dereference
 OPT    := -O2 -g -ffp-contract=off
 GEN    := build/gen
-CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -I$(GEN) -Itools/c
+# config/ is the host-side PARAMS.json loader, below both the Linux HAL and the host tools;
+# the HAL is compiled without tools/c on its include path, so it cannot reach up into it.
+BASE_CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -I$(GEN) -Iconfig
+CFLAGS := $(BASE_CFLAGS) -Itools/c
 LDLIBS := -lm
 
 FW_SRC   := $(sort $(wildcard firmware/*.c))
 FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC)) $(BUILD)/fw/rbfctl_can.o
 DBC      := firmware/protocol/rbfctl.dbc
-HOST_SRC := tools/c/params_json.c tools/c/json_strict.c tools/c/ctl_record.c
-HOST_OBJ := $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
+CONFIG_SRC := config/params_json.c config/json_strict.c
+CONFIG_OBJ := $(patsubst config/%.c,$(BUILD)/config/%.o,$(CONFIG_SRC))
+HOST_SRC := tools/c/ctl_record.c
+HOST_OBJ := $(CONFIG_OBJ) $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
 HAL_SRC  := $(sort $(wildcard hal/linux/*.c))
 HAL_SHARED := hal/lateness.c hal/app_bridge.c
 HAL_OBJ  := $(patsubst hal/linux/%.c,$(BUILD)/hal/%.o,$(HAL_SRC)) \
             $(patsubst hal/%.c,$(BUILD)/hal/%.o,$(HAL_SHARED))
 # The Linux HAL needs POSIX and SocketCAN declarations beyond C99; same warnings otherwise.
-HAL_CFLAGS := $(CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
+HAL_CFLAGS := $(BASE_CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
@@ -120,13 +125,15 @@ $(BUILD)/fw/rbfctl_can.o: $(GEN)/rbfctl_can.c $(GEN)/rbfctl_can.h | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
 $(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
-$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
+$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
 	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/config/%.o: config/%.c $(wildcard firmware/*.h config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/config
+	$(CC) $(BASE_CFLAGS) -c $< -o $@
 $(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
-	$(CC) $(CFLAGS) -Ihal -c $< -o $@
+	$(CC) $(BASE_CFLAGS) -Ihal -c $< -o $@
 $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
-$(BUILD)/firmware: $(HAL_OBJ) $(BUILD)/tools/params_json.o $(BUILD)/tools/json_strict.o $(BUILD)/libctl.a
+$(BUILD)/firmware: $(HAL_OBJ) $(CONFIG_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
@@ -156,7 +163,7 @@ $(BUILD)/tests/test_app_bridge: tests/c/test_app_bridge.c $(BUILD)/hal/app_bridg
 	$(CC) $(CFLAGS) -Ihal $^ -lcmocka -lcjson $(LDLIBS) -o $@
 $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $^ -lcmocka -lcjson $(LDLIBS) -o $@
-$(BUILD)/fw $(BUILD)/tools $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
+$(BUILD) $(BUILD)/fw $(BUILD)/tools $(BUILD)/config $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
 	mkdir -p $@
 
 test: all cppcheck lint target-check target pil target-boot test-c fuzz-burst test-py test-hil
@@ -170,13 +177,13 @@ lint:
 FUZZ_SECONDS ?= 60
 FUZZ_NAMES := params replay can step
 FUZZ_DIR   := build/fuzz
-FUZZ_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c tools/c/params_json.c tools/c/json_strict.c \
+FUZZ_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c config/params_json.c config/json_strict.c \
               tools/c/replay.c tools/c/ctl_record.c
 FUZZ_CLANG := $(shell command -v clang 2>/dev/null)
 FUZZ_LIBFUZZER := $(if $(FUZZ_CLANG),$(shell echo 'int LLVMFuzzerTestOneInput(const char *d, long n){(void)d;(void)n;return 0;}' \
               | clang -x c -fsanitize=fuzzer - -o /dev/null 2>/dev/null && echo yes))
 FUZZ_FLAGS := -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Werror -O1 -g -ffp-contract=off \
-              -fsanitize=address,undefined -fno-sanitize-recover=all -Ifirmware -I$(GEN) -Itools/c \
+              -fsanitize=address,undefined -fno-sanitize-recover=all -Ifirmware -I$(GEN) -Iconfig -Itools/c \
               -Itests/fuzz
 ifeq ($(FUZZ_LIBFUZZER),yes)
 FUZZ_BUILD = clang $(FUZZ_FLAGS) -fsanitize=fuzzer $(FUZZ_SRC) tests/fuzz/fuzz_$*.c -lcjson -lm -o $@
@@ -185,7 +192,7 @@ FUZZ_BUILD = $(CC) $(FUZZ_FLAGS) $(FUZZ_SRC) tests/fuzz/fuzz_$*.c tests/fuzz/dri
 endif
 # Seeds beyond tests/fuzz/corpus/NAME: the loaders' shared corpus for params.
 FUZZ_SEEDS_params := tests/corpus/params/good tests/corpus/params/bad tests/corpus/params/bad_semantic
-$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h firmware/*.h tools/c/*.h) \
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h firmware/*.h tools/c/*.h config/*.h) \
                     $(GEN)/rbfctl_can.h
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_BUILD)

@@ -1,6 +1,6 @@
 """Schema of PARAMS.json ("rbfctl-params/1"), the controller file, and its strict JSON reader.
 
-The C loader (tools/c/params_json.c with json_strict.c) and this module accept the same
+The C loader (config/params_json.c with json_strict.c) and this module accept the same
 texts: tests/py/test_params_corpus.py runs one corpus of good and bad files through both.
 The rules, on both sides:
 - RFC 8259 JSON only: no byte-order mark, no NUL, UTF-8, no NaN/Infinity, no 010 or 1.;
@@ -174,7 +174,7 @@ def _check_strings(node: Any) -> None:
             raise ValueError(f"lone UTF-16 surrogate in the string {t!r}") from None
 
 
-MAX_DEPTH = 64  # as JSON_STRICT_MAX_DEPTH in tools/c/json_strict.h
+MAX_DEPTH = 64  # as JSON_STRICT_MAX_DEPTH in config/json_strict.h
 
 
 def _depth(node: Any) -> int:

@@ -74,7 +74,7 @@ def ctl_params_init(name: str, p: dict[str, Any]) -> str:
 
 def app_config_init(name: str, p: dict[str, Any]) -> str:
     """`const app_config_t NAME = {...};` with the "reference" and "app" sections, defaulting
-    as the Linux loader (tools/c/params_json.c) does: no reference = y_d 0, 5 stale periods,
+    as the Linux loader (config/params_json.c) does: no reference = y_d 0, 5 stale periods,
     telemetry every 10 ticks."""
     ref = p.get("reference", {})
     amp = list(ref.get("amplitude", []))
