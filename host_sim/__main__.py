@@ -220,6 +220,19 @@ def _cmd_bench(a: argparse.Namespace) -> int:
     return bench_main(Path(a.scenario), a.repeat, a.campaign_runs, a.scaling_runs)
 
 
+def _number(lo: float, hi: float) -> Callable[[str], float]:
+    """An argparse type: a finite number in (lo, hi], with an error that says so."""
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+        if not (lo < v <= hi):  # NaN fails too
+            raise argparse.ArgumentTypeError(f"{text} is outside ({lo:g}, {hi:g}]")
+        return v
+    return parse
+
+
 def _count(lo: int, hi: int) -> Callable[[str], int]:
     """An argparse type: a whole number in [lo, hi], with an error that says so."""
     def parse(text: str) -> int:
@@ -298,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="periods to run (default: the whole scenario)")
     p.add_argument("--compare-sil", action="store_true",
                    help="also run SIL and check the lockstep run is identical (exit 4 if not)")
-    p.add_argument("--rate", type=float, default=None, metavar="HZ",
+    p.add_argument("--rate", type=_number(0.0, 100_000.0), default=None, metavar="HZ",
                    help="real time: the firmware's tick rate instead of 1/Ts. The plant "
                         "integrates on the firmware's FW_SYNC in the firmware's Ts whatever "
                         "the rate, so a slower rate is the same run, slowed down")
@@ -365,7 +378,8 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(where this kernel has vcan0).")
     p.add_argument("--transport", action="append", choices=("canshim", "vcan"),
                    help="repeatable; default both")
-    p.add_argument("--seconds", type=float, default=60.0, help="real-time run (default 60)")
+    p.add_argument("--seconds", type=_number(0.0, 86_400.0), default=60.0,
+                   help="real-time run (default 60)")
     p.add_argument("--lockstep-steps", type=_count(1, 10**7), default=20_000,
                    help="lockstep round trips (default 20000)")
     p.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)

@@ -63,6 +63,10 @@ def test_train_and_run_one_case(tmp_path) -> None:
     (["hil", "--steps", "-5"], "argument --steps: -5 is outside 1..1000000000"),
     (["hil", "--steps", "ten"], "argument --steps: 'ten' is not a whole number"),
     (["bench", "--repeat", "0"], "argument --repeat: 0 is outside 1..1000"),
+    (["hil", "--rate", "nan"], "argument --rate: nan is outside (0, 100000]"),
+    (["hil", "--rate", "fast"], "argument --rate: 'fast' is not a number"),
+    (["rtbench", "--seconds", "0"], "argument --seconds: 0 is outside (0, 86400]"),
+    (["campaign", "x.toml", "--chunk", "0"], "argument --chunk: 0 is outside 1..100000"),
 ])
 def test_paths_of_the_wrong_kind_are_errors_not_tracebacks(args: list[str], message: str) -> None:
     proc = _cli(*args)
