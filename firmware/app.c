@@ -129,6 +129,8 @@ static void queue_telemetry(app_t *a)
     proto_encode_tlm_health(&f, (uint8_t)a->state, a->restarts, a->rx.stats.unknown_id,
                             a->hal.error_frames, a->hal.tx_dropped);
     queue(a, &f);
+    proto_encode_tlm_time(&f, (uint8_t)a->tlm_count, a->tick_time_us);
+    queue(a, &f);
 }
 
 static void tick(app_t *a, bool sync, uint32_t fw_time_us)
@@ -168,6 +170,9 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
         queue(a, &f);
     }
     if ((a->ticks % a->telemetry_divider) == 0U) {
+        if (!sync) {
+            a->tick_time_us = (uint32_t)a->t_ctl_us; /* lockstep: the controller's clock */
+        }
         queue_telemetry(a);
         a->tlm_count++;
     }
@@ -180,6 +185,7 @@ void app_tick(app_t *a)
 
 void app_tick_sync(app_t *a, uint32_t fw_time_us)
 {
+    a->tick_time_us = fw_time_us;
     tick(a, true, fw_time_us);
 }
 

@@ -36,8 +36,8 @@
 #include "protocol.h"
 #include "reference.h"
 
-/** Largest number of frames one tick queues (actuator, sync and a telemetry group). */
-#define APP_MAX_TX 8U
+/** Largest number of frames one tick queues (actuator, sync and a telemetry group of 7). */
+#define APP_MAX_TX 9U
 
 /** Fault state reported in FW_TLM_HEALTH. */
 typedef enum {
@@ -82,6 +82,7 @@ typedef struct {
     uint8_t echo;            /**< counter of the sample u answers */
     uint8_t tx_counter;      /**< alive counter of FW_ACTUATOR */
     uint8_t sync_counter;    /**< counter of the next FW_SYNC */
+    uint32_t tick_time_us;   /**< time of this tick for FW_TLM_TIME (see the DBC) */
     ctl_output_t out;        /**< last controller output */
     uint32_t ticks;
     uint32_t controlled;     /**< ticks that ran the controller */

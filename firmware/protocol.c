@@ -13,7 +13,7 @@ CTL_STATIC_ASSERT(RBFCTL_CAN_PLANT_X1_FRAME_ID == PROTO_ID_PLANT_X1, id_x1);
 CTL_STATIC_ASSERT(RBFCTL_CAN_PLANT_X4_FRAME_ID == PROTO_ID_PLANT_X1 + 3U, id_x4);
 CTL_STATIC_ASSERT(RBFCTL_CAN_FW_ACTUATOR_FRAME_ID == PROTO_ID_ACTUATOR, id_act);
 CTL_STATIC_ASSERT(RBFCTL_CAN_FW_TLM_METRIC_FRAME_ID == PROTO_ID_TLM_FIRST, id_tlm0);
-CTL_STATIC_ASSERT(RBFCTL_CAN_FW_TLM_HEALTH_FRAME_ID == PROTO_ID_TLM_LAST, id_tlm5);
+CTL_STATIC_ASSERT(RBFCTL_CAN_FW_TLM_TIME_FRAME_ID == PROTO_ID_TLM_LAST, id_tlm6);
 CTL_STATIC_ASSERT(CTL_MAX_ORDER >= 4, four_state_frames);
 
 uint8_t proto_frame_crc(uint32_t id, const uint8_t data[8])
@@ -255,6 +255,16 @@ void proto_encode_tlm_health(proto_frame_t *f, uint8_t fault_state, uint32_t res
     m.tx_dropped = sat16(tx_dropped);
     (void)rbfctl_can_fw_tlm_health_pack(f->data, &m, 8U);
     finish(f, RBFCTL_CAN_FW_TLM_HEALTH_FRAME_ID);
+}
+
+void proto_encode_tlm_time(proto_frame_t *f, uint8_t counter, uint32_t time_us)
+{
+    struct rbfctl_can_fw_tlm_time_t m;
+    (void)rbfctl_can_fw_tlm_time_init(&m);
+    m.counter = counter;
+    m.time_us = time_us;
+    (void)rbfctl_can_fw_tlm_time_pack(f->data, &m, 8U);
+    finish(f, RBFCTL_CAN_FW_TLM_TIME_FRAME_ID);
 }
 
 void proto_encode_plant_time(proto_frame_t *f, uint8_t counter, uint32_t time_us,

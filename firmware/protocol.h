@@ -37,7 +37,7 @@
 #define PROTO_ID_PLANT_X1 0x101U
 #define PROTO_ID_ACTUATOR 0x180U
 #define PROTO_ID_TLM_FIRST 0x200U
-#define PROTO_ID_TLM_LAST 0x205U
+#define PROTO_ID_TLM_LAST 0x206U
 
 /** PLANT_TIME flags. */
 #define PROTO_FLAG_LOCKSTEP 0x01U
@@ -121,6 +121,8 @@ void proto_encode_tlm_theta(proto_frame_t *f, uint8_t net, uint8_t index, float 
 void proto_encode_tlm_counters(proto_frame_t *f, uint32_t rejected_inputs, uint32_t clamps,
                                uint32_t deadline_misses, uint32_t stale_faults);
 void proto_encode_tlm_bus(proto_frame_t *f, const proto_rx_stats_t *s);
+/** FW_TLM_TIME: the telemetry group's counter and time (us, low 32 bits). */
+void proto_encode_tlm_time(proto_frame_t *f, uint8_t counter, uint32_t time_us);
 void proto_encode_tlm_health(proto_frame_t *f, uint8_t fault_state, uint32_t restarts,
                              uint32_t unknown_id, uint32_t error_frames, uint32_t tx_dropped);
 /* The plant's side, for tests and the target's self-checks. */

@@ -98,7 +98,7 @@ def decode_actuator(msg: can.Message) -> Actuator | None:
 
 def decode_telemetry(msg: can.Message) -> tuple[str, dict] | None:
     """(message name, signals) of a telemetry frame, else None."""
-    if not 0x200 <= msg.arbitration_id <= 0x205:
+    if not 0x200 <= msg.arbitration_id <= 0x206:
         return None
     m = database().get_message_by_frame_id(msg.arbitration_id)
     return m.name, dict(m.decode(bytes(msg.data), decode_choices=False))

@@ -265,13 +265,34 @@ class BusPlant:
             send(fid, data)
         return time.perf_counter()
 
-    def _decode_telemetry(self, raw: list[tuple[float, int, bytes]]) -> None:
-        """Telemetry frames kept raw in the loops, decoded after the run."""
+    def _decode_telemetry(self, raw: list[tuple[float, int, bytes]],
+                          t0_us: int = 0) -> None:
+        """Telemetry frames kept raw in the loops, decoded after the run. Each group ends
+        with FW_TLM_TIME; its TimeUs (unwrapped, minus t0_us) places the group's frames on
+        the firmware's clock as "fw_t", in s: real time, the firmware's clock since the
+        run's first FW_SYNC; lockstep, the controller's clock, which is plant time."""
         by_id = {m.frame_id: m for m in fastcodec.layouts().values()}
+        time_id = fastcodec.layouts()["FW_TLM_TIME"].frame_id
+        group: list[dict[str, Any]] = []
+        epoch, last = 0, -1
         for t_rx, fid, data in raw:
             m = by_id.get(fid)
-            if m is not None and len(data) == 8:
-                self.telemetry.append({"t": t_rx, "name": m.name, **m.decode(data)})
+            if m is None or len(data) != 8:
+                continue
+            values = m.decode(data)
+            item: dict[str, Any] = {"t": t_rx, "name": m.name, **values}
+            self.telemetry.append(item)
+            group.append(item)
+            if fid == time_id:
+                us = int(values["TimeUs"])
+                if last >= 0 and us < last:
+                    epoch += 1 << 32
+                last = us
+                for g in group:
+                    g["fw_t"] = (epoch + us - t0_us) * 1e-6
+                group = []
+        for g in group:  # a group cut short by the end of the run
+            g["fw_t"] = math.nan
 
     def run_lockstep(self, steps: int | None = None, answer_timeout_s: float = 2.0,
                      max_outage_s: float = 30.0, progress: bool = False,
@@ -341,7 +362,7 @@ class BusPlant:
                                    echo=int(v["Echo"]), timestamp=t_rx)
                     if act.echo == counter and not act.has("stale"):
                         return act
-            elif 0x200 <= fid <= 0x205:
+            elif 0x200 <= fid <= 0x206:
                 self._raw_tlm.append((t_rx, fid, data))
         return None
 
@@ -429,7 +450,7 @@ class BusPlant:
                             u, status, echo, act_at = v["U"], int(v["Status"]), int(v["Echo"]), t_rx
                         continue
                     if fid != sync_l.frame_id:
-                        if 0x200 <= fid <= 0x205:
+                        if 0x200 <= fid <= 0x206:
                             raw_tlm.append((t_rx, fid, data))
                         continue
                     if not sync_l.check_crc(data):
@@ -479,15 +500,7 @@ class BusPlant:
                 log.interrupted = signal_name(exc)
         wall = time.perf_counter() - start
         self.plant_cpu = (time.process_time() - cpu0) / wall if wall > 0 else 0.0
-        by_id = {m.frame_id: m for m in lay.values()}
-        seen = np.isfinite(log.sync_rx)
-        sync_rx, fw_t = log.sync_rx[seen], log.fw_t[seen]
-        for t_rx, fid, data in raw_tlm:  # decoded after the run, off the hot path
-            m = by_id.get(fid)
-            if m is not None and len(data) == 8:
-                j = int(np.searchsorted(sync_rx, t_rx, side="right")) - 1  # its tick's SYNC
-                self.telemetry.append({"t": t_rx, "fw_t": float(fw_t[j]) if j >= 0 else
-                                       math.nan, "name": m.name, **m.decode(data)})
+        self._decode_telemetry(raw_tlm, fw_first if fw_first >= 0 else 0)
         self.startup_resends = attempts
         res = log.result(self, "realtime", wall)
         period = 1.0 / rate_hz if rate_hz else ts  # the firmware's tick: the plant's deadline
@@ -620,15 +633,14 @@ def plot_result(r: HilResult, out: Path) -> Path:
                     label=f"not controlled ({miss.size} periods)")
     for ax in axes[:3]:
         ax.legend(fontsize=8, loc="upper right")
-    key = "fw_t" if realtime else "t"
-    tg = [(m[key], m["Value"]) for m in r.telemetry
+    tg = [(m.get("fw_t", math.nan), m["Value"]) for m in r.telemetry
           if m["name"] == "FW_TLM_THETA" and m.get("Net") == 1 and m.get("Index") == 0]
-    if tg:
-        t0 = 0.0 if realtime else r.telemetry[0]["t"]
-        axes[3].plot([a - t0 for a, _ in tg], [b for _, b in tg], ".", ms=2)
+    if tg:  # placed by FW_TLM_TIME, on the axis the rest is drawn on
+        axes[3].plot([a for a, _ in tg], [b for _, b in tg], ".", ms=2, label="theta_g")
+        axes[3].legend(fontsize=8, loc="upper right")
     axes[3].set_ylabel("theta_g (FW_TLM_THETA)")
-    axes[3].set_xlabel("t [s], the firmware's clock (FW_SYNC)" if realtime else
-                       "t [s], plant time (telemetry: wall time since its first frame)")
+    axes[3].set_xlabel("t [s], the firmware's clock (FW_SYNC, FW_TLM_TIME)" if realtime else
+                       "t [s], plant time (telemetry placed by FW_TLM_TIME)")
     fig.tight_layout()
     path = out / f"{r.stem}.png"
     savefig_atomic(fig, path, dpi=100)

@@ -150,9 +150,10 @@ static void telemetry_every_divider_ticks(void **state)
         const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
         if (n > 1U) {
             groups++;
-            assert_int_equal(n, 7U); /* actuator + 6 telemetry frames */
+            assert_int_equal(n, 8U); /* actuator + 7 telemetry frames */
             assert_int_equal(out[1].id, PROTO_ID_TLM_FIRST);
-            assert_int_equal(out[6].id, PROTO_ID_TLM_LAST);
+            assert_int_equal(out[7].id, PROTO_ID_TLM_LAST);
+            assert_int_equal(out[7].data[0], (uint8_t)(app.tlm_count - 1U)); /* group counter */
         }
     }
     assert_int_equal(groups, 2);
@@ -170,7 +171,7 @@ static void sync_follows_the_command_each_tick(void **state)
         }
         app_tick_sync(&app, 5000U + 1000U * k);
         const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
-        assert_true(n == 2U || n == 8U); /* + the telemetry group every 4th tick */
+        assert_true(n == 2U || n == 9U); /* + the telemetry group every 4th tick */
         assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
         assert_int_equal(out[1].id, PROTO_ID_SYNC);
         assert_int_equal(out[1].len, 8U);
@@ -182,8 +183,12 @@ static void sync_follows_the_command_each_tick(void **state)
         if (k > 0U) {
             assert_int_equal(out[0].data[7], (uint8_t)k); /* echoes the sample of SYNC k-1 */
         }
-        if (n == 8U) {
+        if (n == 9U) {
             assert_int_equal(out[2].id, PROTO_ID_TLM_FIRST);
+            assert_int_equal(out[8].id, PROTO_ID_TLM_LAST); /* FW_TLM_TIME: this tick's time */
+            uint32_t tt;
+            memcpy(&tt, &out[8].data[4], sizeof tt);
+            assert_int_equal(tt, 5000U + 1000U * k);
         }
     }
     assert_int_equal(app.controlled, 7);

@@ -44,3 +44,24 @@ def test_directions_are_the_plants_view() -> None:
     sync = mark_direction(can.Message(arbitration_id=0x080, data=bytes(8)))
     unknown = mark_direction(can.Message(arbitration_id=0x7FF, data=bytes(8)))
     assert (plant.is_rx, firmware.is_rx, sync.is_rx, unknown.is_rx) == (False, True, True, True)
+
+
+def test_telemetry_groups_are_placed_by_their_time_frame() -> None:
+    """FW_TLM_TIME ends each group: its TimeUs (unwrapped across 2^32) gives every frame of
+    the group its time on the firmware's clock; a group cut short gets none."""
+    from types import SimpleNamespace
+
+    from host_sim import fastcodec
+    from host_sim.hil import BusPlant
+    lay = fastcodec.layouts()
+    metric, tlm_time = lay["FW_TLM_METRIC"], lay["FW_TLM_TIME"]
+    raw = []
+    for i, us in enumerate([2**32 - 5000, 2**32 - 1000, 3000]):  # wraps between 2 and 3
+        raw.append((float(i), metric.frame_id, metric.encode({"S": 0.5, "SDelta": 0.0})))
+        raw.append((float(i), tlm_time.frame_id, tlm_time.encode({"Counter": i, "TimeUs": us})))
+    raw.append((9.0, metric.frame_id, metric.encode({"S": 1.0, "SDelta": 0.0})))
+    obj = SimpleNamespace(telemetry=[])
+    BusPlant._decode_telemetry(obj, raw, t0_us=2**32 - 5000)  # type: ignore[arg-type]
+    fw_t = [t["fw_t"] for t in obj.telemetry]
+    assert fw_t[:6] == pytest.approx([0.0, 0.0, 0.004, 0.004, 0.008, 0.008])
+    assert fw_t[6] != fw_t[6]  # NaN: its group never ended
