@@ -219,9 +219,11 @@ class _MemorySampler:
 
 
 def _quiet_worker() -> None:
-    """In an embedded worker: Dask's own log at errors only."""
+    """In an embedded worker: Dask's own log at critical only. A chunk that fails reaches
+    the client as its future's exception; what the log would add is the noise of a
+    shutdown (a heartbeat that finds the scheduler gone after Ctrl-C)."""
     import logging
-    logging.getLogger("distributed").setLevel(logging.ERROR)
+    logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
 def _local_cluster(local_cluster: Any, workers: int) -> Any:
@@ -290,10 +292,15 @@ def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = 
                 bar.set_postfix(passed=f"{100 * passed / len(rows):.1f}%")
         except INTERRUPTIONS as exc:
             interrupted = signal_name(exc)
+            if cluster is not None:  # the shutdown that follows is ours, not news
+                import logging
+                logging.getLogger("distributed").setLevel(logging.CRITICAL)
         finally:
             bar.close()
         wall = time.perf_counter() - start
     finally:
+        if interrupted:
+            client.cancel(futures)
         client.close()
         if cluster is not None:
             cluster.close()
