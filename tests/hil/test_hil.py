@@ -34,9 +34,12 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
     assert fw["controlled"] == 800 and fw["switching_steps"] > 0
     assert fw["bad_crc"] == fw["bad_counter"] == fw["bad_value"] == fw["incomplete"] == 0
     assert any(t["name"] == "FW_TLM_METRIC" for t in r.telemetry)
-    # each group is placed by its FW_TLM_TIME on plant time: every 10 samples (divider 10)
+    # each group is placed by its FW_TLM_TIME on plant time: every 10 samples (divider 10);
+    # groups of the time-out ticks before the first sample carry the controller's clock, 0
     times = np.array([t["fw_t"] for t in r.telemetry if t["name"] == "FW_TLM_TIME"])
-    assert times.size > 10 and np.allclose(np.diff(times), 0.01) and 0 <= times[0] < 0.8
+    t = times[times > 0]
+    assert t.size > 10 and np.allclose(np.diff(t), 0.01) and 0 < t[0] <= 0.01
+    assert np.all(times[: times.size - t.size] == 0)
     for path in r.bus_logs:  # the bus was recorded, plant frames Tx and firmware frames Rx
         text = open(path).read()
         assert "100" in text and "180" in text
