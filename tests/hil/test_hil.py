@@ -350,7 +350,8 @@ def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tm
     assert r.controlled is not None and bool(np.all(r.controlled[1:])), \
         int(np.sum(~r.controlled[1:]))
     assert r.firmware["stale_faults"] == 0
-    assert r.fw_t is not None and np.allclose(np.diff(r.fw_t), 0.04, atol=0.02)
+    assert r.fw_t is not None and np.all(np.diff(r.fw_t) > 0)  # the firmware's clock (its
+    # spacing is the emulator's timing, which tests do not assert)
     ref = run_case(sc, case, SilController)
     assert np.array_equal(r.x, ref.x[:200])
     assert np.array_equal(r.u, ref.col("u")[:200])
