@@ -34,11 +34,16 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
     assert fw["controlled"] == 800 and fw["switching_steps"] > 0
     assert fw["bad_crc"] == fw["bad_counter"] == fw["bad_value"] == fw["incomplete"] == 0
     assert any(t["name"] == "FW_TLM_METRIC" for t in r.telemetry)
-    # each group is placed by its FW_TLM_TIME on plant time: every 10 samples (divider 10);
+    # each group is placed by its FW_TLM_TIME on the controller's clock: a group every 10
+    # ticks (divider 10). A lockstep time-out tick (the emulator stalled) is a tick without
+    # a sample, so groups are at most 10 samples apart, on whole periods, never backwards;
     # groups of the time-out ticks before the first sample carry the controller's clock, 0
     times = np.array([t["fw_t"] for t in r.telemetry if t["name"] == "FW_TLM_TIME"])
     t = times[times > 0]
-    assert t.size > 10 and np.allclose(np.diff(t), 0.01) and 0 < t[0] <= 0.01
+    assert t.size >= 70 and 0 < t[0] <= 0.01 and t[-1] <= 0.8 + 1e-9
+    steps = np.diff(t)
+    assert np.all(steps >= 0) and np.all(steps <= 0.01 + 1e-9)
+    assert np.allclose(t * 1000, np.round(t * 1000), atol=1e-6)
     assert np.all(times[: times.size - t.size] == 0)
     for path in r.bus_logs:  # the bus was recorded, plant frames Tx and firmware frames Rx
         text = open(path).read()
