@@ -177,13 +177,18 @@ class BusRecorder:
         """Stop the logger (SIGINT flushes its file), mark each frame's direction from this
         node's point of view (the plant's: its own frames Tx, the firmware's Rx, by the
         DBC's senders) in the .log, and write the .asc copy."""
-        if self.proc.poll() is None:
+        died = self.proc.poll()  # the logger must still be running: else the log is short
+        if died is None:
             self.proc.send_signal(signal.SIGINT)
         try:
             self.proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
             self.proc.kill()
             self.proc.wait()
+        if died is not None:
+            err = self.proc.stderr.read() if self.proc.stderr is not None else ""
+            raise RuntimeError(f"can.logger stopped during the run (exit {died}); "
+                               f"{self.paths[0]} is incomplete: {err.strip()[-500:]}")
         msgs = [mark_direction(m) for m in can.LogReader(self.paths[0])]
         tmp = self.paths[0] + ".part"
         with can.CanutilsLogWriter(tmp) as log:
