@@ -19,13 +19,17 @@ OPT    := -O2 -g -ffp-contract=off
 GEN    := build/gen
 # config/ is the host-side PARAMS.json loader, below both the Linux HAL and the host tools;
 # the HAL is compiled without tools/c on its include path, so it cannot reach up into it.
-BASE_CFLAGS := $(WARN) $(OPT) -fPIC -Ifirmware -I$(GEN) -Iconfig
+# firmware/ is the joint (app.c), firmware/control/ the law, firmware/comm/ the protocol and XCP.
+FW_DIRS  := firmware firmware/control firmware/comm
+FW_INC   := $(addprefix -I,$(FW_DIRS))
+FW_HDR   := $(wildcard $(addsuffix /*.h,$(FW_DIRS)))
+BASE_CFLAGS := $(WARN) $(OPT) -fPIC $(FW_INC) -I$(GEN) -Iconfig
 CFLAGS := $(BASE_CFLAGS) -Itools/c
 LDLIBS := -lm
 
-FW_SRC   := $(sort $(wildcard firmware/*.c))
-FW_OBJ   := $(patsubst firmware/%.c,$(BUILD)/fw/%.o,$(FW_SRC)) $(BUILD)/fw/rbfctl_can.o
-DBC      := firmware/protocol/rbfctl.dbc
+FW_SRC   := $(sort $(wildcard $(addsuffix /*.c,$(FW_DIRS))))
+FW_OBJ   := $(addprefix $(BUILD)/fw/,$(notdir $(FW_SRC:.c=.o))) $(BUILD)/fw/rbfctl_can.o
+DBC      := firmware/comm/rbfctl.dbc
 CONFIG_SRC := config/params_json.c config/json_strict.c
 CONFIG_OBJ := $(patsubst config/%.c,$(BUILD)/config/%.o,$(CONFIG_SRC))
 HOST_SRC := tools/c/ctl_record.c
@@ -45,7 +49,7 @@ TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
-CORE_SRC  := $(addprefix firmware/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
+CORE_SRC  := $(addprefix firmware/control/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
 PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c
 PIL_MODES := paper discrete
 PIL_PLANTS := cruise dcmotor3 twomass
@@ -61,11 +65,11 @@ TGT_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c hal/lateness.c hal/app_bridge.c \
                bxcan_timing.c frame_queue.c gpio.c iwdg.c console.c main.c) $(TGT)/fw_config.c
 TGT_OBJ   := $(addprefix $(TGT)/obj/,$(notdir $(TGT_SRC:.c=.o)))
 TGT_CFLAGS := $(WARN) -O2 -g -ffp-contract=off $(ARM_FLAGS) -ffunction-sections -fdata-sections \
-             -fstack-usage -Ifirmware -I$(GEN) -Ihal -Ihal/stm32f4
+             -fstack-usage $(FW_INC) -I$(GEN) -Ihal -Ihal/stm32f4
 TGT_LDFLAGS := $(ARM_FLAGS) -nostartfiles --specs=nano.specs --specs=nosys.specs \
              -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections
 TARGET_PARAMS ?=
-vpath %.c firmware $(GEN) hal hal/stm32f4 $(TGT)
+vpath %.c $(FW_DIRS) $(GEN) hal hal/stm32f4 $(TGT)
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
      $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub
 
@@ -123,15 +127,19 @@ $(GEN)/rbfctl_can.c $(GEN)/rbfctl_can.h &: $(DBC)
 	  --database-name rbfctl_can -o $(GEN) $(DBC) >/dev/null
 $(BUILD)/fw/rbfctl_can.o: $(GEN)/rbfctl_can.c $(GEN)/rbfctl_can.h | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
-$(BUILD)/fw/%.o: firmware/%.c $(wildcard firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/fw
+$(BUILD)/fw/%.o: firmware/%.c $(FW_HDR) $(GEN)/rbfctl_can.h | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
-$(BUILD)/tools/%.o: tools/c/%.c $(wildcard firmware/*.h tools/c/*.h config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
+$(BUILD)/fw/%.o: firmware/control/%.c $(FW_HDR) | $(BUILD)/fw
 	$(CC) $(CFLAGS) -c $< -o $@
-$(BUILD)/config/%.o: config/%.c $(wildcard firmware/*.h config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/config
+$(BUILD)/fw/%.o: firmware/comm/%.c $(FW_HDR) $(GEN)/rbfctl_can.h | $(BUILD)/fw
+	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/tools/%.o: tools/c/%.c $(wildcard $(FW_HDR) tools/c/*.h config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/tools
+	$(CC) $(CFLAGS) -c $< -o $@
+$(BUILD)/config/%.o: config/%.c $(wildcard $(FW_HDR) config/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/config
 	$(CC) $(BASE_CFLAGS) -c $< -o $@
-$(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
+$(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h $(FW_HDR)) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(BASE_CFLAGS) -Ihal -c $< -o $@
-$(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h firmware/*.h) $(GEN)/rbfctl_can.h | $(BUILD)/hal
+$(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h $(FW_HDR)) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
 $(BUILD)/firmware: $(HAL_OBJ) $(CONFIG_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
@@ -183,7 +191,7 @@ FUZZ_CLANG := $(shell command -v clang 2>/dev/null)
 FUZZ_LIBFUZZER := $(if $(FUZZ_CLANG),$(shell echo 'int LLVMFuzzerTestOneInput(const char *d, long n){(void)d;(void)n;return 0;}' \
               | clang -x c -fsanitize=fuzzer - -o /dev/null 2>/dev/null && echo yes))
 FUZZ_FLAGS := -std=c99 -D_DEFAULT_SOURCE -Wall -Wextra -Werror -O1 -g -ffp-contract=off \
-              -fsanitize=address,undefined -fno-sanitize-recover=all -Ifirmware -I$(GEN) -Iconfig -Itools/c \
+              -fsanitize=address,undefined -fno-sanitize-recover=all $(FW_INC) -I$(GEN) -Iconfig -Itools/c \
               -Itests/fuzz
 ifeq ($(FUZZ_LIBFUZZER),yes)
 FUZZ_BUILD = clang $(FUZZ_FLAGS) -fsanitize=fuzzer $(FUZZ_SRC) tests/fuzz/fuzz_$*.c -lcjson -lm -o $@
@@ -192,7 +200,7 @@ FUZZ_BUILD = $(CC) $(FUZZ_FLAGS) $(FUZZ_SRC) tests/fuzz/fuzz_$*.c tests/fuzz/dri
 endif
 # Seeds beyond tests/fuzz/corpus/NAME: the loaders' shared corpus for params.
 FUZZ_SEEDS_params := tests/corpus/params/good tests/corpus/params/bad tests/corpus/params/bad_semantic
-$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h firmware/*.h tools/c/*.h config/*.h) \
+$(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h $(FW_HDR) tools/c/*.h config/*.h) \
                     $(GEN)/rbfctl_can.h
 	@mkdir -p $(FUZZ_DIR)
 	$(FUZZ_BUILD)
@@ -224,7 +232,7 @@ test-c: $(TEST_BIN)
 # cppcheck over the firmware and the host C, warnings as errors.
 cppcheck:
 	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
-	  --inline-suppr --suppress=missingIncludeSystem -Ifirmware -I$(GEN) -Itools/c -Ihal \
+	  --inline-suppr --suppress=missingIncludeSystem $(FW_INC) -I$(GEN) -Itools/c -Ihal \
 	  -Ihal/linux firmware tools/c tools/canshim hal
 
 # The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
@@ -232,7 +240,7 @@ target-check: $(GEN)/rbfctl_can.h
 	@if command -v $(ARM_CC) >/dev/null 2>&1; then \
 	  for f in $(FW_SRC) $(GEN)/rbfctl_can.c; do \
 	    $(ARM_CC) $(WARN) -O2 -ffp-contract=off -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 \
-	      -mfloat-abi=hard -Ifirmware -I$(GEN) -c $$f -o /dev/null || exit 1; \
+	      -mfloat-abi=hard $(FW_INC) -I$(GEN) -c $$f -o /dev/null || exit 1; \
 	  done; echo "target-check: firmware/ compiles for Cortex-M4F with $(ARM_CC)"; \
 	else echo "target-check: $(ARM_CC) not installed (tools/setup.sh installs it)"; exit 1; fi
 
@@ -243,9 +251,9 @@ $(TGT)/pil_vectors_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/l
                       host_sim/scenarios/paper.toml host_sim/scenarios/paper_params.json
 	@mkdir -p $(TGT)
 	$(PY) tools/pil/make_vectors.py $@ --switching-mode $*
-$(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard firmware/*.h hal/stm32f4/*.h tools/pil/*.h) \
+$(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard $(FW_HDR) hal/stm32f4/*.h tools/pil/*.h) \
                   hal/stm32f4/stm32f405.ld
-	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) -Ifirmware -Ihal -Ihal/stm32f4 -Itools/pil \
+	$(ARM_CC) $(WARN) -O2 -ffp-contract=off $(ARM_FLAGS) $(FW_INC) -Ihal -Ihal/stm32f4 -Itools/pil \
 	  -ffunction-sections -fdata-sections -nostartfiles --specs=nano.specs --specs=nosys.specs -u _printf_float \
 	  -T hal/stm32f4/stm32f405.ld -Wl,--gc-sections -Wl,-Map=$(TGT)/pil_$*.map $(PIL_SRC) \
 	  $(TGT)/pil_vectors_$*.c -lm -o $@
@@ -262,18 +270,25 @@ pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES) $(addprefix plant_,$(
 # older file) regenerates fw_config.c.
 $(TGT)/fw_config.source: FORCE
 	@mkdir -p $(TGT)
-	@echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED)' | cmp -s - $@ || \
-	  echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED)' > $@
+	@echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED) $(abspath $(TARGET_XCP_SECRET))' \
+	  | cmp -s - $@ || echo '$(abspath $(TARGET_PARAMS)) $(TARGET_PARAMS_UNCHECKED) \
+	  $(abspath $(TARGET_XCP_SECRET))' > $@
 # A missing TARGET_PARAMS is make_config's to report (wildcard: not make's "No rule").
 $(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/target/cinit.py \
                     $(wildcard $(TARGET_PARAMS)) host_sim/scenarios/paper.toml \
                     host_sim/scenarios/paper_params.json $(BUILD)/libctl_sil.so
 	$(PY) tools/target/make_config.py $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS)) \
-	  $(if $(TARGET_PARAMS_UNCHECKED),--unchecked)
+	  $(if $(TARGET_PARAMS_UNCHECKED),--unchecked) \
+	  $(if $(TARGET_XCP_SECRET),--xcp-secret-file $(TARGET_XCP_SECRET))
 FORCE:
-$(TGT)/obj/%.o: %.c $(wildcard firmware/*.h hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
+# Code off the control path (XCP commands, seed & key, start-up, console) is optimised for
+# size: the control path (the law, the protocol, the tick, DAQ sampling) stays at -O2.
+TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o siphash.o app_xcp.o main.o clock.o console.o \
+                bxcan_timing.o gpio.o iwdg.o startup.o)
+$(TGT_SIZE_OBJ): TGT_OPT := -Os
+$(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
 	@mkdir -p $(TGT)/obj
-	$(ARM_CC) $(TGT_CFLAGS) -c $< -o $@
+	$(ARM_CC) $(TGT_CFLAGS) $(TGT_OPT) -c $< -o $@
 $(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
 	$(ARM_CC) $(TGT_LDFLAGS) -Wl,-Map=$(TGT)/rbfctl.map $(TGT_OBJ) -lm -o $@
 $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
@@ -282,7 +297,8 @@ $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
 # from double-precision helpers (the report fails the build when a budget is broken).
 target: $(TGT)/rbfctl.bin
 	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
-	  --indirect SysTick_Handler=control_tick --json $(TGT)/report.json
+	  --indirect SysTick_Handler=control_tick --indirect xcp_command=cal_write \
+	  --indirect xcp_command=cal_page --json $(TGT)/report.json
 # The full image boots in qemu (no bxCAN there): the test checks the safe state.
 target-boot: $(TGT)/rbfctl.elf
 	$(PY) -m pytest -q tests/target

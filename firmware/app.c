@@ -3,6 +3,8 @@
 
 #include <string.h>
 
+#include "app_xcp.h"
+
 ctl_status_t app_init(app_t *a, const app_config_t *cfg)
 {
     ctl_status_t st = CTL_OK;
@@ -17,6 +19,9 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
         if ((st == CTL_OK) && !reference_valid(&cfg->ref, cfg->ctl.order)) {
             st = CTL_ERR_REFERENCE;
         }
+        if ((st == CTL_OK) && !app_xcp_config_valid(&cfg->xcp)) {
+            st = CTL_ERR_APP_CONFIG;
+        }
         if (st == CTL_OK) {
             memset(a, 0, sizeof *a);
             a->ref = cfg->ref;
@@ -27,14 +32,24 @@ ctl_status_t app_init(app_t *a, const app_config_t *cfg)
             a->state = APP_WAITING;
             a->u = cfg->ctl.u_safe;
             a->status = PROTO_STATUS_SAFE;
+            app_xcp_init(a, &cfg->xcp);
         }
     }
     return st;
 }
 
+static void queue(app_t *a, const proto_frame_t *f);
+
 bool app_on_frame(app_t *a, uint32_t id, uint8_t len, const uint8_t data[])
 {
     proto_sample_t s;
+    if (a->xcp_on && (id == a->xcp.cfg.id_cmd)) {
+        proto_frame_t res;
+        if (xcp_command(&a->xcp, data, len, &res)) {
+            queue(a, &res);
+        }
+        return false;
+    }
     const bool complete = proto_rx_frame(&a->rx, id, len, data, &s);
     if (complete) {
         a->latest = s;
@@ -82,11 +97,10 @@ static uint8_t status_of(const ctl_output_t *o)
 static void control_fresh_sample(app_t *a)
 {
     const unsigned n = a->ctl.p.order;
-    float yd[CTL_MAX_ORDER + 1];
     uint64_t t_plant = 0U;
     const uint64_t t_ctl = sample_time(a, &a->latest, &t_plant);
-    reference_derivatives(&a->ref, t_plant, n, yd);
-    (void)ctl_step(&a->ctl, t_ctl, a->latest.x, yd, &a->out);
+    reference_derivatives(&a->ref, t_plant, n, a->yd);
+    (void)ctl_step(&a->ctl, t_ctl, a->latest.x, a->yd, &a->out);
     a->t_ctl_us = t_ctl;
     a->u = a->out.u;
     a->status = status_of(&a->out);
@@ -137,6 +151,7 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
 {
     proto_frame_t f;
     a->ticks++;
+    app_xcp_apply(a); /* between two periods: a calibration takes effect all at once */
     if (a->fresh) {
         a->fresh = false;
         a->missing = 0U;
@@ -175,6 +190,11 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
         }
         queue_telemetry(a);
         a->tlm_count++;
+    }
+    if (a->xcp_on) { /* the period's event: DAQ packets after the control frames */
+        const unsigned room = APP_MAX_TX - a->n_tx;
+        const uint32_t now = sync ? fw_time_us : (uint32_t)a->t_ctl_us;
+        a->n_tx += xcp_event(&a->xcp, now, &a->tx[a->n_tx], (room > 0U) ? room - 1U : 0U);
     }
 }
 

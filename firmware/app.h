@@ -35,9 +35,17 @@
 #include "ctl.h"
 #include "protocol.h"
 #include "reference.h"
+#include "tuning.h"
+#include "xcp.h"
 
-/** Largest number of frames one tick queues (actuator, sync and a telemetry group of 7). */
-#define APP_MAX_TX 9U
+/** Largest number of frames one tick queues: actuator, sync, a telemetry group of 7, the DAQ
+ *  packets of the period's event and an XCP response. */
+#define APP_MAX_TX (9U + XCP_MAX_ODT + 1U)
+
+/** Default XCP identifiers (master -> slave, slave -> master): low priority, after the
+ *  protocol's own frames. */
+#define APP_XCP_ID_CMD 0x7F0U
+#define APP_XCP_ID_RES 0x7F1U
 
 /** Fault state reported in FW_TLM_HEALTH. */
 typedef enum {
@@ -46,12 +54,25 @@ typedef enum {
     APP_STALE = 2    /**< no fresh sample for stale_periods ticks: u = u_safe */
 } app_state_t;
 
-/** Everything the application is configured with (PARAMS.json). */
+/** The XCP slave's configuration (xcp.h). */
+typedef struct {
+    bool enabled;           /**< answer XCP on id_cmd */
+    uint32_t id_cmd;        /**< 11-bit, not one of the protocol's ids */
+    uint32_t id_res;        /**< 11-bit, not one of the protocol's ids, != id_cmd */
+    bool secret_set;        /**< without a secret, calibration and DAQ stay locked */
+    uint8_t secret[SIPHASH_KEY_LEN]; /**< the seed & key secret */
+    uint32_t bitrate;       /**< bit/s of the bus, for the DAQ budget, > 0 */
+    uint8_t max_load_pct;   /**< bus load DAQ may bring the total to, 1..100 */
+    uint16_t lockout_periods; /**< periods GET_SEED is refused after a wrong key */
+} app_xcp_config_t;
+
+/** Everything the application is configured with (PARAMS.json, and XCP from the HAL). */
 typedef struct {
     ctl_params_t ctl;          /**< the controller */
     reference_t ref;           /**< the reference trajectory */
     uint16_t stale_periods;    /**< ticks without a fresh sample before the stale fault, >= 1 */
     uint16_t telemetry_divider; /**< a telemetry group every N ticks, >= 1 */
+    app_xcp_config_t xcp;      /**< the XCP slave (all zero: off) */
 } app_config_t;
 
 /** Counters the HAL reports into the application for telemetry. */
@@ -92,18 +113,33 @@ typedef struct {
     uint32_t tlm_count;
     uint8_t theta_cursor;
     app_hal_stats_t hal;     /**< written by the HAL */
+    float yd[CTL_MAX_ORDER + 1]; /**< the reference y_d^(0..n) of the last controlled sample */
+    bool xcp_on;             /**< the XCP slave answers */
+    xcp_t xcp;
+    ctl_tuning_t cal;        /**< calibration working page (XCP page 1) */
+    ctl_tuning_t cal_ref;    /**< calibration reference page (page 0): the configuration */
+    bool cal_pending;        /**< a calibration waits for the next period */
+    uint8_t cal_page;        /**< the page the controller runs on (0 or 1) */
+    uint32_t cal_applied;    /**< calibrations that took effect */
     proto_frame_t tx[APP_MAX_TX];
     unsigned n_tx;
 } app_t;
 
-/** Validate the configuration and start; CTL_OK or the ctl_init() / CTL_ERR_* code. */
+/** Validate the configuration and start; CTL_OK or the ctl_init() / CTL_ERR_* code
+ *  (CTL_ERR_APP_CONFIG also for an XCP configuration that cannot work). */
 ctl_status_t app_init(app_t *a, const app_config_t *cfg);
 
-/** One received frame; true when it completed a fresh sample (lockstep: tick now). */
+/** One received frame; true when it completed a fresh sample (lockstep: tick now). An XCP
+ *  command is answered at once (the response is queued for app_take_tx()). Calibration
+ *  (XCP DOWNLOAD, SET_CAL_PAGE): the working page changes only if ctl_tuning_check() accepts
+ *  the whole tuning with the new bytes (else ERR_OUT_OF_RANGE, nothing changed); it takes
+ *  effect, all at once, at the start of the next tick, before the controller runs. While the
+ *  controller runs on the reference page, DOWNLOAD edits the working page unchecked, and
+ *  SET_CAL_PAGE to the working page checks it whole. */
 bool app_on_frame(app_t *a, uint32_t id, uint8_t len, const uint8_t data[]);
 
 /** One control period (see the file comment). Queues FW_ACTUATOR and, every
- *  telemetry_divider ticks, the telemetry group. */
+ *  telemetry_divider ticks, the telemetry group; then the XCP event's DAQ packets. */
 void app_tick(app_t *a);
 
 /** app_tick() and then FW_SYNC with the firmware's time fw_time_us (us, low 32 bits),

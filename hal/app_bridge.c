@@ -43,6 +43,10 @@ int app_bridge_drain(app_t *a, bool tick_on_sample, unsigned max_frames)
             app_bridge_hal_stats(a);
             app_tick(a);
             app_bridge_send(a);
+        } else if (a->n_tx > 0U) {
+            app_bridge_send(a); /* an XCP response: at once, not with the next tick */
+        } else {
+            /* a frame of a sample, or nothing to answer */
         }
     }
     return (r < 0) ? r : 0;

@@ -1,8 +1,8 @@
 """The rbfctl CAN protocol on the Python side: cantools on the DBC, plus CRC-8 and counters.
 
-firmware/protocol/rbfctl.dbc is the single source of truth for ids, layouts and ranges; this
+firmware/comm/rbfctl.dbc is the single source of truth for ids, layouts and ranges; this
 module adds the CRC-8/SAE-J1850 (crccheck) over (id low, id high, payload without byte 1), as
-firmware/protocol.c does.
+firmware/comm/protocol.c does.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import can
 import cantools
 from crccheck.crc import Crc8SaeJ1850
 
-DBC = Path(__file__).resolve().parent.parent / "firmware" / "protocol" / "rbfctl.dbc"
+DBC = Path(__file__).resolve().parent.parent / "firmware" / "comm" / "rbfctl.dbc"
 FLAG_LOCKSTEP, FLAG_RESTART = 0x01, 0x02
 STATUS_BITS = {"mag_limit": 0x01, "slew_limit": 0x02, "switching": 0x04, "safe": 0x08,
                "frozen": 0x10, "stale": 0x20, "jump": 0x40}

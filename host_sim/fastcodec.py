@@ -2,7 +2,7 @@
 
 cantools encodes a frame in about 2.2 us and crccheck's CRC takes 4.7 us (a bit loop in
 Python); at 1 kHz with three to five frames each way that is a tenth of the period. Here each
-message of firmware/protocol/rbfctl.dbc whose signals are whole little-endian bytes (all of
+message of firmware/comm/rbfctl.dbc whose signals are whole little-endian bytes (all of
 them today) becomes one struct format, built from the cantools database at start: the DBC
 stays the single source of ids, layouts, scales and offsets. The CRC-8/SAE-J1850 is a
 256-entry table generated from the polynomial. tests/py/test_fastcodec.py checks both against

@@ -1,6 +1,6 @@
 """The control law of Theorem 1 written the obvious way in numpy (float64).
 
-An independent second implementation of firmware/ctl.c from the same notes
+An independent second implementation of firmware/control/ctl.c from the same notes
 (../shared/notes/control-law.md): the tests compare the firmware against it, and the bench
 times it against the C core. Same interface as host_sim.sil.SilController (step, record,
 columns, index, counters), same record columns, same actuator limits and anti-windup.

@@ -9,6 +9,7 @@
  * once; a lockstep time-out without one runs a tick that counts towards the stale fault.
  * SIGINT/SIGTERM stop the loop cleanly and print a summary (also as JSON with --summary).
  */
+#include <ctype.h>
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
@@ -19,6 +20,7 @@
 
 #include "app.h"
 #include "app_bridge.h"
+#include "app_xcp.h"
 #include "hal_can.h"
 #include "hal_timer.h"
 #include "params_json.h"
@@ -43,6 +45,11 @@ typedef struct {
     double bitrate;
     int quiet;
     int no_rt;
+    int no_xcp;
+    const char *xcp_secret_file;
+    double xcp_cmd_id;
+    double xcp_res_id;
+    double xcp_max_load;
 } options_t;
 
 static void usage(FILE *to)
@@ -51,11 +58,13 @@ static void usage(FILE *to)
             "usage: firmware -c CHANNEL --params PARAMS.json [--lockstep] [--rate HZ]\n"
             "                [--lockstep-timeout-ms MS] [--duration S] [--summary FILE]\n"
             "                [-i socketcan] [-b BITRATE] [--no-rt] [--quiet]\n"
+            "                [--xcp-secret-file FILE] [--xcp-cmd-id ID] [--xcp-res-id ID]\n"
+            "                [--xcp-max-load PCT] [--no-xcp]\n"
             "       firmware --check --params PARAMS.json\n"
             "       firmware --version | --help\n"
             "\n"
             "Runs the controller firmware on Linux, talking the rbfctl CAN protocol\n"
-            "(firmware/protocol/rbfctl.dbc) on a SocketCAN interface. Options may be written\n"
+            "(firmware/comm/rbfctl.dbc) on a SocketCAN interface. Options may be written\n"
             "--opt VALUE or --opt=VALUE.\n"
             "\n"
             "  -c, --channel IF   SocketCAN interface, e.g. vcan0 (create one: ip link add dev\n"
@@ -78,6 +87,14 @@ static void usage(FILE *to)
             "                     SIGINT/SIGTERM)\n"
             "      --summary FILE write the exit summary as JSON too\n"
             "      --no-rt        do not ask for SCHED_FIFO and mlockall\n"
+            "      --xcp-secret-file FILE  XCP seed & key secret, 32 hex digits; without it\n"
+            "                     XCP measures (UPLOAD) but calibration and DAQ stay locked\n"
+            "      --xcp-cmd-id ID, --xcp-res-id ID  XCP on CAN identifiers, master to slave\n"
+            "                     and slave to master (default 0x7F0, 0x7F1; 11-bit, none\n"
+            "                     of the protocol's)\n"
+            "      --xcp-max-load PCT  bus load DAQ may bring the total to, [1, 100]\n"
+            "                     (default 90), at --bitrate (default 1000000)\n"
+            "      --no-xcp       no XCP slave\n"
             "  -q, --quiet        no start-up lines\n"
             "  -V, --version      print the version and exit\n"
             "  -h, --help         this text\n"
@@ -105,7 +122,52 @@ static int parse_number(const char *name, const char *text, double lo, double hi
 }
 
 enum { OPT_LOCKSTEP = 256, OPT_RATE, OPT_TIMEOUT, OPT_DURATION, OPT_SUMMARY, OPT_NO_RT,
-       OPT_CHECK };
+       OPT_CHECK, OPT_NO_XCP, OPT_XCP_SECRET, OPT_XCP_CMD, OPT_XCP_RES, OPT_XCP_LOAD };
+
+/* An 11-bit CAN identifier, decimal or 0x hex, from the whole of text. */
+static int parse_id(const char *name, const char *text, double *out)
+{
+    char *end = NULL;
+    errno = 0;
+    const unsigned long v = strtoul(text, &end, 0);
+    if ((end == text) || (*end != '\0') || (errno == ERANGE) || (v > 0x7FFUL) ||
+        (text[0] == '-')) {
+        fprintf(stderr, "firmware: %s '%s': expected an 11-bit CAN identifier, 0..0x7FF\n",
+                name, text);
+        return 0;
+    }
+    *out = (double)v;
+    return 1;
+}
+
+/* The XCP secret: 32 hexadecimal digits in a file, whitespace ignored. */
+static int read_secret(const char *path, uint8_t out[SIPHASH_KEY_LEN])
+{
+    FILE *f = fopen(path, "r");
+    unsigned n = 0U;
+    int c;
+    int good = (f != NULL);
+    while (good && ((c = fgetc(f)) != EOF)) {
+        if (isspace(c)) {
+            continue;
+        }
+        const int digit = isdigit(c) ? (c - '0') : (isxdigit(c) ? (tolower(c) - 'a' + 10) : -1);
+        good = (digit >= 0) && (n < 2U * SIPHASH_KEY_LEN);
+        if (good) {
+            out[n / 2U] = (uint8_t)((n % 2U == 0U) ? (digit << 4) : (out[n / 2U] | digit));
+            n++;
+        }
+    }
+    if (f != NULL) {
+        (void)fclose(f);
+    }
+    if (!good || (n != 2U * SIPHASH_KEY_LEN)) {
+        fprintf(stderr, "firmware: --xcp-secret-file %s: %s\n", path,
+                (f == NULL) ? strerror(errno) : "expected 32 hexadecimal digits (16 bytes)");
+        return 0;
+    }
+    return 1;
+}
 
 static int parse_args(int argc, char **argv, options_t *o)
 {
@@ -122,6 +184,11 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"duration", required_argument, NULL, OPT_DURATION},
         {"summary", required_argument, NULL, OPT_SUMMARY},
         {"no-rt", no_argument, NULL, OPT_NO_RT},
+        {"no-xcp", no_argument, NULL, OPT_NO_XCP},
+        {"xcp-secret-file", required_argument, NULL, OPT_XCP_SECRET},
+        {"xcp-cmd-id", required_argument, NULL, OPT_XCP_CMD},
+        {"xcp-res-id", required_argument, NULL, OPT_XCP_RES},
+        {"xcp-max-load", required_argument, NULL, OPT_XCP_LOAD},
         {"quiet", no_argument, NULL, 'q'},
         {"version", no_argument, NULL, 'V'},
         {"help", no_argument, NULL, 'h'},
@@ -130,6 +197,9 @@ static int parse_args(int argc, char **argv, options_t *o)
     int c;
     memset(o, 0, sizeof *o);
     o->lockstep_timeout_ms = 50.0;
+    o->xcp_cmd_id = (double)APP_XCP_ID_CMD;
+    o->xcp_res_id = (double)APP_XCP_ID_RES;
+    o->xcp_max_load = 90.0;
     opterr = 0;
     while (ok && ((c = getopt_long(argc, argv, ":c:i:b:p:qVh", longs, NULL)) != -1)) {
         switch (c) {
@@ -155,6 +225,13 @@ static int parse_args(int argc, char **argv, options_t *o)
             break;
         case OPT_SUMMARY: o->summary = optarg; break;
         case OPT_NO_RT: o->no_rt = 1; break;
+        case OPT_NO_XCP: o->no_xcp = 1; break;
+        case OPT_XCP_SECRET: o->xcp_secret_file = optarg; break;
+        case OPT_XCP_CMD: ok = parse_id("--xcp-cmd-id", optarg, &o->xcp_cmd_id); break;
+        case OPT_XCP_RES: ok = parse_id("--xcp-res-id", optarg, &o->xcp_res_id); break;
+        case OPT_XCP_LOAD:
+            ok = parse_number("--xcp-max-load", optarg, 1.0, 100.0, 0, &o->xcp_max_load);
+            break;
         case 'q': o->quiet = 1; break;
         case 'V': printf("firmware (rbfctl) %s\n", RBFCTL_VERSION); exit(0);
         case 'h': usage(stdout); exit(0);
@@ -348,7 +425,7 @@ int main(int argc, char **argv)
     char err[512];
     /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there;
      * frames outside the block never pass the kernel's filter and are not counted. */
-    const hal_can_filter_t filters[1] = {{PROTO_ID_PLANT_TIME, 0x780U}};
+    hal_can_filter_t filters[2] = {{PROTO_ID_PLANT_TIME, 0x780U}, {APP_XCP_ID_CMD, 0x7FFU}};
 
     if (!parse_args(argc, argv, &o)) {
         fprintf(stderr, "firmware: see firmware --help\n");
@@ -358,6 +435,25 @@ int main(int argc, char **argv)
         fprintf(stderr, "firmware: %s\n", err);
         return 1;
     }
+    cfg.xcp.enabled = !o.no_xcp;
+    cfg.xcp.id_cmd = (uint32_t)o.xcp_cmd_id;
+    cfg.xcp.id_res = (uint32_t)o.xcp_res_id;
+    cfg.xcp.bitrate = (o.bitrate > 0.0) ? (uint32_t)o.bitrate : 1000000U;
+    cfg.xcp.max_load_pct = (uint8_t)o.xcp_max_load;
+    cfg.xcp.lockout_periods = 1000U;
+    if (o.xcp_secret_file != NULL) {
+        if (!read_secret(o.xcp_secret_file, cfg.xcp.secret)) {
+            return 2;
+        }
+        cfg.xcp.secret_set = true;
+    }
+    if (!app_xcp_config_valid(&cfg.xcp)) {
+        fprintf(stderr, "firmware: XCP identifiers 0x%03X and 0x%03X: they must differ and be "
+                        "none of the protocol's (0x080, 0x100-0x104, 0x180, 0x200-0x206)\n",
+                (unsigned)cfg.xcp.id_cmd, (unsigned)cfg.xcp.id_res);
+        return 2;
+    }
+    filters[1].id = cfg.xcp.id_cmd;
     const ctl_status_t st = app_init(&app, &cfg);
     if (st != CTL_OK) {
         fprintf(stderr, "firmware: %s: %s\n", o.params, ctl_status_str(st));
@@ -378,7 +474,7 @@ int main(int argc, char **argv)
         return 2;
     }
     const uint32_t period_us = timable ? (uint32_t)period : 0U; /* unused in lockstep */
-    if (hal_can_open(o.channel, filters, 1U) != HAL_OK) {
+    if (hal_can_open(o.channel, filters, cfg.xcp.enabled ? 2U : 1U) != HAL_OK) {
         fprintf(stderr, "firmware: %s\n", hal_last_error());
         return 3;
     }

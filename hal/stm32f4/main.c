@@ -135,9 +135,11 @@ static void report_status(uint32_t seconds, bool can_up)
 
 static bool open_can(void)
 {
-    /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there. */
-    static const hal_can_filter_t filters[1] = {{PROTO_ID_PLANT_TIME, 0x780U}};
-    if (hal_can_open("can1", filters, 1U) == HAL_OK) {
+    /* The plant's id block 0x100-0x17F (ids the protocol does not know are counted there),
+     * and the XCP commands. */
+    const hal_can_filter_t filters[2] = {{PROTO_ID_PLANT_TIME, 0x780U},
+                                         {fw_config.xcp.id_cmd, 0x7FFU}};
+    if (hal_can_open("can1", filters, fw_config.xcp.enabled ? 2U : 1U) == HAL_OK) {
         console_puts("can: bxCAN up, ");
         console_u32(BOARD_CAN_BITRATE / 1000U);
         console_puts(" kbit/s\r\n");

@@ -72,7 +72,7 @@ def ctl_params_init(name: str, p: dict[str, Any]) -> str:
     return f"const ctl_params_t {name} = {{\n    " + ",\n    ".join(ctl_params_fields(p)) + "\n};\n"
 
 
-def app_config_init(name: str, p: dict[str, Any]) -> str:
+def app_config_init(name: str, p: dict[str, Any], secret: bytes | None = None) -> str:
     """`const app_config_t NAME = {...};` with the "reference" and "app" sections, defaulting
     as the Linux loader (config/params_json.c) does: no reference = y_d 0, 5 stale periods,
     telemetry every 10 ticks."""
@@ -90,4 +90,17 @@ def app_config_init(name: str, p: dict[str, Any]) -> str:
             f".phase_rad = {arr(list(ref.get('phase_rad', [])), 4)}, "
             f".offset = {f32(ref.get('offset', 0.0))}}},\n"
             f"    .stale_periods = {int(app.get('stale_periods', 5))}U,\n"
-            f"    .telemetry_divider = {int(app.get('telemetry_divider', 10))}U,\n}};\n")
+            f"    .telemetry_divider = {int(app.get('telemetry_divider', 10))}U,\n"
+            f"    .xcp = {xcp_init(secret)},\n}};\n")
+
+
+def xcp_init(secret: bytes | None) -> str:
+    """The XCP slave of the image: on, the default identifiers, 1 Mbit/s, DAQ up to 90 % of
+    the bus, 1000 periods of lock-out after a wrong key. Without a secret (16 bytes),
+    calibration and DAQ stay locked; measurement reads work."""
+    if secret is not None and len(secret) != 16:
+        raise ValueError(f"XCP secret: {len(secret)} bytes, expected 16")
+    key = ", ".join(f"0x{b:02x}U" for b in (secret or bytes(16)))
+    return ("{.enabled = true, .id_cmd = APP_XCP_ID_CMD, .id_res = APP_XCP_ID_RES, "
+            f".secret_set = {'true' if secret else 'false'}, .secret = {{{key}}}, "
+            ".bitrate = 1000000U, .max_load_pct = 90U, .lockout_periods = 1000U}")

@@ -35,8 +35,12 @@ def main() -> int:
     ap.add_argument("--unchecked", action="store_true",
                     help="compile the file in even if the firmware would reject it (for the "
                          "test of the image's own rejection at boot; never for a real image)")
+    ap.add_argument("--xcp-secret-file", type=Path,
+                    help="XCP seed & key secret (32 hex digits); without it calibration and "
+                         "DAQ stay locked on the image")
     a = ap.parse_args()
     from host_sim import params as params_mod
+    from host_sim import xcpkey
     from host_sim.atomic import write_text_atomic
     try:
         if a.params is not None:
@@ -53,7 +57,8 @@ def main() -> int:
             what = f"{a.scenario.name} case {a.case}"
             p = case_params(sc, sc.case(a.case))
             params_mod.parse(json.dumps(p).encode(), what)
-        body = app_config_init("fw_config", p)
+        secret = xcpkey.read_secret(a.xcp_secret_file) if a.xcp_secret_file else None
+        body = app_config_init("fw_config", p, secret)
     except (OSError, KeyError, ValueError, TypeError) as e:
         print(f"make_config: {e}\nmake_config: no image is built from a configuration the "
               "firmware would reject", file=sys.stderr)

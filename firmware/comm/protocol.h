@@ -1,6 +1,6 @@
 /**
  * @file protocol.h
- * @brief The CAN protocol of firmware/protocol/rbfctl.dbc: checking and assembling plant
+ * @brief The CAN protocol of firmware/comm/rbfctl.dbc: checking and assembling plant
  *        samples, and encoding the actuator and telemetry frames.
  *
  * The frame layouts come from C generated at build time from the DBC (cantools, into
