@@ -71,7 +71,7 @@ TGT_LDFLAGS := $(ARM_FLAGS) -nostartfiles --specs=nano.specs --specs=nosys.specs
 TARGET_PARAMS ?=
 vpath %.c $(FW_DIRS) $(GEN) hal hal/stm32f4 $(TGT)
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
-     $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub
+     $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub $(BUILD)/rbfctl.a2l
 
 # The socket-level stand-in for CAN_RAW (timing instrument for kernels without CAN; see
 # tools/canshim/canshim.c): LD_PRELOAD library and its hub. Linux-only host tools.
@@ -143,6 +143,13 @@ $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h $(FW_HDR)) $(GE
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
 $(BUILD)/firmware: $(HAL_OBJ) $(CONFIG_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
+# The A2L of each image, from its DWARF (host_sim/a2l.py): the XCP addresses are offsets into
+# app_t, which differ between the 64-bit host and the Cortex-M4.
+A2L_DEPS := host_sim/a2l.py
+$(BUILD)/rbfctl.a2l: $(BUILD)/firmware $(A2L_DEPS)
+	$(PY) -m host_sim a2l $< -o $@
+$(TGT)/rbfctl.a2l: $(TGT)/rbfctl.elf $(A2L_DEPS)
+	$(PY) -m host_sim a2l $< -o $@
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
 $(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(BUILD)/tools/replay.o $(HOST_OBJ) $(BUILD)/libctl.a
@@ -283,7 +290,7 @@ $(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/ta
 FORCE:
 # Code off the control path (XCP commands, seed & key, start-up, console) is optimised for
 # size: the control path (the law, the protocol, the tick, DAQ sampling) stays at -O2.
-TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o siphash.o app_xcp.o main.o clock.o console.o \
+TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o siphash.o app_xcp.o tuning.o main.o clock.o console.o \
                 bxcan_timing.o gpio.o iwdg.o startup.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
 $(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
@@ -295,7 +302,7 @@ $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
 	arm-none-eabi-objcopy -O binary $< $@
 # The image, its size against the budget, the control path's stack depth and its freedom
 # from double-precision helpers (the report fails the build when a budget is broken).
-target: $(TGT)/rbfctl.bin
+target: $(TGT)/rbfctl.bin $(TGT)/rbfctl.a2l
 	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
 	  --indirect SysTick_Handler=control_tick --indirect xcp_command=cal_write \
 	  --indirect xcp_command=cal_page --json $(TGT)/report.json

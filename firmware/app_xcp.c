@@ -18,7 +18,8 @@ static const xcp_object_t objects[] = {
     OBJ(controlled, RD),   OBJ(stale_faults, RD), OBJ(recoveries, RD),  OBJ(restarts, RD),
     OBJ(ctl.theta_f, RD),  OBJ(ctl.theta_g, RD),  OBJ(ctl.count, RD),   OBJ(rx.stats, RD),
     OBJ(hal, RD),          OBJ(xcp.stats, RD),    OBJ(cal_applied, RD), OBJ(cal_page, RD),
-    OBJ(cal, CAL),
+    OBJ(xcp.load_pct, RD), OBJ(xcp.cfg.base_bits_per_s, RD), OBJ(xcp.cfg.bitrate, RD),
+    OBJ(xcp.cfg.max_load_pct, RD), OBJ(cal, CAL),
 };
 
 bool app_xcp_config_valid(const app_xcp_config_t *cfg)

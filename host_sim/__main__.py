@@ -110,7 +110,9 @@ def _cmd_hil(a: argparse.Namespace) -> int:
             print(f"hil {mode} {case.name}: {case.title} on {a.channel}", file=sys.stderr)
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
                         progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log,
-                        plant_rt=not a.plant_no_rt)
+                        plant_rt=not a.plant_no_rt,
+                        firmware_args=(["--xcp-secret-file", a.xcp_secret_file]
+                                       if a.xcp_secret_file else None))
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -321,6 +323,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "deferred frame delivery; make hil uses this there)")
     p.add_argument("--no-bus-log", action="store_true",
                    help="do not record the bus (the recorder is one more process on the CPUs)")
+    p.add_argument("--xcp-secret-file", metavar="FILE",
+                   help="give the firmware this XCP secret (32 hex digits), so that "
+                        "`python -m host_sim xcp --secret-file FILE` can calibrate and record "
+                        "DAQ while the run goes on")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_hil)
@@ -385,6 +391,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=_cmd_rtbench)
 
+    from .xcp_cli import add_parsers as add_xcp_parsers
+    add_xcp_parsers(sub)
+
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "
                                    "factor) and the numpy law against the C core.")
@@ -413,6 +422,10 @@ def main(argv: list[str] | None = None) -> int:
             if args.command == "hil" and not args.mode:
                 args.mode = ["lockstep", "realtime"]
             return int(args.func(args))
+    except BrokenPipeError:  # the reader went away (| head): not an error of ours
+        import os
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except INTERRUPTIONS as exc:
         print(f"host_sim: interrupted by {signal_name(exc)}",
               file=sys.stderr)

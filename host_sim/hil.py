@@ -555,13 +555,15 @@ class _Log:
 def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path,
             params: dict[str, Any] | None = None, steps: int | None = None,
             progress: bool = False, rate_hz: float | None = None,
-            record: bool = True, plant_rt: bool = True) -> HilResult:
+            record: bool = True, plant_rt: bool = True,
+            firmware_args: list[str] | None = None) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
     ends the run early: the firmware and the bus logger are stopped all the same (the
     firmware writes its summary), and the partial result is saved as <case>_<mode>.partial.*
-    with result.interrupted set. The children also die with this process if it is killed."""
+    with result.interrupted set. The children also die with this process if it is killed.
+    firmware_args are passed on to build/host/firmware (for example its --xcp-* options)."""
     bus = Bus(bus) if isinstance(bus, str) else bus
     if bus.interface != "socketcan":
         raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
@@ -575,7 +577,8 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     plant: BusPlant | None = None
     res: HilResult | None = None
     try:
-        extra = ["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else None
+        extra = (["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else []) + \
+            list(firmware_args or [])
         fw = Firmware(p_path, bus.channel, mode == "lockstep",
                       out / f"{case.name}_{mode}_fw.json", extra=extra)
         plant = BusPlant(scenario, case, p, bus)

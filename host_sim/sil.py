@@ -98,7 +98,8 @@ class SilController:
         return self._lib.sil_step(self._h, t_us, xs, yds, self._rec_ptr)
 
     def reference(self, t_us: int) -> list[float]:
-        """y_d^(0..n) at t_us from the firmware's own reference generator (firmware/control/reference.c),
+        """y_d^(0..n) at t_us from the firmware's own reference generator
+        (firmware/control/reference.c),
         configured by the parameters' "reference" section."""
         self._lib.sil_reference(self._h, t_us, self._yd)
         return list(self._yd)

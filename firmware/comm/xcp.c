@@ -775,6 +775,7 @@ bool xcp_command(xcp_t *x, const uint8_t data[], uint8_t len, proto_frame_t *res
             x->stats.errors++;
         }
         x->stats.commands += answer ? 1U : 0U;
+        x->load_pct = xcp_bus_load_pct(x);
     }
     return answer;
 }

@@ -188,6 +188,7 @@ typedef struct {
     xcp_daq_t daq[XCP_MAX_DAQ];
     xcp_odt_t odt[XCP_MAX_ODT];
     xcp_entry_t entry[XCP_MAX_ENTRIES];
+    float load_pct;             /**< xcp_bus_load_pct() after the last command */
     bool ptr_valid;
     uint8_t ptr_odt;            /**< absolute ODT of the DAQ pointer */
     uint8_t ptr_entry;          /**< entry within it */

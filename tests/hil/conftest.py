@@ -29,6 +29,8 @@ def _channel_exists(name: str) -> bool:
 def channel() -> str:
     """The CAN channel; a clear failure (not a skip) when it is missing."""
     subprocess.run(["make", "-s", "-C", str(REPO), "all"], check=True, stdout=subprocess.DEVNULL)
+    if os.environ.get("RBFCTL_TRANSPORT") == "canshim":
+        return CHANNEL  # the CAN-socket stand-in (tools/canshim) serves every channel name
     if not _channel_exists(CHANNEL):
         pytest.fail(f"SocketCAN interface {CHANNEL} missing: run these tests with "
                     "'make test-hil' (tools/with-vcan.sh), which provides one", pytrace=False)

@@ -35,6 +35,16 @@ int main(void)
     sa.sa_handler = on_signal;
     (void)sigaction(SIGTERM, &sa, NULL);
     (void)sigaction(SIGINT, &sa, NULL);
+    /* An AF_UNIX datagram socket queues 10 datagrams by default (net.unix.max_dgram_qlen):
+     * a member that reads a burst of telemetry and DAQ late would lose frames a vcan socket
+     * (hundreds of frames of receive buffer) keeps. The namespace's own limit is raised,
+     * before any socket is made. */
+    FILE *q = fopen("/proc/sys/net/unix/max_dgram_qlen", "w");
+    const int raised = (q != NULL) && (fputs("512\n", q) >= 0);
+    if ((q == NULL) || (fclose(q) != 0) || !raised) {
+        printf("canshim_hub: note: could not raise net.unix.max_dgram_qlen (a member's queue "
+               "holds 10 frames)\n");
+    }
     const int fd = socket(AF_UNIX, SOCK_DGRAM, 0);
     struct sockaddr_un me;
     memset(&me, 0, sizeof me);
@@ -47,6 +57,13 @@ int main(void)
     }
     const int big = 1 << 20;
     (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+    /* A datagram in a member's queue is charged to the hub's send buffer until read: a large
+     * one (past wmem_max with SO_SNDBUFFORCE, as root) so that one slow member cannot stall
+     * the hub's sends to all the others. */
+    const int huge = 1 << 24;
+    if (setsockopt(fd, SOL_SOCKET, SO_SNDBUFFORCE, &huge, sizeof huge) != 0) {
+        (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &huge, sizeof huge);
+    }
     printf("canshim_hub: ready\n");
     (void)fflush(stdout);
     while (!stop) {
