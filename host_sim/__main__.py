@@ -112,7 +112,9 @@ def _cmd_hil(a: argparse.Namespace) -> int:
                         progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log,
                         plant_rt=not a.plant_no_rt,
                         firmware_args=(["--xcp-secret-file", a.xcp_secret_file]
-                                       if a.xcp_secret_file else None))
+                                       if a.xcp_secret_file else [])
+                        + (["--xcp-max-load", f"{a.xcp_max_load:g}"] if a.xcp_max_load
+                           else []))
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -293,9 +295,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("hil", help="hardware in the loop: the firmware process over SocketCAN",
                        description="Start build/host/firmware on a SocketCAN channel and run "
                                    "the plant over the bus, in lockstep (the SIL run, number "
-                                   "for number) and/or real time. Records the bus (.log, .asc), "
-                                   "signals (CSV) and figures into --out. Needs the channel to "
-                                   "exist: tools/with-vcan.sh runs a command where vcan0 does.")
+                                   "for number) and/or real time. Records the bus (.log, .asc, "
+                                   ".blf, .mf4), signals (CSV) and figures into --out. Needs "
+                                   "the channel to exist: tools/with-vcan.sh runs a command "
+                                   "where vcan0 does.")
     p.add_argument("scenario", nargs="?", default=str(DEFAULT_SCENARIO), help="scenario TOML")
     p.add_argument("--case", action="append", help="case (repeatable; default adapt_sw)")
     p.add_argument("--params", help="PARAMS.json to use instead of the scenario's")
@@ -327,6 +330,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="give the firmware this XCP secret (32 hex digits), so that "
                         "`python -m host_sim xcp --secret-file FILE` can calibrate and record "
                         "DAQ while the run goes on")
+    p.add_argument("--xcp-max-load", type=_number(0.0, 100.0), metavar="PCT",
+                   help="the bus load XCP DAQ may bring the total to (the firmware's default "
+                        "90 %%; the paper plant's control traffic alone takes 77 %% of 1 Mbit/s "
+                        "at 1 kHz, worst case)")
     p.add_argument("--out", default="out/hil", help="output folder (default out/hil)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_hil)

@@ -152,13 +152,36 @@ class Firmware:
         self.proc.wait()
 
 
+LOG_SUFFIXES = (".log", ".asc", ".blf", ".mf4")
+
+
+def write_logs(msgs: list[can.Message], stem: Path) -> list[str]:
+    """The frames as a candump .log, a Vector .asc and .blf, and an ASAM MDF 4 .mf4 (python-can's
+    writers; the .mf4 through asammdf, which reads it back with the DBC:
+    `MDF(path).extract_bus_logging({"CAN": [(DBC, 0)]})`). Each file appears whole or not at
+    all (written to a .part first)."""
+    writers = {".log": can.CanutilsLogWriter, ".asc": can.ASCWriter, ".blf": can.BLFWriter,
+               ".mf4": can.MF4Writer}
+    paths = []
+    for suffix in LOG_SUFFIXES:
+        path = stem.with_suffix(suffix)
+        tmp = path.with_name(path.name + ".part")
+        with writers[suffix](str(tmp)) as log:
+            for m in msgs:
+                log.on_message_received(m)
+        tmp.replace(path)
+        paths.append(str(path))
+    return paths
+
+
 class BusRecorder:
     """Records every frame on the channel with python-can's logger, in a process of its own
     (so it never competes with the plant for the interpreter): a candump .log during the run,
-    converted to .asc with python-can's writers when it stops."""
+    marked and converted to .asc, .blf and .mf4 when it stops (write_logs)."""
 
     def __init__(self, bus: Bus, stem: Path) -> None:
-        self.paths = [str(stem.with_suffix(".log")), str(stem.with_suffix(".asc"))]
+        self.stem = stem
+        self.paths = [str(stem.with_suffix(s)) for s in LOG_SUFFIXES]
         open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # a clear error now
         cmd = [sys.executable, "-m", "can.logger", "--interface", bus.interface, "--channel",
                bus.channel, "--file_name", self.paths[0]]
@@ -176,7 +199,7 @@ class BusRecorder:
     def close(self) -> None:
         """Stop the logger (SIGINT flushes its file), mark each frame's direction from this
         node's point of view (the plant's: its own frames Tx, the firmware's Rx, by the
-        DBC's senders) in the .log, and write the .asc copy."""
+        DBC's senders), and write the .log again with the .asc, .blf and .mf4 copies."""
         died = self.proc.poll()  # the logger must still be running: else the log is short
         if died is None:
             self.proc.send_signal(signal.SIGINT)
@@ -190,14 +213,7 @@ class BusRecorder:
             raise RuntimeError(f"can.logger stopped during the run (exit {died}); "
                                f"{self.paths[0]} is incomplete: {err.strip()[-500:]}")
         msgs = [mark_direction(m) for m in can.LogReader(self.paths[0])]
-        tmp = self.paths[0] + ".part"
-        with can.CanutilsLogWriter(tmp) as log:
-            for m in msgs:
-                log.on_message_received(m)
-        Path(tmp).replace(self.paths[0])
-        with can.ASCWriter(self.paths[1]) as asc:
-            for m in msgs:
-                asc.on_message_received(m)
+        self.paths = write_logs(msgs, self.stem)
 
 
 _SENDERS: dict[int, list[str]] | None = None

@@ -52,7 +52,8 @@ def _hil(out: Path, mode: str, steps: int, env: dict[str, str]) -> dict:
     return json.loads((out / f"adapt_sw_{mode}.json").read_text())
 
 
-def inside(transport: str, seconds: float, lockstep_steps: int) -> int:
+def inside(transport: str, seconds: float, lockstep_steps: int,
+           xcp_seconds: float = 10.0) -> int:
     """Run both benchmarks on a transport that is ready (the shim's hub is up, or vcan0)."""
     env = dict(os.environ)
     if transport == "canshim":
@@ -65,7 +66,55 @@ def inside(transport: str, seconds: float, lockstep_steps: int) -> int:
             f"{k}: {v}" for k, v in s["plant_rt_settings"].items()), flush=True)
         s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env)
         print(lockstep_line(transport, s), flush=True)
+        if xcp_seconds > 0:
+            d = _xcp_daq(Path(tmp) / "xcp", xcp_seconds, env)
+            print(xcp_line(d), flush=True)
+            print(f"  {transport}: {d['records']} records of {', '.join(d['signals'])} in "
+                  f"{d['seconds']:g} s during a real-time HIL run; the bus load is the "
+                  "firmware's worst case at 1 Mbit/s (vcan and the shim have no bit timing)",
+                  flush=True)
     return 0
+
+
+def xcp_line(d: dict) -> str:
+    """The issue's form of the XCP line, from `host_sim xcp daq --json`."""
+    rate = 1e6 / d["period_us"] / d["prescaler"]
+    return (f"xcp: DAQ {len(d['signals'])} signals at {rate:g} Hz, ODT lost {d['odts_lost']}, "
+            f"bus load {d['bus_load_pct']:.1f} %")
+
+
+# The most a 1 kHz DAQ list can carry next to the paper plant's control traffic (77 % of
+# 1 Mbit/s, worst case): two ODTs of one 4-byte signal each, 98 % in all.
+XCP_SIGNALS = ("S", "ticks")
+
+
+def _xcp_daq(out: Path, seconds: float, env: dict[str, str]) -> dict:
+    """A DAQ list on the running firmware (a real-time HIL run around it)."""
+    out.mkdir(parents=True, exist_ok=True)
+    secret = out / "secret.hex"
+    secret.write_text(os.urandom(16).hex() + "\n")
+    steps = int(round((seconds + 4.0) * 1000))
+    hil = subprocess.Popen([sys.executable, "-m", "host_sim", "hil", "--mode", "realtime",
+                            "--steps", str(steps), "--out", str(out), "-q", "--no-bus-log",
+                            "--xcp-secret-file", str(secret), "--xcp-max-load", "100"],
+                           cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                           text=True)
+    try:
+        time.sleep(2.0)  # the firmware and the plant's start-up handshake
+        result = out / "daq.json"
+        proc = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "--secret-file",
+                               str(secret), "daq", *XCP_SIGNALS, "--seconds", f"{seconds:g}",
+                               "--json", str(result)], cwd=REPO, env=env, capture_output=True,
+                              text=True, timeout=seconds + 60)
+        if proc.returncode != 0:
+            raise RuntimeError(f"host_sim xcp daq failed ({proc.returncode}):\n"
+                               f"{proc.stderr[-2000:]}")
+        return json.loads(result.read_text())
+    finally:
+        _err = hil.communicate(timeout=seconds + 120)[1]
+        if hil.returncode != 0:
+            print(f"  (the HIL run around the DAQ ended with {hil.returncode}: "
+                  f"{_err.strip()[-300:]})", flush=True)
 
 
 def run_canshim(seconds: float, lockstep_steps: int) -> int:

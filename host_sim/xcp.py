@@ -56,8 +56,11 @@ class Session:
                  cmd_id: int = ID_CMD, res_id: int = ID_RES, timeout: float = 2.0,
                  policy: Any = None) -> None:
         from pyxcp.master import Master
+
+        from .canbus import open_bus
         logging.getLogger("pyxcp").setLevel(logging.ERROR)
         self.objects = a2l.objects(elf)
+        open_bus(channel, interface).shutdown()  # a missing bus: say how to make one
         self.secret = secret
         cfg = _master_config(channel, interface, cmd_id, res_id, timeout, secret)
         self.master = Master("can", config=cfg, policy=policy)
@@ -178,6 +181,8 @@ class DaqCollector:
         self.t_us: list[int] = []
         self.rows: list[list[float]] = []
         self.lost = 0
+        self.bus_load = float("nan")  # run_daq: the firmware's bus load while the list ran
+        self.overload = 0             # run_daq: DAQ packets the firmware could not queue
         self._tick = self.names.index("ticks") if "ticks" in self.names else None
         self._last: int | None = None
 
@@ -196,6 +201,10 @@ class DaqCollector:
     def odts(self) -> int:
         """ODTs (CAN frames) per record, as pyxcp laid the list out."""
         return len(self.lists[0].measurements_opt)
+
+    def odts_lost(self) -> int:
+        """ODTs lost: those of the records lost, and those the firmware could not queue."""
+        return self.lost * self.odts() + self.overload
 
     def column(self, name: str) -> list[float]:
         """One signal's values, in record order."""
@@ -251,7 +260,11 @@ def run_daq(channel: str, names: list[str], seconds: float, secret: bytes,
             col.policy.start()  # START_STOP_SYNCH: where the slave checks the bus budget
         except Exception as e:  # noqa: BLE001 - pyxcp raises its own errors
             raise XcpError(f"DAQ refused: {e}; {budget_text(s, col, period_us)}") from None
-        time.sleep(seconds)
+        settle = min(0.5, seconds / 4)
+        time.sleep(settle)
+        col.bus_load = float(s.read("bus_load"))  # the firmware's worst case, with this list
+        time.sleep(seconds - settle)
         col.policy.stop()
         time.sleep(0.05)  # the last packets in flight
+        col.overload = int(s.read("xcp_daq_overload"))
     return col

@@ -70,6 +70,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:  # noqa: SLF001 - argp
     q.add_argument("--timestamps", action="store_true",
                    help="the firmware's timestamp in each record (4 bytes of the first ODT)")
     q.add_argument("--csv", help="write the records to this CSV file")
+    q.add_argument("--json", help="write the figures (records, lost, ODTs, bus load) as JSON")
     p.set_defaults(func=_cmd_xcp)
 
 
@@ -140,7 +141,17 @@ def _daq(a: argparse.Namespace, secret: bytes | None) -> int:
     col = xcp.run_daq(a.channel, a.names, a.seconds, secret, a.elf, a.period_us, a.prescaler,
                       a.timestamps, a.interface, a.cmd_id, a.res_id)
     print(f"daq: {len(col.rows)} records of {len(col.names)} signals in {col.odts()} ODTs, "
-          f"{col.lost} records lost")
+          f"{col.lost} records lost, {col.overload} packets the firmware could not queue, "
+          f"bus load {col.bus_load:.1f} % (worst case)")
+    if a.json:
+        import json
+
+        from .atomic import write_text_atomic
+        write_text_atomic(Path(a.json), json.dumps({
+            "signals": col.names, "records": len(col.rows), "records_lost": col.lost,
+            "odts_per_record": col.odts(), "odts_lost": col.odts_lost(),
+            "firmware_overload": col.overload, "bus_load_pct": col.bus_load,
+            "seconds": a.seconds, "prescaler": a.prescaler, "period_us": a.period_us}) + "\n")
     if a.csv:
         from .atomic import write_text_atomic
         buf = io.StringIO()

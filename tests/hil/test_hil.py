@@ -45,10 +45,10 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
     assert np.all(steps >= 0) and np.all(steps <= 0.01 + 1e-9)
     assert np.allclose(t * 1000, np.round(t * 1000), atol=1e-6)
     assert np.all(times[: times.size - t.size] == 0)
+    assert [p[-4:] for p in r.bus_logs] == [".log", ".asc", ".blf", ".mf4"]
     for path in r.bus_logs:  # the bus was recorded, plant frames Tx and firmware frames Rx
-        text = open(path).read()
-        assert "100" in text and "180" in text
         msgs = list(can.LogReader(path))
+        assert {0x100, 0x180} <= {m.arbitration_id for m in msgs}
         assert {m.is_rx for m in msgs if m.arbitration_id == 0x100} == {False}
         assert {m.is_rx for m in msgs if m.arbitration_id == 0x180} == {True}
 

@@ -5,8 +5,6 @@ lost) and in real time, calibration that changes the command at the next tick, a
 running on its old parameters."""
 from __future__ import annotations
 
-import re
-import struct
 import time
 
 import numpy as np
@@ -165,34 +163,3 @@ def test_daq_in_real_time_loses_no_odt(paper, tmp_path, secret_file) -> None:
             xcp.run_daq(CHANNEL, big, 0.5, SECRET, ELF, period_us=1000)
     finally:
         rig.stop()
-
-
-def test_the_command_line_reads_writes_and_records(xrig, secret_file, tmp_path) -> None:
-    """python -m host_sim xcp: read, write (accepted and refused), daq to CSV."""
-    import subprocess
-    import sys
-    _step(xrig)
-    base = [sys.executable, "-m", "host_sim", "xcp", "-c", CHANNEL, "--secret-file",
-            str(secret_file)]
-
-    def run(*args: str) -> subprocess.CompletedProcess:
-        return subprocess.run(base + list(args), capture_output=True, text=True, cwd=REPO,
-                              timeout=120)
-    r = run("read", "k_s", "fault_state")
-    assert r.returncode == 0 and "k_s = " in r.stdout
-    assert re.search(r"fault_state = \d \((RUNNING|STALE)\)", r.stdout)  # named, not a number
-    r = run("write", "k_s=31.5")
-    assert r.returncode == 0 and "accepted" in r.stdout
-    _step(xrig)
-    r = run("read", "k_s")
-    assert "k_s = 31.5 1/s" in r.stdout
-    r = run("write", "u_safe=1e9")
-    assert r.returncode == 2 and "refused by the firmware" in r.stderr
-    r = run("read", "no_such")
-    assert r.returncode == 2 and "no XCP object" in r.stderr
-    out = tmp_path / "daq.csv"
-    r = run("daq", "ticks", "u", "--seconds", "1", "--csv", str(out))
-    assert r.returncode == 0, r.stderr
-    rows = out.read_text().splitlines()
-    assert rows[0] == "t_us,ticks,u" and len(rows) > 2
-    assert struct.calcsize("<f") == 4

@@ -297,8 +297,14 @@ def main(argv: list[str] | None = None) -> int:
           f"{len(doubles)} calls to soft-float double helpers"
           + (f"; image-wide: {', '.join(f'{c}->{h}' for c, h in doubles_all)}" if doubles_all
              else "; none in the whole image"))
+    xcp = xcp_cost(a.elf, a.elf.with_suffix(".map"))
+    if xcp is not None:
+        print(f"xcp: flash {xcp['flash_bytes']} B ({', '.join(XCP_OBJECTS)}), RAM "
+              f"{xcp['ram_bytes']} B (app_t's xcp, cal and cal_ref, {xcp['tx_frames']} more "
+              "frames of the transmit queue)")
     if a.json:
         a.json.write_text(json.dumps({
+            "xcp": xcp,
             "flash_bytes": flash, "ram_bytes": ram, "sections": sizes,
             "tick_stack_bytes": tick_total, "tick_path": tick.path,
             "main_stack_bytes": main_r.bytes,
@@ -309,6 +315,33 @@ def main(argv: list[str] | None = None) -> int:
     for f in failures:
         print(f"report: FAIL: {f}", file=sys.stderr)
     return 1 if failures else 0
+
+
+XCP_OBJECTS = ("xcp.o", "siphash.o", "app_xcp.o", "tuning.o")
+_MAP_LINE = re.compile(r"^\s*(?:\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+\.o)\s*$")
+
+
+def xcp_cost(elf: Path, map_file: Path) -> dict | None:
+    """What XCP costs: the flash of its objects' kept sections (the link map), and the RAM of
+    its part of app_t (the DWARF) with the transmit queue's room for DAQ packets."""
+    if not map_file.exists():
+        return None
+    flash = 0
+    text = map_file.read_text()
+    body = text[text.find("Linker script and memory map"):]
+    for line in body.splitlines():
+        m = _MAP_LINE.match(line)
+        if m and Path(m.group(3)).name in XCP_OBJECTS and int(m.group(1), 16) >= 0x08000000:
+            flash += int(m.group(2), 16)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
+    from host_sim.a2l import _find_struct
+    app = _find_struct(elf, "app_t")
+    ram = sum(app.members[k][1].size for k in ("xcp", "cal", "cal_ref"))
+    tx = app.members["tx"][1]
+    assert tx.element is not None
+    frames = tx.count - 9  # app.h APP_MAX_TX: 9 frames a tick without XCP, then DAQ + reply
+    return {"flash_bytes": flash, "ram_bytes": ram + frames * tx.element.size,
+            "tx_frames": frames}
 
 
 if __name__ == "__main__":

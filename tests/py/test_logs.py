@@ -1,0 +1,50 @@
+"""Bus logs as the ecosystem reads them: .log, .asc, .blf and .mf4 from one list of frames,
+each read back by python-can with the direction kept (plant frames Tx, firmware frames Rx),
+and the .mf4 decoded by asammdf with the DBC into physical signals with units."""
+from __future__ import annotations
+
+import can
+import numpy as np
+
+from host_sim import canbus, hil
+
+
+def _frames() -> list[can.Message]:
+    db = canbus.database()
+    act = db.get_message_by_name("FW_ACTUATOR")
+    out = []
+    for k in range(20):
+        t = 1_000.0 + k * 1e-3
+        for f in canbus.sample_frames(k, 1000 * k, [0.01 * k, -0.02 * k], 1):
+            f.timestamp = t
+            out.append(f)
+        data = act.encode({"Counter": k, "Crc": 0, "U": 0.5 * k, "Status": 4, "Echo": k},
+                          strict=False)
+        out.append(can.Message(arbitration_id=act.frame_id, data=data, is_extended_id=False,
+                               timestamp=t + 2e-4))
+    return [hil.mark_direction(m) for m in out]
+
+
+def test_every_format_reads_back_with_direction(tmp_path) -> None:
+    msgs = _frames()
+    paths = hil.write_logs(msgs, tmp_path / "run_bus")
+    assert [p[-4:] for p in paths] == [".log", ".asc", ".blf", ".mf4"]
+    assert not list(tmp_path.glob("*.part"))
+    for p in paths:
+        back = list(can.LogReader(p))
+        assert len(back) == len(msgs), p
+        assert [m.arbitration_id for m in back] == [m.arbitration_id for m in msgs], p
+        assert [bytes(m.data) for m in back] == [bytes(m.data) for m in msgs], p
+        rx = {m.arbitration_id: m.is_rx for m in back}
+        assert rx[0x100] is False and rx[0x180] is True, p  # the plant's view
+
+
+def test_asammdf_decodes_the_mf4_with_the_dbc(tmp_path) -> None:
+    from asammdf import MDF
+    paths = hil.write_logs(_frames(), tmp_path / "run_bus")
+    mdf = MDF(paths[-1]).extract_bus_logging({"CAN": [(str(canbus.DBC), 0)]})
+    u = [s for s in mdf.iter_channels() if s.name == "U"]
+    assert len(u) == 1 and u[0].unit == "N"
+    assert np.allclose(u[0].samples, 0.5 * np.arange(20), atol=1e-6)
+    x1 = [s for s in mdf.iter_channels() if s.name == "X1"][0]
+    assert np.allclose(x1.samples, 0.01 * np.arange(20), atol=1e-6)

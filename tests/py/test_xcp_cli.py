@@ -1,0 +1,96 @@
+"""python -m host_sim xcp against the firmware over the CAN-socket stand-in (tools/canshim:
+native speed, in a private network namespace; the pyxcp tests over vcan are tests/hil/
+test_xcp.py). list, read, write accepted and refused, page, daq to CSV and JSON, and the
+errors a user meets: an unknown name, no secret, a missing bus."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from conftest import REPO
+
+SHIM = REPO / "build" / "host" / "canshim.so"
+HUB = REPO / "build" / "host" / "canshim_hub"
+FW = REPO / "build" / "host" / "firmware"
+PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
+
+
+def _can_unshare() -> bool:
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        return False
+    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
+
+
+needs_shim = pytest.mark.skipif(not (SHIM.exists() and _can_unshare()),
+                                reason="needs make all, and root allowed to unshare -n")
+
+
+def test_list_needs_no_bus_and_names_units() -> None:
+    r = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "list"], cwd=REPO,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0
+    lines = r.stdout.splitlines()
+    assert any(line.startswith("meas S ") and "m/s" in line for line in lines)
+    assert any(line.startswith("cal  k_s ") and "1/s" in line for line in lines)
+
+
+def test_no_bus_is_a_clear_error() -> None:
+    r = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "-c", "nosuchcan0", "read",
+                        "S"], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "Traceback" not in r.stderr
+    assert "nosuchcan0" in r.stderr
+
+
+SCRIPT = textwrap.dedent("""
+    set -u
+    {hub} >/dev/null & hub=$!
+    sleep 0.2
+    export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
+    {fw} -c vcan0 --params {params} --lockstep --no-rt --quiet --xcp-secret-file {secret} \\
+        --xcp-max-load 100 --duration 60 2>{tmp}/fw.err & fw=$!
+    sleep 0.3
+    X="{py} -m host_sim xcp --secret-file {secret}"
+    step() {{ echo "== $*"; "$@" 2>&1; echo "rc=$?"; }}
+    step $X read k_s fault_state
+    step $X write k_s=31.5
+    step $X read k_s cal_applied
+    step $X write u_safe=1e9
+    step $X read no_such_thing
+    step $X page 0
+    step $X read k_s
+    step $X daq ticks u --seconds 1 --csv {tmp}/daq.csv --json {tmp}/daq.json
+    step {py} -m host_sim xcp write k_s=3
+    kill -INT $fw; wait $fw; kill $hub; wait $hub 2>/dev/null
+""")
+
+
+@needs_shim
+def test_the_command_line_over_the_stand_in(tmp_path) -> None:
+    secret = tmp_path / "s.hex"
+    secret.write_text("00112233445566778899aabbccddeeff\n")
+    sh = SCRIPT.format(hub=HUB, shim=SHIM, fw=FW, params=PARAMS, secret=secret, tmp=tmp_path,
+                       py=sys.executable)
+    r = subprocess.run(["unshare", "-n", "sh", "-c", sh], cwd=REPO, capture_output=True,
+                       text=True, timeout=300)
+    out = r.stdout + r.stderr
+    b = out.split("== ")[1:]  # one block per step, in the script's order
+    assert len(b) == 9, out
+    assert "k_s = 20 1/s" in b[0] and "fault_state = 1 (WAITING)" in b[0]  # no sample yet
+    assert "k_s = 31.5: accepted" in b[1] and "rc=0" in b[1]
+    assert "k_s = 31.5 1/s" in b[2] and "cal_applied = 1" in b[2]
+    assert "refused by the firmware" in b[3] and "rc=2" in b[3]
+    assert "no XCP object 'no_such_thing'" in b[4] and "rc=2" in b[4]
+    assert "controller runs on page 0" in b[5]
+    assert "k_s = 20 1/s" in b[6]  # the reference page: the configuration's value
+    assert "rc=0" in b[7] and "0 records lost" in b[7]
+    d = json.loads((tmp_path / "daq.json").read_text())
+    assert d["signals"] == ["ticks", "u"] and d["records"] > 0 and d["odts_lost"] == 0
+    rows = (tmp_path / "daq.csv").read_text().splitlines()
+    assert rows[0] == "t_us,ticks,u" and len(rows) == d["records"] + 1
+    assert "no secret" in b[8] and "rc=2" in b[8]
