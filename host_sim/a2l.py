@@ -65,7 +65,7 @@ MEASUREMENTS: list[tuple[str, str, str, str]] = [
     ("f_hat", "out.f_hat", "", "theta_f^T xi_f"),
     ("den", "out.den", "", "theta_g^T (xi_g + C), >= g_m"),
     ("ctl_flags", "out.flags", "", "CTL_FLAG_* of the last step"),
-    ("status", "status", "", "PROTO_STATUS_* of the last command (FW_ACTUATOR Status)"),
+    ("status", "status", "", "PROTO_STATUS_* of the last command (FW_ACTUATOR's bits)"),
     ("fault_state", "state", "", "application state: running, waiting or stale"),
     ("x", "latest.x[]", "", "last sample's state x1..x4"),
     ("y_d", "yd[]", "", "reference y_d and its derivatives at the last sample"),

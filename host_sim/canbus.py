@@ -7,6 +7,7 @@ firmware/comm/protocol.c does.
 from __future__ import annotations
 
 import struct
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +19,27 @@ DBC = Path(__file__).resolve().parent.parent / "firmware" / "comm" / "rbfctl.dbc
 FLAG_LOCKSTEP, FLAG_RESTART = 0x01, 0x02
 STATUS_BITS = {"mag_limit": 0x01, "slew_limit": 0x02, "switching": 0x04, "safe": 0x08,
                "frozen": 0x10, "stale": 0x20, "jump": 0x40}
+# the one-bit signals of FW_ACTUATOR (byte 6) and PLANT_TIME (byte 7) by their bit
+STATUS_SIGNALS = {"MagLimit": 0x01, "SlewLimit": 0x02, "Switching": 0x04, "Safe": 0x08,
+                  "Frozen": 0x10, "Stale": 0x20, "SafeJump": 0x40}
+FLAG_SIGNALS = {"Lockstep": FLAG_LOCKSTEP, "Restart": FLAG_RESTART}
+
+
+def status_signals(status: int) -> dict[str, int]:
+    """FW_ACTUATOR's one-bit signals of a PROTO_STATUS_* value."""
+    return {name: int(bool(status & bit)) for name, bit in STATUS_SIGNALS.items()}
+
+
+def status_value(signals: Mapping[str, float]) -> int:
+    """The PROTO_STATUS_* value of decoded FW_ACTUATOR signals."""
+    return sum(bit for name, bit in STATUS_SIGNALS.items() if signals.get(name))
+
+
+def flag_signals(flags: int) -> dict[str, int]:
+    """PLANT_TIME's flag signals of a PROTO_FLAG_* value (bits above them: FlagsReserved)."""
+    out = {name: int(bool(flags & bit)) for name, bit in FLAG_SIGNALS.items()}
+    out["FlagsReserved"] = flags >> 2
+    return out
 
 _DB = None
 
@@ -64,7 +86,7 @@ def encode(name: str, **signals: float) -> can.Message:
 def sample_frames(counter: int, time_us: int, x: list[float], flags: int = 0) -> list[can.Message]:
     """PLANT_TIME and PLANT_X1..Xn of one sample (x as float32, as the firmware reads it)."""
     frames = [encode("PLANT_TIME", Counter=counter & 0xFF, TimeUs=time_us & 0xFFFFFFFF,
-                     NStates=len(x), Flags=flags)]
+                     NStates=len(x), **flag_signals(flags))]
     for i, v in enumerate(x):
         frames.append(encode(f"PLANT_X{i + 1}", Counter=counter & 0xFF, **{f"X{i + 1}": v}))
     return frames

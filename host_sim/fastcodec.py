@@ -2,17 +2,19 @@
 
 cantools encodes a frame in about 2.2 us and crccheck's CRC takes 4.7 us (a bit loop in
 Python); at 1 kHz with three to five frames each way that is a tenth of the period. Here each
-message of firmware/comm/rbfctl.dbc whose signals are whole little-endian bytes (all of
-them today) becomes one struct format, built from the cantools database at start: the DBC
-stays the single source of ids, layouts, scales and offsets. The CRC-8/SAE-J1850 is a
-256-entry table generated from the polynomial. tests/py/test_fastcodec.py checks both against
-cantools and crccheck on random values for every message.
+message of firmware/comm/rbfctl.dbc whose signals are whole little-endian bytes, or bit
+fields inside one byte (the status and flag bits), becomes one struct format, built from
+the cantools database at start: the DBC stays the single source of ids, layouts, scales and
+offsets. The CRC-8/SAE-J1850 is a 256-entry table generated from the polynomial.
+tests/py/test_fastcodec.py checks both against cantools and crccheck on random values for
+every message.
 """
 from __future__ import annotations
 
 import struct
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from . import canbus
 
@@ -53,7 +55,9 @@ def frame_crc(frame_id: int, payload: bytes) -> int:
 
 @dataclass(frozen=True)
 class Layout:
-    """One message: its id, a struct format over the 8 bytes, and its signals in order."""
+    """One message: its id, a struct format over the 8 bytes, and its fields in order. A
+    field is one whole-byte signal, or one byte of bit signals (bits: (name, offset, length)
+    each, unsigned, scale 1)."""
 
     name: str
     frame_id: int
@@ -63,11 +67,18 @@ class Layout:
     offset: tuple[float, ...]
     is_float: tuple[bool, ...]
     has_crc: bool
+    bits: tuple[tuple[tuple[str, int, int], ...], ...] = ()  # per field; () = whole bytes
 
     def encode(self, values: Mapping[str, float]) -> bytes:
         """The payload (CRC in byte 1 where the message has one); absent signals are 0."""
-        raw = []
-        for name, sc, off, fl in zip(self.signals, self.scale, self.offset, self.is_float):
+        raw: list[float] = []
+        for k, (name, sc, off, fl) in enumerate(zip(self.signals, self.scale, self.offset,
+                                                     self.is_float)):
+            group = self.bits[k] if self.bits else ()
+            if group:
+                raw.append(sum((int(values.get(n, 0)) & ((1 << ln) - 1)) << o
+                               for n, o, ln in group))
+                continue
             v = values.get(name, 0)
             raw.append((v - off) / sc if fl else int(round((v - off) / sc)))
         data = self.fmt.pack(*raw)
@@ -78,8 +89,15 @@ class Layout:
     def decode(self, data: bytes) -> dict[str, float]:
         """The physical values of a payload (no CRC check: see check_crc)."""
         raw = self.fmt.unpack(data)
-        return {n: (r * sc + off) for n, r, sc, off in zip(self.signals, raw, self.scale,
-                                                            self.offset)}
+        out: dict[str, float] = {}
+        for k, (name, r, sc, off) in enumerate(zip(self.signals, raw, self.scale, self.offset)):
+            group = self.bits[k] if self.bits else ()
+            if group:
+                for n, o, ln in group:
+                    out[n] = (r >> o) & ((1 << ln) - 1)
+            else:
+                out[name] = r * sc + off
+        return out
 
     def check_crc(self, data: bytes) -> bool:
         """Whether byte 1 holds the frame's CRC (True for messages without one)."""
@@ -92,16 +110,25 @@ _CODES = {(8, False): "B", (8, True): "b", (16, False): "H", (16, True): "h",
 
 
 def compile_layout(msg) -> Layout:  # noqa: ANN001 - a cantools Message
-    """A Layout for a cantools message; ValueError if a signal is not whole bytes."""
-    fields = []
+    """A Layout for a cantools message; ValueError if a signal is neither whole bytes nor an
+    unsigned bit field inside one byte."""
+    fields: list[tuple[int, int, str, Any]] = []
+    groups: dict[int, list[Any]] = {}
     for s in msg.signals:
-        if s.byte_order != "little_endian" or s.start % 8 or s.length % 8:
-            raise ValueError(f"{msg.name}.{s.name}: not a whole-byte little-endian signal")
-        if s.is_float:
-            code = {32: "f", 64: "d"}[s.length]
-        else:
-            code = _CODES[(s.length, bool(s.is_signed))]
+        if s.byte_order != "little_endian":
+            raise ValueError(f"{msg.name}.{s.name}: not a little-endian signal")
+        if s.start % 8 or s.length % 8:
+            if (s.start // 8 != (s.start + s.length - 1) // 8 or s.is_signed or s.is_float
+                    or s.scale != 1 or s.offset != 0):
+                raise ValueError(f"{msg.name}.{s.name}: neither whole bytes nor an unsigned "
+                                 "bit field inside one byte")
+            groups.setdefault(s.start // 8, []).append(s)
+            continue
+        code = {32: "f", 64: "d"}[s.length] if s.is_float else \
+            _CODES[(s.length, bool(s.is_signed))]
         fields.append((s.start // 8, s.length // 8, code, s))
+    for byte, sigs in groups.items():
+        fields.append((byte, 1, "B", tuple(sigs)))
     fields.sort(key=lambda f: f[0])
     fmt, pos = "<", 0
     for start, size, code, _ in fields:
@@ -110,13 +137,24 @@ def compile_layout(msg) -> Layout:  # noqa: ANN001 - a cantools Message
         fmt += "x" * (start - pos) + code
         pos = start + size
     fmt += "x" * (msg.length - pos)
-    sigs = [f[3] for f in fields]
+    names, scale, offset, is_float, bits = [], [], [], [], []
+    for _, _, _, f in fields:
+        if isinstance(f, tuple):  # a byte of bit fields
+            names.append("+".join(s.name for s in f))
+            scale.append(1.0)
+            offset.append(0.0)
+            is_float.append(False)
+            bits.append(tuple((s.name, s.start % 8, s.length) for s in f))
+        else:
+            names.append(f.name)
+            scale.append(float(f.scale))
+            offset.append(float(f.offset))
+            is_float.append(bool(f.is_float))
+            bits.append(())
     return Layout(name=msg.name, frame_id=msg.frame_id, fmt=struct.Struct(fmt),
-                  signals=tuple(s.name for s in sigs),
-                  scale=tuple(float(s.scale) for s in sigs),
-                  offset=tuple(float(s.offset) for s in sigs),
-                  is_float=tuple(bool(s.is_float) for s in sigs),
-                  has_crc=any(s.name == "Crc" for s in sigs))
+                  signals=tuple(names), scale=tuple(scale), offset=tuple(offset),
+                  is_float=tuple(is_float), has_crc=any(n == "Crc" for n in names),
+                  bits=tuple(bits) if any(bits) else ())
 
 
 _LAYOUTS: dict[str, Layout] | None = None
@@ -144,7 +182,8 @@ class SampleEncoder:
                flags: int = 0) -> list[tuple[int, bytes]]:
         c = counter & 0xFF
         out = [(self.time.frame_id, self.time.encode(
-            {"Counter": c, "TimeUs": time_us & 0xFFFFFFFF, "NStates": len(x), "Flags": flags}))]
+            {"Counter": c, "TimeUs": time_us & 0xFFFFFFFF, "NStates": len(x),
+             **canbus.flag_signals(flags)}))]
         for i, lay in enumerate(self.xs):
             out.append((lay.frame_id, lay.encode({"Counter": c, f"X{i + 1}": float(x[i])})))
         return out

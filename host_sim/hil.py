@@ -40,6 +40,7 @@ from .canbus import (
     decode_actuator,
     decode_telemetry,
     open_bus,
+    status_value,
 )
 from .disturbance import make_disturbance
 from .interrupt import INTERRUPTIONS, signal_name, signals_deferred
@@ -379,7 +380,7 @@ class BusPlant:
             if fid == act_l.frame_id:
                 if len(data) == 8 and act_l.check_crc(data):
                     v = act_l.decode(data)
-                    act = Actuator(counter=int(v["Counter"]), u=v["U"], status=int(v["Status"]),
+                    act = Actuator(counter=int(v["Counter"]), u=v["U"], status=status_value(v),
                                    echo=int(v["Echo"]), timestamp=t_rx)
                     if act.echo == counter and not act.has("stale"):
                         return act
@@ -468,7 +469,7 @@ class BusPlant:
                     if fid == act_l.frame_id:
                         if act_l.check_crc(data):
                             v = act_l.decode(data)
-                            u, status, echo, act_at = v["U"], int(v["Status"]), int(v["Echo"]), t_rx
+                            u, status, echo, act_at = v["U"], status_value(v), int(v["Echo"]), t_rx
                         continue
                     if fid != sync_l.frame_id:
                         if 0x200 <= fid <= 0x206:

@@ -67,8 +67,10 @@ static bool decode_part(const proto_rx_t *rx, uint32_t id, const uint8_t data[],
         *part = 0U;
         *counter = m.counter;
         tmp->time_us = m.time_us;
-        tmp->flags = m.flags;
-        ok = (m.n_states == rx->order) && rbfctl_can_plant_time_flags_is_in_range(m.flags);
+        tmp->flags = (uint8_t)((m.lockstep != 0U) ? PROTO_FLAG_LOCKSTEP : 0U) |
+                     (uint8_t)((m.restart != 0U) ? PROTO_FLAG_RESTART : 0U);
+        ok = (m.n_states == rx->order) &&
+             rbfctl_can_plant_time_flags_reserved_is_in_range(m.flags_reserved);
     } else {
         /* PLANT_X1..X4 share one layout; the generated X1 unpacker serves all four */
         struct rbfctl_can_plant_x1_t m;
@@ -186,7 +188,13 @@ void proto_encode_actuator(proto_frame_t *f, uint8_t counter, float u, uint8_t s
     (void)rbfctl_can_fw_actuator_init(&m);
     m.counter = counter;
     m.u = u;
-    m.status = status;
+    m.mag_limit = ((status & PROTO_STATUS_MAG_LIMIT) != 0U) ? 1U : 0U;
+    m.slew_limit = ((status & PROTO_STATUS_SLEW_LIMIT) != 0U) ? 1U : 0U;
+    m.switching = ((status & PROTO_STATUS_SWITCHING) != 0U) ? 1U : 0U;
+    m.safe = ((status & PROTO_STATUS_SAFE) != 0U) ? 1U : 0U;
+    m.frozen = ((status & PROTO_STATUS_FROZEN) != 0U) ? 1U : 0U;
+    m.stale = ((status & PROTO_STATUS_STALE) != 0U) ? 1U : 0U;
+    m.safe_jump = ((status & PROTO_STATUS_JUMP) != 0U) ? 1U : 0U;
     m.echo = echo;
     (void)rbfctl_can_fw_actuator_pack(f->data, &m, 8U);
     seal(f, PROTO_ID_ACTUATOR);
@@ -275,7 +283,9 @@ void proto_encode_plant_time(proto_frame_t *f, uint8_t counter, uint32_t time_us
     m.crc = 0U;
     m.time_us = time_us;
     m.n_states = n_states;
-    m.flags = flags;
+    m.lockstep = ((flags & PROTO_FLAG_LOCKSTEP) != 0U) ? 1U : 0U;
+    m.restart = ((flags & PROTO_FLAG_RESTART) != 0U) ? 1U : 0U;
+    m.flags_reserved = (uint8_t)(flags >> 2U); /* the test encoder may send reserved bits */
     (void)rbfctl_can_plant_time_pack(f->data, &m, 8U);
     seal(f, PROTO_ID_PLANT_TIME);
 }

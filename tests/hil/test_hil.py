@@ -365,6 +365,6 @@ def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tm
 def test_crc_matches_the_reference_check_value() -> None:
     """CRC-8/SAE-J1850 check value, Python side (the C side is in tests/c/test_protocol.c)."""
     assert canbus.crc8(b"123456789") == 0x4B
-    f = canbus.encode("FW_ACTUATOR", Counter=3, U=1.5, Status=4, Echo=9)
+    f = canbus.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=9, **canbus.status_signals(4))
     act = canbus.decode_actuator(f)
     assert act is not None and act.u == struct.unpack("<f", struct.pack("<f", 1.5))[0]

@@ -65,3 +65,50 @@ def test_telemetry_groups_are_placed_by_their_time_frame() -> None:
     fw_t = [t["fw_t"] for t in obj.telemetry]
     assert fw_t[:6] == pytest.approx([0.0, 0.0, 0.004, 0.004, 0.008, 0.008])
     assert fw_t[6] != fw_t[6]  # NaN: its group never ended
+
+
+def test_cantools_monitor_shows_names_and_units(monkeypatch) -> None:
+    """cantools monitor, as shipped, on the DBC as it is (strict loading): every frame of
+    the protocol decodes, with units, one-bit flags by name and value tables as words."""
+    import argparse
+    import curses
+
+    import can
+    from cantools.subparsers import monitor
+
+    for fn in ("use_default_colors", "curs_set", "init_pair"):
+        monkeypatch.setattr(curses, fn, lambda *a: None)
+
+    class Screen:  # what Monitor asks of a curses window
+        def getmaxyx(self):
+            return (50, 160)
+
+        def keypad(self, *_a):
+            pass
+
+        def nodelay(self, *_a):
+            pass
+
+    ap = argparse.ArgumentParser()
+    monitor.add_subparser(ap.add_subparsers())
+    args = ap.parse_args(["monitor", "-i", "virtual", "-c", "rbfctl_test", str(canbus.DBC)])
+    mon = monitor.Monitor(Screen(), args)
+    try:
+        frames = canbus.sample_frames(5, 1000, [0.1, -0.2], canbus.FLAG_LOCKSTEP)
+        frames.append(canbus.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=5,
+                                    **canbus.status_signals(0x28)))  # safe + stale
+        frames.append(canbus.encode("FW_TLM_HEALTH", Counter=1, FaultState=2))
+        for f in frames:
+            f.timestamp = 1.0
+            assert mon.try_update_message(f) == monitor.MessageFormattingResult.Ok
+        text = "\n".join(line for lines in mon._formatted_messages.values() for line in lines)
+    finally:
+        mon._notifier.stop()
+        mon._notifier.bus.shutdown()
+    assert "U: 1.5 N" in text
+    assert "Stale: 1" in text and "Safe: 1" in text and "Switching: 0" in text
+    assert "Lockstep: 1" in text and "Restart: 0" in text
+    assert "FaultState: stale" in text
+    assert "X1: 0.1" in text and "m" in text
+    assert not mon._messages_with_error
+    assert isinstance(frames[0], can.Message)

@@ -72,9 +72,22 @@ def test_sample_frames_are_canbus_sample_frames(order: int) -> None:
         assert [(m.arbitration_id, bytes(m.data)) for m in ref] == fast
 
 
-def test_a_signal_that_is_not_whole_bytes_is_refused() -> None:
+@pytest.mark.parametrize("sig", ['S : 4|8@1+ (1,0) [0|255]',     # across two bytes
+                                 'S : 3|5@1- (1,0) [-16|15]',     # a signed bit field
+                                 'S : 3|5@1+ (2,0) [0|62]'])      # a scaled one
+def test_a_signal_neither_whole_bytes_nor_a_plain_bit_field_is_refused(sig: str) -> None:
     import cantools
     db = cantools.database.load_string(
-        'VERSION ""\nBU_: A\nBO_ 1 M: 8 A\n SG_ S : 3|5@1+ (1,0) [0|31] "" A\n', "dbc")
-    with pytest.raises(ValueError, match="not a whole-byte"):
+        f'VERSION ""\nBU_: A\nBO_ 1 M: 8 A\n SG_ {sig} "" A\n', "dbc")
+    with pytest.raises(ValueError, match="neither whole bytes nor"):
         fastcodec.compile_layout(db.messages[0])
+
+
+def test_bit_fields_of_one_byte_share_it() -> None:
+    """FW_ACTUATOR's seven status bits are one byte of the layout, each its own signal."""
+    lay = fastcodec.layouts()["FW_ACTUATOR"]
+    data = lay.encode({"Counter": 1, "U": 2.0, "Echo": 3, **canbus.status_signals(0x25)})
+    assert data[6] == 0x25
+    assert canbus.status_value(lay.decode(data)) == 0x25
+    assert canbus.decode_actuator(__import__("can").Message(
+        arbitration_id=0x180, data=data)).status == 0x25

@@ -18,7 +18,8 @@ def _frames() -> list[can.Message]:
         for f in canbus.sample_frames(k, 1000 * k, [0.01 * k, -0.02 * k], 1):
             f.timestamp = t
             out.append(f)
-        data = act.encode({"Counter": k, "Crc": 0, "U": 0.5 * k, "Status": 4, "Echo": k},
+        data = act.encode({"Counter": k, "Crc": 0, "U": 0.5 * k, "Echo": k,
+                           **canbus.status_signals(4)},
                           strict=False)
         out.append(can.Message(arbitration_id=act.frame_id, data=data, is_extended_id=False,
                                timestamp=t + 2e-4))
