@@ -400,6 +400,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     from .xcp_cli import add_parsers as add_xcp_parsers
     add_xcp_parsers(sub)
+    from .monitor import add_parser as add_monitor_parser
+    add_monitor_parser(sub)
 
     p = sub.add_parser("bench", help="SIL and numpy-law benchmarks (figures printed)",
                        description="Time the paper scenario in SIL (wall time, real-time "

@@ -67,7 +67,11 @@ class Session:
 
     def __enter__(self) -> Session:
         self.master.__enter__()
-        self.master.connect()
+        try:
+            self.master.connect()
+        except BaseException:
+            self.master.__exit__(None, None, None)  # close the transport and its listener
+            raise
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -19,6 +19,7 @@ APT_PACKAGES=(
   can-utils                           # candump/cansend against a running HIL
   qemu-system-x86 busybox-static kmod # tools/vm/run-in-vm.sh: a kernel with vcan
   qemu-system-arm                     # make pil: the control core on an emulated Cortex-M4F
+  chromium                            # the live view's test: a headless browser screenshot
 )
 
 say() { printf '[setup] %s\n' "$*"; }
