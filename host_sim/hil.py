@@ -176,25 +176,34 @@ def write_logs(msgs: list[can.Message], stem: Path) -> list[str]:
 
 
 class BusRecorder:
-    """Records every frame on the channel with python-can's logger, in a process of its own
-    (so it never competes with the plant for the interpreter): a candump .log during the run,
-    marked and converted to .asc, .blf and .mf4 when it stops (write_logs)."""
+    """Records every frame on the channel in a process of its own (so it never competes with
+    the plant for the interpreter): host_sim.canrec on SocketCAN, python-can's logger on other
+    interfaces. A candump .log during the run, marked and converted to .asc, .blf and .mf4
+    when it stops (write_logs)."""
 
     def __init__(self, bus: Bus, stem: Path) -> None:
         self.stem = stem
         self.paths = [str(stem.with_suffix(s)) for s in LOG_SUFFIXES]
         open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # a clear error now
-        cmd = [sys.executable, "-m", "can.logger", "--interface", bus.interface, "--channel",
-               bus.channel, "--file_name", self.paths[0]]
-        if bus.bitrate is not None:
-            cmd += ["--bitrate", str(bus.bitrate)]
+        Path(self.paths[0]).unlink(missing_ok=True)
+        if bus.interface == "socketcan":  # host_sim.canrec: standard library only, quick
+            cmd = [sys.executable, "-m", "host_sim.canrec", bus.channel, self.paths[0]]
+        else:
+            cmd = [sys.executable, "-m", "can.logger", "--interface", bus.interface,
+                   "--channel", bus.channel, "--file_name", self.paths[0]]
+            if bus.bitrate is not None:
+                cmd += ["--bitrate", str(bus.bitrate)]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                      text=True, preexec_fn=_die_with_parent)
-        deadline = time.monotonic() + 30.0  # the logger is up once it has created its file
-        while not Path(self.paths[0]).exists() and time.monotonic() < deadline:
+        deadline = time.monotonic() + 120.0  # the recorder is up once it has made its file
+        while not Path(self.paths[0]).exists():
             if self.proc.poll() is not None:
                 err = self.proc.stderr.read() if self.proc.stderr is not None else ""
-                raise RuntimeError(f"can.logger failed: {err}")
+                raise RuntimeError(f"the bus recorder failed: {err.strip()}")
+            if time.monotonic() > deadline:
+                self.proc.kill()
+                raise RuntimeError(f"the bus recorder ({cmd[2]}) did not start within 120 s; "
+                                   "run with --no-bus-log to go without a bus log")
             time.sleep(0.05)
 
     def close(self) -> None:
@@ -211,7 +220,7 @@ class BusRecorder:
             self.proc.wait()
         if died is not None:
             err = self.proc.stderr.read() if self.proc.stderr is not None else ""
-            raise RuntimeError(f"can.logger stopped during the run (exit {died}); "
+            raise RuntimeError(f"the bus recorder stopped during the run (exit {died}); "
                                f"{self.paths[0]} is incomplete: {err.strip()[-500:]}")
         msgs = [mark_direction(m) for m in can.LogReader(self.paths[0])]
         self.paths = write_logs(msgs, self.stem)

@@ -140,10 +140,11 @@ def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
     assert col.lost == 0
     assert set(range(ticks0 + 1, ticks1 + 1)) <= set(tick.astype(int).tolist())
     assert np.all(np.diff(tick) == 1)
-    # the records of the sample ticks carry a new S each: the list sampled every period
+    # each sample's tick brings a new S; a lockstep time-out tick in between (a slow
+    # emulator) repeats the last one: as many distinct S as samples
     s_of = dict(zip(tick.astype(int).tolist(), col.column("S")))
-    got = [s_of[t] for t in range(ticks0 + 1, ticks0 + 1 + len(xs))]
-    assert len(set(got)) == len(xs)
+    got = {s_of[t] for t in range(ticks0 + 1, ticks1 + 1)}
+    assert len(got) == len(xs)
 
 
 def test_daq_in_real_time_loses_no_odt(paper, tmp_path, secret_file) -> None:
