@@ -16,3 +16,7 @@ Modules:
 """
 
 __version__ = "0.2.0"  # firmware/version.h says the same
+
+from . import _defer
+
+_defer.install()  # python-can's asammdf import waits for an .mf4 (host_sim/_defer.py)

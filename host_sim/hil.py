@@ -161,8 +161,9 @@ def write_logs(msgs: list[can.Message], stem: Path) -> list[str]:
     writers; the .mf4 through asammdf, which reads it back with the DBC:
     `MDF(path).extract_bus_logging({"CAN": [(DBC, 0)]})`). Each file appears whole or not at
     all (written to a .part first)."""
+    from ._defer import mf4
     writers = {".log": can.CanutilsLogWriter, ".asc": can.ASCWriter, ".blf": can.BLFWriter,
-               ".mf4": can.MF4Writer}
+               ".mf4": mf4().MF4Writer}
     paths = []
     for suffix in LOG_SUFFIXES:
         path = stem.with_suffix(suffix)

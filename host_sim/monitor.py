@@ -119,6 +119,9 @@ class Telemetry:
 def read_log(tel: Telemetry, path: Path, speed: float, stop: threading.Event) -> None:
     """Feed a recorded log: all at once (speed 0) or at speed times its own pace."""
     start_wall, start_log = time.monotonic(), None
+    if path.suffix.lower() == ".mf4":
+        from ._defer import mf4
+        mf4()  # python-can's MF4 reader, with asammdf
     for msg in can.LogReader(str(path)):
         if stop.is_set():
             return

@@ -68,8 +68,12 @@ async def _shot(url: str, out: Path, wait_s: float, size: tuple[int, int]) -> No
 
 def screenshot(url: str, out: Path, wait_s: float = 4.0,
                size: tuple[int, int] = (1400, 1100)) -> Path:
-    """Open url in headless Chromium, wait, and save a PNG."""
-    asyncio.run(_shot(url, out, wait_s, size))
+    """Open url in headless Chromium, wait, and save a PNG (a second try if the browser's
+    DevTools connection fails the first time)."""
+    try:
+        asyncio.run(_shot(url, out, wait_s, size))
+    except (OSError, RuntimeError, TypeError):
+        asyncio.run(_shot(url, out, wait_s, size))
     return out
 
 
