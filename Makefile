@@ -336,7 +336,7 @@ bench: all
 	  $(PY) tools/callgrind_per_step.py $(BUILD)/callgrind.out 20000; \
 	else echo "bench: valgrind not installed, no instruction counts"; fi
 	$(PY) -m host_sim bench
-	@$(MAKE) -s target | sed -n '2,5p'
+	@$(MAKE) -s target | grep -E '^  (flash|static RAM|control tick)|^xcp:'
 	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
 	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
 	$(PY) -m host_sim rtbench
