@@ -286,6 +286,15 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
             (unsigned)(c->rejected_nonfinite + c->rejected_time + c->numeric_faults),
             (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
             (unsigned)(c->mag_limited_steps + c->slew_limited_steps));
+    if (app->xcp_on) {
+        const xcp_stats_t *x = &app->xcp.stats;
+        fprintf(stderr,
+                "  xcp: %u commands, %u errors, %u wrong keys, %u accesses refused, "
+                "%u calibrations applied (%u refused), %u DAQ packets, %u not queued\n",
+                (unsigned)x->commands, (unsigned)x->errors, (unsigned)x->bad_keys,
+                (unsigned)x->denied, (unsigned)app->cal_applied, (unsigned)x->cal_refused,
+                (unsigned)x->daq_packets, (unsigned)x->daq_overload);
+    }
     if (!o->lockstep) {
         fprintf(stderr,
                 "  loop: %u ticks on time, %u periods skipped (their deadline had passed "
@@ -313,7 +322,9 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 "\"tx_dropped\": %u, "
                 "\"rejected_inputs\": %u, \"clamps\": %u, \"switching_steps\": %u, "
                 "\"periods\": %u, \"deadline_misses\": %u, \"late_p50_us\": %u, "
-                "\"late_p99_us\": %u, \"late_max_us\": %u, \"late_samples_waited\": %u}\n",
+                "\"late_p99_us\": %u, \"late_max_us\": %u, \"late_samples_waited\": %u, "
+                "\"xcp_commands\": %u, \"xcp_bad_keys\": %u, \"xcp_denied\": %u, "
+                "\"cal_applied\": %u, \"xcp_daq_packets\": %u, \"xcp_daq_overload\": %u}\n",
                 why, run_s, o->lockstep ? "true" : "false", (unsigned)app->ticks,
                 (unsigned)app->controlled, (int)app->state, (unsigned)app->stale_faults,
                 (unsigned)app->recoveries, (unsigned)app->restarts, (unsigned)cs.rx_frames,
@@ -325,7 +336,10 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
                 (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us,
-                (unsigned)late_samples_waited);
+                (unsigned)late_samples_waited, (unsigned)app->xcp.stats.commands,
+                (unsigned)app->xcp.stats.bad_keys, (unsigned)app->xcp.stats.denied,
+                (unsigned)app->cal_applied, (unsigned)app->xcp.stats.daq_packets,
+                (unsigned)app->xcp.stats.daq_overload);
         const int bad = ferror(f) | fclose(f);
         if ((bad != 0) || (rename(tmp, o->summary) != 0)) {
             fprintf(stderr, "firmware: cannot write %s: %s\n", o->summary, strerror(errno));

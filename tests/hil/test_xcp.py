@@ -82,7 +82,9 @@ def test_refusals_leave_the_controller_running_on_its_parameters(xrig) -> None:
         with pytest.raises(xcp.XcpError, match="ACCESS_DENIED"):
             s.unlock()  # GET_SEED is refused for 1000 periods after a wrong key
     _step(xrig)  # still answering, and it controlled both samples
-    assert xrig.stop()["controlled"] == 2
+    summary = xrig.stop()
+    assert summary["controlled"] == 2
+    assert summary["xcp_bad_keys"] == 1 and summary["xcp_denied"] >= 1
 
 
 def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tmp_path,
@@ -115,6 +117,8 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
             assert abs(u_back) > new_max
         summary = rig.stop()
         assert summary["controlled"] == 8
+        assert summary["cal_applied"] == 2  # u_max, then page 0 (the refused phi is not)
+        assert "calibrations applied" in summary["stderr"]
     finally:
         if rig.fw.proc.poll() is None:
             rig.stop()
