@@ -321,8 +321,11 @@ test-hil: all
 # plant integrates in the firmware's Ts on FW_SYNC, so it is the same run, slowed down. There
 # the plant asks for no SCHED_FIFO: at FIFO it delays the emulated kernel's deferred delivery
 # of vcan frames, which then reach the firmware in bursts (measured: 5 of 40 controlled).
+# There the 20 s lockstep run's bus log is not converted to .mf4 either: python-can's MF4
+# writer takes about 50 us a frame, 6 s here and some minutes in the emulator.
 hil: all
-	tools/with-vcan.sh sh -c '$(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil && \
+	tools/with-vcan.sh sh -c 'lf=; if [ -n "$$RBFCTL_IN_VM" ]; then lf="--log-formats log,asc,blf"; fi; \
+	  $(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil $$lf && \
 	  if [ -n "$$RBFCTL_IN_VM" ]; then rt="--rate 25 --steps 1000 --plant-no-rt"; \
 	  else rt="--steps 5000"; fi; \
 	  $(PY) -m host_sim hil --mode realtime $$rt --compare-sil --out out/hil'

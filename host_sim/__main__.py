@@ -111,6 +111,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
                         progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log,
                         plant_rt=not a.plant_no_rt,
+                        log_formats=a.log_formats,
                         firmware_args=(["--xcp-secret-file", a.xcp_secret_file]
                                        if a.xcp_secret_file else [])
                         + (["--xcp-max-load", f"{a.xcp_max_load:g}"] if a.xcp_max_load
@@ -250,6 +251,16 @@ def _count(lo: int, hi: int) -> Callable[[str], int]:
     return parse
 
 
+def _log_formats(text: str) -> tuple[str, ...]:
+    """An argparse type: a comma list of bus log formats."""
+    names = [x.strip().lower().lstrip(".") for x in text.split(",") if x.strip()]
+    bad = [n for n in names if n not in ("log", "asc", "blf", "mf4")]
+    if bad or not names:
+        raise argparse.ArgumentTypeError(f"'{text}': expected a comma list of log, asc, blf, "
+                                         "mf4")
+    return tuple("." + n for n in names)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the tests)."""
     from .paper import DEFAULT_SCENARIO, DEFAULT_TRAINING
@@ -326,6 +337,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "deferred frame delivery; make hil uses this there)")
     p.add_argument("--no-bus-log", action="store_true",
                    help="do not record the bus (the recorder is one more process on the CPUs)")
+    p.add_argument("--log-formats", type=_log_formats, default=(".log", ".asc", ".blf", ".mf4"),
+                   metavar="LIST", help="bus logs to write, of log,asc,blf,mf4 (default all; "
+                                        "the .log is always written, and mf4 costs about "
+                                        "50 us a frame)")
     p.add_argument("--xcp-secret-file", metavar="FILE",
                    help="give the firmware this XCP secret (32 hex digits), so that "
                         "`python -m host_sim xcp --secret-file FILE` can calibrate and record "

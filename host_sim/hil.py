@@ -156,16 +156,23 @@ class Firmware:
 LOG_SUFFIXES = (".log", ".asc", ".blf", ".mf4")
 
 
-def write_logs(msgs: list[can.Message], stem: Path) -> list[str]:
+def write_logs(msgs: list[can.Message], stem: Path,
+               suffixes: tuple[str, ...] = LOG_SUFFIXES) -> list[str]:
     """The frames as a candump .log, a Vector .asc and .blf, and an ASAM MDF 4 .mf4 (python-can's
     writers; the .mf4 through asammdf, which reads it back with the DBC:
-    `MDF(path).extract_bus_logging({"CAN": [(DBC, 0)]})`). Each file appears whole or not at
-    all (written to a .part first)."""
-    from ._defer import mf4
-    writers = {".log": can.CanutilsLogWriter, ".asc": can.ASCWriter, ".blf": can.BLFWriter,
-               ".mf4": mf4().MF4Writer}
+    `MDF(path).extract_bus_logging({"CAN": [(DBC, 0)]})`), or those of suffixes. Each file
+    appears whole or not at all (written to a .part first). The .mf4 writer is the slow one:
+    about 50 us a frame, 6 s for a 20 s run at 1 kHz."""
+    unknown = set(suffixes) - set(LOG_SUFFIXES)
+    if unknown:
+        raise ValueError(f"log formats {sorted(unknown)}: expected some of {LOG_SUFFIXES}")
+    writers: dict[str, Any] = {".log": can.CanutilsLogWriter, ".asc": can.ASCWriter,
+                               ".blf": can.BLFWriter}
+    if ".mf4" in suffixes:
+        from ._defer import mf4
+        writers[".mf4"] = mf4().MF4Writer
     paths = []
-    for suffix in LOG_SUFFIXES:
+    for suffix in [x for x in LOG_SUFFIXES if x in suffixes]:
         path = stem.with_suffix(suffix)
         tmp = path.with_name(path.name + ".part")
         with writers[suffix](str(tmp)) as log:
@@ -182,9 +189,10 @@ class BusRecorder:
     interfaces. A candump .log during the run, marked and converted to .asc, .blf and .mf4
     when it stops (write_logs)."""
 
-    def __init__(self, bus: Bus, stem: Path) -> None:
+    def __init__(self, bus: Bus, stem: Path, suffixes: tuple[str, ...] = LOG_SUFFIXES) -> None:
         self.stem = stem
-        self.paths = [str(stem.with_suffix(s)) for s in LOG_SUFFIXES]
+        self.suffixes = tuple(x for x in LOG_SUFFIXES if x in suffixes or x == ".log")
+        self.paths = [str(stem.with_suffix(s)) for s in self.suffixes]
         open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # a clear error now
         Path(self.paths[0]).unlink(missing_ok=True)
         if bus.interface == "socketcan":  # host_sim.canrec: standard library only, quick
@@ -224,7 +232,7 @@ class BusRecorder:
             raise RuntimeError(f"the bus recorder stopped during the run (exit {died}); "
                                f"{self.paths[0]} is incomplete: {err.strip()[-500:]}")
         msgs = [mark_direction(m) for m in can.LogReader(self.paths[0])]
-        self.paths = write_logs(msgs, self.stem)
+        self.paths = write_logs(msgs, self.stem, self.suffixes)
 
 
 _SENDERS: dict[int, list[str]] | None = None
@@ -583,14 +591,16 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
             params: dict[str, Any] | None = None, steps: int | None = None,
             progress: bool = False, rate_hz: float | None = None,
             record: bool = True, plant_rt: bool = True,
-            firmware_args: list[str] | None = None) -> HilResult:
+            firmware_args: list[str] | None = None,
+            log_formats: tuple[str, ...] = LOG_SUFFIXES) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
     ends the run early: the firmware and the bus logger are stopped all the same (the
     firmware writes its summary), and the partial result is saved as <case>_<mode>.partial.*
     with result.interrupted set. The children also die with this process if it is killed.
-    firmware_args are passed on to build/host/firmware (for example its --xcp-* options)."""
+    firmware_args are passed on to build/host/firmware (for example its --xcp-* options);
+    log_formats chooses the bus logs besides the .log (write_logs)."""
     bus = Bus(bus) if isinstance(bus, str) else bus
     if bus.interface != "socketcan":
         raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
@@ -599,7 +609,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
     params_mod.save(p, p_path)
-    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus") if record else None
+    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus", log_formats) if record else None
     fw: Firmware | None = None
     plant: BusPlant | None = None
     res: HilResult | None = None

@@ -49,3 +49,12 @@ def test_asammdf_decodes_the_mf4_with_the_dbc(tmp_path) -> None:
     assert np.allclose(u[0].samples, 0.5 * np.arange(20), atol=1e-6)
     x1 = [s for s in mdf.iter_channels() if s.name == "X1"][0]
     assert np.allclose(x1.samples, 0.01 * np.arange(20), atol=1e-6)
+
+
+def test_a_subset_of_formats_and_a_wrong_one(tmp_path) -> None:
+    import pytest
+    paths = hil.write_logs(_frames(), tmp_path / "b", (".log", ".blf"))
+    assert [p[-4:] for p in paths] == [".log", ".blf"]
+    assert not (tmp_path / "b.mf4").exists()
+    with pytest.raises(ValueError, match="log formats"):
+        hil.write_logs(_frames(), tmp_path / "c", (".log", ".csv"))
