@@ -17,6 +17,17 @@ PAPER_SCENARIO = REPO / "host_sim" / "scenarios" / "paper.toml"
 PAPER_TRAINING = REPO / "host_sim" / "scenarios" / "paper_train.toml"
 PAPER_PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
 BUILD = REPO / "build" / "host"
+SHIM, HUB = BUILD / "canshim.so", BUILD / "canshim_hub"
+
+
+def can_unshare() -> bool:
+    """Whether this process may make a private network namespace (root and unshare -n): what
+    the tests over the CAN-socket stand-in (tools/canshim) need."""
+    import os
+    import shutil
+    if os.geteuid() != 0 or shutil.which("unshare") is None:
+        return False
+    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
 
 
 @pytest.fixture(scope="session", autouse=True)

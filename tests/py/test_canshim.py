@@ -2,29 +2,23 @@
 sockets, not the sender; CAN_RAW_FILTER applies; python-can works over it."""
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 import sys
 import textwrap
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, can_unshare
 
 SHIM = REPO / "build" / "host" / "canshim.so"
 HUB = REPO / "build" / "host" / "canshim_hub"
 
 
 
-def _can_unshare() -> bool:
-    if os.geteuid() != 0 or shutil.which("unshare") is None:
-        return False
-    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
 
 
 pytestmark = pytest.mark.skipif(
-    not (SHIM.exists() and _can_unshare()),
+    not (SHIM.exists() and can_unshare()),
     reason="needs make all, and root allowed to make a network namespace (unshare -n)")
 
 SCRIPT = textwrap.dedent("""

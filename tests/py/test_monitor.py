@@ -4,9 +4,7 @@ HIL run over the CAN-socket stand-in), with the limits drawn."""
 from __future__ import annotations
 
 import math
-import os
 import re
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -15,7 +13,7 @@ import can
 import pytest
 from browser import chromium, count_color, screenshot
 
-from conftest import REPO
+from conftest import REPO, can_unshare
 from host_sim import canbus, hil, monitor
 
 PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
@@ -104,13 +102,10 @@ def test_the_page_shows_a_recorded_log(tmp_path) -> None:
     assert s_empty < s_data / 10, counts
 
 
-def _can_unshare() -> bool:
-    return (os.geteuid() == 0 and shutil.which("unshare") is not None and
-            subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0)
 
 
 @needs_browser
-@pytest.mark.skipif(not _can_unshare(), reason="needs root allowed to unshare -n")
+@pytest.mark.skipif(not can_unshare(), reason="needs root allowed to unshare -n")
 def test_the_page_follows_a_live_hil_run(tmp_path) -> None:
     """Live: the monitor on the channel while a real-time HIL run goes on (the CAN-socket
     stand-in, in a private network namespace): the page shows the run's S, and the limits

@@ -5,15 +5,13 @@ errors a user meets: an unknown name, no secret, a missing bus."""
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import subprocess
 import sys
 import textwrap
 
 import pytest
 
-from conftest import REPO
+from conftest import REPO, can_unshare
 
 SHIM = REPO / "build" / "host" / "canshim.so"
 HUB = REPO / "build" / "host" / "canshim_hub"
@@ -21,13 +19,9 @@ FW = REPO / "build" / "host" / "firmware"
 PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
 
 
-def _can_unshare() -> bool:
-    if os.geteuid() != 0 or shutil.which("unshare") is None:
-        return False
-    return subprocess.run(["unshare", "-n", "true"], capture_output=True).returncode == 0
 
 
-needs_shim = pytest.mark.skipif(not (SHIM.exists() and _can_unshare()),
+needs_shim = pytest.mark.skipif(not (SHIM.exists() and can_unshare()),
                                 reason="needs make all, and root allowed to unshare -n")
 
 
