@@ -101,7 +101,7 @@ class Session:
                 continue
             key = xcpkey.key_for(self.secret, bytes(seed.seed), r)
             status = self._call(self.master.unlock, len(key), key)
-            left = (status.calpag and RES_CALPAG) | (status.daq and RES_DAQ)
+            left = (RES_CALPAG if status.calpag else 0) | (RES_DAQ if status.daq else 0)
         return left
 
     def obj(self, name: str) -> a2l.XcpObject:
@@ -133,11 +133,6 @@ class Session:
             raise ValueError(f"{name} is a measurement, not a calibration object")
         self._call(self.master.setMta, o.address, 0)
         self._call(self.master.download, struct.pack("<" + o.fmt, value))
-
-    def write_raw(self, address: int, data: bytes) -> None:
-        """DOWNLOAD data at an address (for tests of the access table)."""
-        self._call(self.master.setMta, address, 0)
-        self._call(self.master.download, data)
 
     def set_page(self, page: int, ecu: bool = True, xcp: bool = True) -> None:
         """SET_CAL_PAGE: 0 reference (the configuration), 1 working."""
