@@ -107,9 +107,8 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
             assert s.read("cal_applied") == 0
             assert s.read("u_max") == pytest.approx(rig.params["actuator"]["u_max"])
             new_max = 0.25 * abs(u_same)
-            s.write("u_max", new_max)
-            assert s.read("cal_applied") == 0  # not before the next period
-            u_new = _step(rig, x)
+            s.write("u_max", new_max)  # takes effect at the next tick (a sample's, or a
+            u_new = _step(rig, x)      # lockstep time-out's: tests/c/test_app_xcp.c has that)
             assert s.read("cal_applied") == 1
             assert abs(u_new) <= new_max * (1 + 1e-6) and abs(u_new) < abs(u_same)
             s.set_page(0)  # back to the configuration: the old limit again
