@@ -185,12 +185,13 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
                                   tools="pan,wheel_zoom,box_zoom,reset,save")
         fs = figure(title="tracking error metric S (paper plant: m/s)", x_axis_label="t [s], "
                     "the firmware's clock", y_axis_label="S [m/s]", **kw)
+        def limits(fig: Any, hi: str, lo: str) -> list[Any]:
+            """The dashed +- limit pair, one legend entry."""
+            return [fig.line("t", y, source=lim, color=COLORS["lim"], line_dash="dashed",
+                             line_width=2) for y in (hi, lo)]
         items: list[Any] = [("S", [fs.line("t", "S", source=g, color=COLORS["S"], line_width=2)]),
                  ("S_Delta", [fs.line("t", "S_Delta", source=g, color=COLORS["S_Delta"])]),
-                 ("+-S_LIM", [fs.line("t", "s_hi", source=lim, color=COLORS["lim"],
-                                      line_dash="dashed", line_width=2),
-                              fs.line("t", "s_lo", source=lim, color=COLORS["lim"],
-                                      line_dash="dashed", line_width=2)])]
+                 ("+-S_LIM", limits(fs, "s_hi", "s_lo"))]
         fs.add_layout(Legend(items=items), "right")
         fu = figure(title="command u (paper plant: N)", x_range=fs.x_range,
                     x_axis_label="t [s], the firmware's clock", y_axis_label="u [N]", **kw)
@@ -198,10 +199,7 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
                                                       line_width=2)]),
                  ("u_c", [fu.line("t", "u_c", source=g, color=COLORS["u_c"])]),
                  ("u_sw", [fu.line("t", "u_sw", source=g, color=COLORS["u_sw"])]),
-                 ("+-u_max", [fu.line("t", "u_hi", source=lim, color=COLORS["lim"],
-                                      line_dash="dashed", line_width=2),
-                              fu.line("t", "u_lo", source=lim, color=COLORS["lim"],
-                                      line_dash="dashed", line_width=2)])]
+                 ("+-u_max", limits(fu, "u_hi", "u_lo"))]
         fu.add_layout(Legend(items=items), "right")
         fst = figure(title="fault state", x_range=fs.x_range, height=160, frame_width=780,
                      x_axis_label="t [s], the firmware's clock",
