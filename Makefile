@@ -114,6 +114,7 @@ help:
 	@echo "                library plant) from the plant files"
 	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
 	@echo "                or an emulated kernel when this one has no vcan) into out/hil/"
+	@echo "                SCENARIO=FILE CASE=NAME: another scenario (a campaign's worst run)"
 	@echo "make clean      remove build/ and out/, except build/vm (the downloaded kernel of the"
 	@echo "                emulated one, about 400 MB, which works offline once fetched)"
 	@echo "make distclean  remove build/vm too"
@@ -323,12 +324,14 @@ test-hil: all
 # of vcan frames, which then reach the firmware in bursts (measured: 5 of 40 controlled).
 # There the 20 s lockstep run's bus log is not converted to .mf4 either: python-can's MF4
 # writer takes about 50 us a frame, 6 s here and some minutes in the emulator.
+# SCENARIO= and CASE= run another scenario (default: the paper's, adapt_sw), for example a
+# campaign's worst run: make hil SCENARIO=out/campaign/paper/worst/run-000042.toml CASE=adapt_sw
 hil: all
 	tools/with-vcan.sh sh -c 'lf=; if [ -n "$$RBFCTL_IN_VM" ]; then lf="--log-formats log,asc,blf"; fi; \
-	  $(PY) -m host_sim hil --mode lockstep --compare-sil --out out/hil $$lf && \
+	  $(PY) -m host_sim hil $(SCENARIO) $(if $(CASE),--case $(CASE)) --mode lockstep --compare-sil --out out/hil $$lf && \
 	  if [ -n "$$RBFCTL_IN_VM" ]; then rt="--rate 25 --steps 1000 --plant-no-rt"; \
 	  else rt="--steps 5000"; fi; \
-	  $(PY) -m host_sim hil --mode realtime $$rt --compare-sil --out out/hil'
+	  $(PY) -m host_sim hil $(SCENARIO) $(if $(CASE),--case $(CASE)) --mode realtime $$rt --compare-sil --out out/hil'
 
 
 bench: all

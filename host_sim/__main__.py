@@ -214,6 +214,10 @@ def _cmd_campaign(a: argparse.Namespace) -> int:
     print(f"campaign {s['name']}: {s['passed']} of {s['runs']} runs passed "
           f"({100 * (s['success_rate'] or 0):.2f}%, 95% [{100 * lo:.2f}%, {100 * hi:.2f}%]) in "
           f"{s['wall_s']:.1f} s on {s['workers']} workers; report {out / 'report.md'}")
+    if s["not_plants"]:
+        print(f"campaign {s['name']}: {s['not_plants']} draws were not plants the law can "
+              "control (g zero or of the other sign, or f or g not finite, in the operating "
+              "region): not run, not in the rate; see the report", file=sys.stderr)
     if s["interrupted_by"]:
         import signal
         return 128 + int(signal.Signals[s["interrupted_by"]])

@@ -5,6 +5,7 @@ import math
 import os
 import struct
 import subprocess
+import sys
 import time
 
 import can
@@ -76,6 +77,28 @@ def test_lockstep_is_sil_for_orders_1_3_and_4(tmp_path, name: str) -> None:
     assert np.array_equal(r.x, s.x)
     assert np.array_equal(r.u, s.col("u"))
     assert r.firmware["controlled"] == 500
+
+
+def test_a_campaign_run_replays_over_the_bus(tmp_path) -> None:
+    """A campaign draw saved as its worst-run scenario (sampled plant, initial state,
+    disturbance scale, noise seed, reference scale, sensor noise) runs over the bus with the
+    command line `make hil SCENARIO= CASE=` uses, identical to SIL (else exit 4)."""
+    from host_sim import campaign, campaign_report
+    c = campaign.load(REPO / "host_sim" / "campaigns" / "paper.toml")
+    sc, _, model, _ = campaign._setup(c)
+    d = campaign.sample(c, model, [float(v) for v in sc.plant["x0"]], 17)
+    row = {**{f"p_{k}": v for k, v in d["values"].items()},
+           **{f"x0_{j + 1}": v for j, v in enumerate(d["x0"])}, "dist_scale": d["scale"],
+           "noise_seed": d["noise_seed"], "reference_scale": d["reference_scale"]}
+    path = tmp_path / "run-000017.toml"
+    campaign_report.replay_scenario(c, row, path)
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "hil", str(path), "--case",
+                           "adapt_sw", "-c", CHANNEL, "--mode", "lockstep", "--steps", "300",
+                           "--compare-sil",
+                           "--no-bus-log", "-q", "--out", str(tmp_path / "out")],
+                          cwd=REPO, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "identical" in proc.stdout + proc.stderr
 
 
 def test_stale_state_commands_safe_output_and_recovers(rig) -> None:

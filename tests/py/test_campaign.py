@@ -7,13 +7,14 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
 from conftest import REPO
-from host_sim import campaign, scenario
+from host_sim import campaign, campaign_report, scenario
 from host_sim.runner import run_case
 from host_sim.sil import SilController
 
@@ -117,11 +118,11 @@ def test_measurement_noise_must_match_the_order(tmp_path) -> None:
 
 
 def test_clopper_pearson() -> None:
-    lo, hi = campaign.clopper_pearson(40, 40)
+    lo, hi = campaign_report.clopper_pearson(40, 40)
     assert hi == 1.0 and lo == pytest.approx(0.0881 ** 0 * (0.025 ** (1 / 40)), rel=1e-9)
-    lo, hi = campaign.clopper_pearson(0, 10)
+    lo, hi = campaign_report.clopper_pearson(0, 10)
     assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 10), rel=1e-9)
-    lo, hi = campaign.clopper_pearson(5, 10)
+    lo, hi = campaign_report.clopper_pearson(5, 10)
     assert lo < 0.5 < hi and lo == pytest.approx(1 - hi, rel=1e-9)
 
 
@@ -173,3 +174,77 @@ def test_ctrl_c_keeps_the_finished_chunks(tmp_path) -> None:
     s = json.loads((out / "summary.json").read_text())
     assert s["interrupted_by"] == "SIGINT" and s["runs"] == len(rows)
     assert "(interrupted by SIGINT)" in (out / "report.md").read_text()
+
+
+def test_failure_region_finds_the_deciding_quantity() -> None:
+    """Runs fail exactly when q > 0.7; r is noise. The region puts q first, separating fully,
+    with the failed runs' span above 0.7 and no failure in the lowest bins."""
+    rng = np.random.default_rng(5)
+    rows = [{"run": i, "p_q": float(q), "p_r": float(r), "p_fixed": 1.0,
+             "passed": bool(q <= 0.7)} for i, (q, r) in enumerate(rng.uniform(0, 1, (200, 2)))]
+    region = campaign_report.failure_region(rows)
+    assert [x["quantity"] for x in region] == ["p_q", "p_r"]  # the fixed one says nothing
+    q, r = region
+    assert q["separation"] == 1.0 and r["separation"] < 0.25
+    assert q["failed"][0] > 0.7 and q["failed_share"][:3] == [0.0, 0.0, 0.0]
+    assert q["failed_share"][4] == 1.0
+    assert campaign_report.failure_region([{**x, "passed": True} for x in rows]) == []
+
+
+@pytest.fixture(scope="module")
+def stressed(tmp_path_factory):
+    """msd's mass range [0.08, 1.5] kg widened 1.5 times about its centre reaches -0.27 kg:
+    those draws are not plants (g = k / m < 0). Short runs: most of the rest fail."""
+    out = tmp_path_factory.mktemp("stressed")
+    c = _small(24)
+    c["sampling"]["stress"] = 1.5
+    return out, campaign.run(c, out, workers=1, progress=False)
+
+
+def test_draws_that_are_not_plants_are_counted_not_run(stressed) -> None:
+    out, s = stressed
+    rows = _table(out)
+    bad = [r for r in rows if r["not_a_plant"] is not None]
+    assert bad and [r["run"] for r in bad] == [r["run"] for r in rows if r["p_m"] < 0]
+    assert all(r["not_a_plant"].startswith("g = -") and r["peak_S_over_S_LIM"] is None
+               and not r["passed"] for r in bad)
+    assert all(r["peak_S_over_S_LIM"] is not None for r in rows if r["p_m"] > 0)
+    assert s["not_plants"] == len(bad) and s["runs"] == 24 - len(bad)
+    assert s["passed"] == sum(1 for r in rows if r["passed"])
+    assert not set(s["worst"]) & {r["run"] for r in bad}
+    assert f"- {len(bad)} draws were not plants the law can control (stress 1.5" in \
+        (out / "report.md").read_text()
+
+
+def test_the_report_shows_the_failure_region(stressed) -> None:
+    out, s = stressed
+    assert s["passed"] < s["runs"]
+    text = (out / "report.md").read_text()
+    assert "## Failure region" in text and (out / "failure_region.png").exists()
+    table = [ln for ln in text.splitlines() if ln.startswith("| p_") or ln.startswith("| x0_")
+             or ln.startswith("| dist") or ln.startswith("| ref")]
+    assert [ln.split(" | ")[0][2:] for ln in table] == \
+        [x["quantity"] for x in s["failure_region"]]
+
+
+def test_a_worst_run_replays_in_ctl_replay(stressed) -> None:
+    """The report's first two replay commands, run as printed: host_sim run records the
+    inputs the controller saw (measurement noise included), and ctl_replay gives the same
+    command on them, to the last bit."""
+    out, s = stressed
+    run = s["worst"][0]
+    cmds = campaign_report.replay_commands(campaign.load(CAMPAIGN), out, run)
+    assert cmds[2].startswith("make hil SCENARIO=") and cmds[2].endswith("CASE=adapt_sw")
+    assert cmds[0] in (out / "report.md").read_text()
+    args = cmds[0].split()[4:]  # after "python -m host_sim run"
+    subprocess.run([sys.executable, "-m", "host_sim", "run", *args, "-q", "--no-plots"],
+                   cwd=REPO, check=True, timeout=120)
+    params, inputs = cmds[1].split()[1], cmds[1].split()[3]
+    with open(inputs) as f:
+        rep = subprocess.run([str(REPO / "build" / "host" / "ctl_replay"), params], stdin=f,
+                             capture_output=True, text=True, check=True, timeout=60)
+    import csv
+    import io
+    got = [float(r["u"]) for r in csv.DictReader(io.StringIO(rep.stdout))]
+    ran = [float(r["u"]) for r in csv.DictReader(open(Path(inputs).parent / "adapt_sw.csv"))]
+    assert len(got) == len(ran) == 400 and got == ran

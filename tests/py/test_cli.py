@@ -124,6 +124,17 @@ def test_make_help_names_every_target() -> None:
     assert not missing, f"make help does not name {missing}"
 
 
+def test_make_hil_takes_another_scenario() -> None:
+    """make hil SCENARIO=FILE CASE=NAME passes both to host_sim hil, in lockstep and in real
+    time (a campaign's report prints that command for each worst run)."""
+    out = subprocess.run(["make", "-n", "-C", str(REPO), "hil", "SCENARIO=w/run-000042.toml",
+                          "CASE=adapt_sw"], capture_output=True, text=True, timeout=60).stdout
+    assert out.count("host_sim hil w/run-000042.toml --case adapt_sw --mode") == 2
+    plain = subprocess.run(["make", "-n", "-C", str(REPO), "hil"], capture_output=True,
+                           text=True, timeout=60).stdout
+    assert plain.count("host_sim hil   --mode") == 2 and "--case" not in plain
+
+
 def test_the_installed_command_runs_from_any_folder(tmp_path) -> None:
     """host_sim used to run only from the repository root; tools/setup.sh installs it."""
     exe = REPO / ".venv" / "bin" / "host-sim"
