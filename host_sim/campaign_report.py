@@ -181,11 +181,11 @@ def sampled_quantities(rows: list[dict[str, Any]]) -> list[str]:
 
 
 def failure_region(rows: list[dict[str, Any]], bins: int = 5) -> list[dict[str, Any]]:
-    """Where the failed runs are, per sampled quantity: its sampled span, the span of the
-    failed runs, and the share of failed runs in each of `bins` equal bins of the sampled
-    span, and how well the quantity separates failed from passed runs (_separation). Sorted
-    by that, largest first: the quantity whose value decides failure comes first. Empty if
-    no run failed."""
+    """Where the failed runs are, per sampled quantity: its sampled span, the spans of the
+    failed and of the passed runs, the share of failed runs in each of `bins` equal bins of
+    the sampled span, and how well the quantity separates failed from passed runs
+    (_separation). Sorted by that, largest first: the quantity whose value decides failure
+    comes first. Empty if no run failed."""
     failed = [r for r in rows if not r["passed"]]
     if not failed:
         return []
@@ -199,6 +199,8 @@ def failure_region(rows: list[dict[str, Any]], bins: int = 5) -> list[dict[str, 
                  for b in range(bins)]  # None: no run in the bin
         out.append({"quantity": q, "sampled": [float(v.min()), float(v.max())],
                     "failed": [float(v[bad].min()), float(v[bad].max())],
+                    "passed": ([float(v[~bad].min()), float(v[~bad].max())]
+                               if np.any(~bad) else None),
                     "edges": [float(e) for e in edges], "failed_share": share,
                     "separation": _separation(v[bad], v[~bad])})
     return sorted(out, key=lambda x: -x["separation"])
@@ -279,10 +281,15 @@ def _failure_figure(c: dict[str, Any], rows: list[dict[str, Any]],
     vy = np.array([r[qy] for r in rows], dtype=float)
     axes[1].scatter(vx[passed], vy[passed], s=4, label="passed")
     axes[1].scatter(vx[~passed], vy[~passed], s=8, color="r", label="failed")
+    for q, span in ((qx, axes[1].axvspan), (qy, axes[1].axhspan)):
+        if q.startswith("p_"):  # the a-priori range the controller was designed for
+            lo, hi = model.spec.parameters[q[2:]].range
+            span(lo, hi, color="0.85", zorder=0,
+                 label="designed range" if q == qx or not qx.startswith("p_") else None)
     axes[1].set_xlabel(_label(model, qx))
     axes[1].set_ylabel(_label(model, qy) if qy != "peak_S_over_S_LIM"
                        else "peak |S| / S_LIM after the transient [1]")
-    axes[1].legend(fontsize=7)
+    axes[1].legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)
     fig.suptitle(f"Campaign {c['name']}: where the {int((~passed).sum())} failed runs are")
     fig.tight_layout()
     savefig_atomic(fig, path, dpi=90)
@@ -298,6 +305,10 @@ def replay_commands(c: dict[str, Any], out: Path, run: int) -> list[str]:
     return [f"python -m host_sim run {sc} --case {case} --out {rdir}",
             f"build/host/ctl_replay {rdir}/{case}_params.json < {rdir}/{case}_inputs.csv",
             f"make hil SCENARIO={sc} CASE={case}"]
+
+
+def _span(v: list[float] | None) -> str:
+    return "-" if v is None else f"[{v[0]:.4g}, {v[1]:.4g}]"
 
 
 def _not_plants_line(c: dict[str, Any], rows: list[dict[str, Any]]) -> str:
@@ -374,11 +385,10 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
                "failed from passed runs (0: unrelated, 1: a threshold separates them), and "
                "the share of failed runs across its span (5 equal bins, low to high); the "
                "quantity that decides most first:", "",
-               "| quantity | separation | sampled | failed runs within | failed share per bin |",
-               "|---|---|---|---|---|"]
-        md += [f"| {x['quantity']} | {x['separation']:.2f} | "
-               f"[{x['sampled'][0]:.4g}, {x['sampled'][1]:.4g}] | "
-               f"[{x['failed'][0]:.4g}, {x['failed'][1]:.4g}] | "
+               "| quantity | separation | sampled | failed runs within | passed runs within "
+               "| failed share per bin |", "|---|---|---|---|---|---|"]
+        md += [f"| {x['quantity']} | {x['separation']:.2f} | {_span(x['sampled'])} | "
+               f"{_span(x['failed'])} | {_span(x['passed'])} | "
                + " ".join("-" if v is None else f"{100 * v:.0f}%"
                           for v in x["failed_share"]) + " |" for x in region]
         md += ["", "![failure region](failure_region.png)", ""]

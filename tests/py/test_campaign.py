@@ -186,7 +186,7 @@ def test_failure_region_finds_the_deciding_quantity() -> None:
     assert [x["quantity"] for x in region] == ["p_q", "p_r"]  # the fixed one says nothing
     q, r = region
     assert q["separation"] == 1.0 and r["separation"] < 0.25
-    assert q["failed"][0] > 0.7 and q["failed_share"][:3] == [0.0, 0.0, 0.0]
+    assert q["failed"][0] > 0.7 >= q["passed"][1] and q["failed_share"][:3] == [0.0, 0.0, 0.0]
     assert q["failed_share"][4] == 1.0
     assert campaign_report.failure_region([{**x, "passed": True} for x in rows]) == []
 
@@ -248,3 +248,15 @@ def test_a_worst_run_replays_in_ctl_replay(stressed) -> None:
     got = [float(r["u"]) for r in csv.DictReader(io.StringIO(rep.stdout))]
     ran = [float(r["u"]) for r in csv.DictReader(open(Path(inputs).parent / "adapt_sw.csv"))]
     assert len(got) == len(ran) == 400 and got == ran
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "host_sim" / "campaigns").glob("*.toml")),
+                         ids=lambda p: p.stem)
+def test_every_shipped_campaign_loads_and_runs(path, tmp_path) -> None:
+    """Each shipped campaign file passes its schema, finds its scenario, plant and controller,
+    and two of its runs go through the engine (chunk of 2, 0.2 s)."""
+    c = campaign.load(path)
+    c.update(duration_s=0.2, transient_s=0.1)
+    res = campaign.run_chunk(c, 0, 2)
+    assert [r["run"] for r in res["rows"]] == [0, 1]
+    assert c["name"] == path.stem
