@@ -30,7 +30,7 @@ from .disturbance import make_disturbance
 from .plantfile import PlantModel
 from .runner import case_params
 from .scenario import Case, Scenario
-from .sil import COUNTER_NAMES, load_library
+from .sil import COUNTER_NAMES, NativeHandle, load_library
 
 NOISE_BLOCK = 1024  # periods of noise drawn at a time
 
@@ -51,8 +51,10 @@ def _bind(lib: ctypes.CDLL) -> None:
     lib._batch_bound = True  # type: ignore[attr-defined]
 
 
-class BatchController:
+class BatchController(NativeHandle):
     """count instances of the controller of one PARAMS.json, stepped together."""
+
+    _free = "sil_batch_close"
 
     def __init__(self, params: dict[str, Any], count: int) -> None:
         self._h: ctypes.c_void_p | None = None
@@ -101,20 +103,6 @@ class BatchController:
             raise IndexError(f"run {i} outside 0..{self.count - 1}")
         return dict(zip(COUNTER_NAMES, (int(v) for v in out)))
 
-    def close(self) -> None:
-        """Free the controllers."""
-        if getattr(self, "_h", None) is not None:
-            self._lib.sil_batch_close(self._h)
-            self._h = None
-
-    def __enter__(self) -> BatchController:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        self.close()
 
 
 @dataclass

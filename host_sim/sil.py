@@ -11,7 +11,7 @@ import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Self
 
 import numpy as np
 
@@ -65,8 +65,34 @@ def firmware_verdict(data: bytes) -> str | None:
     return None
 
 
-class SilController:
+class NativeHandle:
+    """A C object this Python object owns (self._h, from self._lib): close() frees it with the
+    library function named by _free, once; a with block's end and garbage collection too."""
+
+    _free = ""
+    _h: ctypes.c_void_p | None = None
+    _lib: ctypes.CDLL
+
+    def close(self) -> None:
+        """Free the C object (a second call does nothing)."""
+        if getattr(self, "_h", None):
+            getattr(self._lib, self._free)(self._h)
+            self._h = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __del__(self) -> None:
+        self.close()
+
+
+class SilController(NativeHandle):
     """One firmware controller instance, configured from a PARAMS dict (or JSON text)."""
+
+    _free = "sil_close"
 
     def __init__(self, params: dict[str, Any] | str, lib_path: str | Path | None = None) -> None:
         self._lib = load_library(lib_path)
@@ -119,17 +145,3 @@ class SilController:
         """English name of a status code."""
         return self._lib.sil_status_str(status).decode()
 
-    def close(self) -> None:
-        """Free the controller."""
-        if getattr(self, "_h", None):
-            self._lib.sil_close(self._h)
-            self._h = None
-
-    def __enter__(self) -> SilController:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        self.close()
