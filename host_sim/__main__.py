@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -390,8 +391,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("file", help="campaign TOML (e.g. host_sim/campaigns/paper.toml)")
     p.add_argument("--runs", type=_count(1, 1_000_000), help="instead of the file's runs")
     where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=_count(1, 256), default=2,
-                       help="worker processes of the embedded cluster (default 2)")
+    cores = len(os.sched_getaffinity(0))
+    where.add_argument("--workers", type=_count(1, 256), default=cores,
+                       help="worker processes of the embedded cluster (default: one per "
+                       f"core this process may use, {cores} here)")
     where.add_argument("--scheduler", metavar="ADDRESS",
                        help="an existing Dask scheduler (tcp://host:port) instead")
     p.add_argument("--chunk", type=_count(1, 100_000), metavar="RUNS",
