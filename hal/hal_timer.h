@@ -19,6 +19,8 @@ typedef struct {
     uint32_t late_p50_us;   /**< wake-up lateness after the deadline, median */
     uint32_t late_p99_us;   /**< 99th percentile */
     uint32_t late_max_us;   /**< largest */
+    uint32_t spun;          /**< Linux --spin-us: periods that woke before the deadline and
+                                 busy-waited to it (0 on the MCU) */
 } hal_timer_stats_t;
 
 /** A function run once per period, right after the deadline. */

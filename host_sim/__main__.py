@@ -116,7 +116,9 @@ def _cmd_hil(a: argparse.Namespace) -> int:
                         firmware_args=(["--xcp-secret-file", a.xcp_secret_file]
                                        if a.xcp_secret_file else [])
                         + (["--xcp-max-load", f"{a.xcp_max_load:g}"] if a.xcp_max_load
-                           else []))
+                           else [])
+, cpu=a.cpu,
+                        spin_us=a.spin_us)
             if r.interrupted:
                 return _report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                             r.interrupted, [out / f"{r.stem}.csv",
@@ -140,7 +142,7 @@ def _cmd_hil(a: argparse.Namespace) -> int:
                          f"not controlled, plant cpu {s['plant_cpu_percent']:.1f} %")
             print(line)
             if mode == "realtime" and not a.quiet:
-                print("  plant real-time settings: " + "; ".join(
+                print("  real-time settings: " + "; ".join(
                     f"{k}: {v}" for k, v in s["plant_rt_settings"].items()))
             if a.compare_sil and (mode == "lockstep" or (
                     r.controlled is not None and bool(np.all(r.controlled[1:])))):
@@ -155,10 +157,18 @@ def _cmd_hil(a: argparse.Namespace) -> int:
     return status
 
 
+def _cpu_or_none(text: str) -> str:
+    """A CPU number 0..1023, or none."""
+    if text == "none":
+        return text
+    return str(_count(0, 1023)(text))
+
+
 def _cmd_rtbench(a: argparse.Namespace) -> int:
     from .rtbench import main as rtbench_main
     return rtbench_main(a.transport or ["canshim", "vcan"], a.seconds, a.lockstep_steps,
-                        inside_ns=a.inside)
+                        inside_ns=a.inside, cpu=None if a.cpu == "none" else int(a.cpu),
+                        spin_us=a.spin_us)
 
 
 def _cmd_check(a: argparse.Namespace) -> int:
@@ -340,6 +350,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="real time: the plant asks for no SCHED_FIFO, mlockall or timer slack "
                         "(in the emulated kernel a SCHED_FIFO plant delays the kernel's own "
                         "deferred frame delivery; make hil uses this there)")
+    p.add_argument("--cpu", type=_count(0, 1023), default=None, metavar="N",
+                   help="run the plant and the firmware on CPU N only. They take turns "
+                        "(the plant answers FW_SYNC while the firmware sleeps), and a stall "
+                        "of that CPU then stops both together instead of one")
+    p.add_argument("--spin-us", type=_count(0, 1_000_000), default=0, metavar="US",
+                   help="real time: the firmware wakes US microseconds before each tick and "
+                        "busy-waits the rest (costs US per period of a core; default 0)")
     p.add_argument("--no-bus-log", action="store_true",
                    help="do not record the bus (the recorder is one more process on the CPUs)")
     p.add_argument("--log-formats", type=_log_formats, default=(".log", ".asc", ".blf", ".mf4"),
@@ -417,6 +434,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="real-time run (default 60)")
     p.add_argument("--lockstep-steps", type=_count(1, 10**7), default=20_000,
                    help="lockstep round trips (default 20000)")
+    from .rtbench import default_cpu
+    cpu = default_cpu()
+    p.add_argument("--cpu", type=_cpu_or_none, default="none" if cpu is None else str(cpu),
+                   metavar="N|none",
+                   help="run the plant and the firmware on CPU N only, or none (default: "
+                        f"the last CPU this process may use when it may use two or more: "
+                        f"{'none' if cpu is None else cpu} here)")
+    p.add_argument("--spin-us", type=_count(0, 499), default=200, metavar="US",
+                   help="the firmware busy-waits the last US microseconds before each tick "
+                        "(default 200; 0: it sleeps to the tick)")
     p.add_argument("--inside", action="store_true", help=argparse.SUPPRESS)
     p.set_defaults(func=_cmd_rtbench)
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import signal
 import socket
 import struct
@@ -592,7 +593,8 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
             progress: bool = False, rate_hz: float | None = None,
             record: bool = True, plant_rt: bool = True,
             firmware_args: list[str] | None = None,
-            log_formats: tuple[str, ...] = LOG_SUFFIXES) -> HilResult:
+            log_formats: tuple[str, ...] = LOG_SUFFIXES, cpu: int | None = None,
+            spin_us: int = 0) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.interrupt.signals_interrupt() is active)
@@ -600,7 +602,9 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     firmware writes its summary), and the partial result is saved as <case>_<mode>.partial.*
     with result.interrupted set. The children also die with this process if it is killed.
     firmware_args are passed on to build/host/firmware (for example its --xcp-* options);
-    log_formats chooses the bus logs besides the .log (write_logs)."""
+    log_formats chooses the bus logs besides the .log (write_logs). cpu pins this process (the
+    plant) for the run and the firmware (--cpu) to that CPU; spin_us is the firmware's
+    --spin-us in real time. Both are recorded with the plant's real-time settings."""
     bus = Bus(bus) if isinstance(bus, str) else bus
     if bus.interface != "socketcan":
         raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
@@ -613,9 +617,17 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     fw: Firmware | None = None
     plant: BusPlant | None = None
     res: HilResult | None = None
+    affinity = os.sched_getaffinity(0)
+    if cpu is not None and cpu not in affinity:
+        raise ValueError(f"--cpu {cpu}: not a CPU this process may use (allowed: "
+                         f"{','.join(str(c) for c in sorted(affinity))})")
     try:
         extra = (["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else []) + \
+            (["--cpu", str(cpu)] if cpu is not None else []) + \
+            (["--spin-us", str(spin_us)] if spin_us and mode == "realtime" else []) + \
             list(firmware_args or [])
+        if cpu is not None:
+            os.sched_setaffinity(0, {cpu})
         fw = Firmware(p_path, bus.channel, mode == "lockstep",
                       out / f"{case.name}_{mode}_fw.json", extra=extra)
         plant = BusPlant(scenario, case, p, bus)
@@ -625,6 +637,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
                                        rate_hz=rate_hz))
     finally:
         with signals_deferred():  # the clean-up finishes whatever arrives meanwhile
+            os.sched_setaffinity(0, affinity)
             if plant is not None:
                 plant.close()
             res_fw = fw.stop() if fw is not None else {}
@@ -632,6 +645,12 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
                 recorder.close()
             if res is not None:
                 res.firmware = res_fw
+                res.rt_settings["CPU"] = (f"plant and firmware on CPU {cpu} only"
+                                          if cpu is not None else "any (not pinned)")
+                if mode == "realtime":
+                    res.rt_settings["firmware spin"] = (
+                        f"busy-waits the last {spin_us} us before each tick" if spin_us
+                        else "off (sleeps to each tick)")
                 res.bus_logs = recorder.paths if recorder is not None else []
                 save_result(res, out)
     assert res is not None

@@ -42,9 +42,23 @@ def lockstep_line(transport: str, s: dict) -> str:
     return f"lockstep[{transport}]: {s['round_trips_per_s']:.0f} round trips/s"
 
 
-def _hil(out: Path, mode: str, steps: int, env: dict[str, str]) -> dict:
+def default_cpu() -> int | None:
+    """The CPU the benchmark pins the plant and the firmware to: the last one this process
+    may use, when it may use two or more (the others stay for the hub and the rest)."""
+    cpus = sorted(os.sched_getaffinity(0))
+    return cpus[-1] if len(cpus) > 1 else None
+
+
+def _placement(cpu: int | None, spin_us: int, realtime: bool = True) -> list[str]:
+    """host_sim hil's options for the pinning and the firmware's busy-wait."""
+    return (["--cpu", str(cpu)] if cpu is not None else []) + \
+        (["--spin-us", str(spin_us)] if spin_us and realtime else [])
+
+
+def _hil(out: Path, mode: str, steps: int, env: dict[str, str],
+         placement: list[str] | None = None) -> dict:
     cmd = [sys.executable, "-m", "host_sim", "hil", "--mode", mode, "--steps", str(steps),
-           "--out", str(out), "-q", "--no-bus-log"]
+           "--out", str(out), "-q", "--no-bus-log", *(placement or [])]
     proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
                           timeout=steps * 0.01 + 120)
     if proc.returncode != 0:
@@ -53,21 +67,25 @@ def _hil(out: Path, mode: str, steps: int, env: dict[str, str]) -> dict:
 
 
 def inside(transport: str, seconds: float, lockstep_steps: int,
-           xcp_seconds: float = 10.0) -> int:
-    """Run both benchmarks on a transport that is ready (the shim's hub is up, or vcan0)."""
+           xcp_seconds: float = 10.0, cpu: int | None = None, spin_us: int = 0) -> int:
+    """Run both benchmarks on a transport that is ready (the shim's hub is up, or vcan0),
+    with the plant and the firmware on CPU cpu (None: anywhere) and the firmware's
+    busy-wait of spin_us before each real-time tick."""
     env = dict(os.environ)
     if transport == "canshim":
         env["LD_PRELOAD"] = str(SHIM)
         env["RBFCTL_TRANSPORT"] = "canshim"
     with tempfile.TemporaryDirectory() as tmp:
-        s = _hil(Path(tmp) / "rt", "realtime", int(round(seconds * 1000)), env)
+        s = _hil(Path(tmp) / "rt", "realtime", int(round(seconds * 1000)), env,
+                 _placement(cpu, spin_us))
         print(realtime_line(transport, s, seconds, 1000.0), flush=True)
-        print("  plant real-time settings: " + "; ".join(
+        print("  real-time settings: " + "; ".join(
             f"{k}: {v}" for k, v in s["plant_rt_settings"].items()), flush=True)
-        s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env)
+        s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env,
+                 _placement(cpu, spin_us, realtime=False))
         print(lockstep_line(transport, s), flush=True)
         if xcp_seconds > 0:
-            d = _xcp_daq(Path(tmp) / "xcp", xcp_seconds, env)
+            d = _xcp_daq(Path(tmp) / "xcp", xcp_seconds, env, _placement(cpu, spin_us))
             print(xcp_line(d), flush=True)
             print(f"  {transport}: {d['records']} records of {', '.join(d['signals'])} in "
                   f"{d['seconds']:g} s during a real-time HIL run; the bus load is the "
@@ -88,7 +106,8 @@ def xcp_line(d: dict) -> str:
 XCP_SIGNALS = ("S", "ticks")
 
 
-def _xcp_daq(out: Path, seconds: float, env: dict[str, str]) -> dict:
+def _xcp_daq(out: Path, seconds: float, env: dict[str, str],
+             placement: list[str] | None = None) -> dict:
     """A DAQ list on the running firmware (a real-time HIL run around it)."""
     out.mkdir(parents=True, exist_ok=True)
     secret = out / "secret.hex"
@@ -96,7 +115,8 @@ def _xcp_daq(out: Path, seconds: float, env: dict[str, str]) -> dict:
     steps = int(round((seconds + 4.0) * 1000))
     hil = subprocess.Popen([sys.executable, "-m", "host_sim", "hil", "--mode", "realtime",
                             "--steps", str(steps), "--out", str(out), "-q", "--no-bus-log",
-                            "--xcp-secret-file", str(secret), "--xcp-max-load", "100"],
+                            "--xcp-secret-file", str(secret), "--xcp-max-load", "100",
+                            *(placement or [])],
                            cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                            text=True)
     try:
@@ -117,7 +137,8 @@ def _xcp_daq(out: Path, seconds: float, env: dict[str, str]) -> dict:
                   f"{_err.strip()[-300:]})", flush=True)
 
 
-def run_canshim(seconds: float, lockstep_steps: int) -> int:
+def run_canshim(seconds: float, lockstep_steps: int, cpu: int | None = None,
+                spin_us: int = 0) -> int:
     """The shim's run, in a private network namespace with its hub."""
     if not (SHIM.exists() and HUB.exists()):
         print(f"realtime[canshim]: skipped: {SHIM.name} or {HUB.name} not built (make all)")
@@ -128,7 +149,8 @@ def run_canshim(seconds: float, lockstep_steps: int) -> int:
         return 0
     script = (f"chrt -f 60 {HUB} >/dev/null & hub=$!; sleep 0.2; "
               f"{sys.executable} -m host_sim rtbench --transport canshim --inside "
-              f"--seconds {seconds:g} --lockstep-steps {lockstep_steps}; rc=$?; "
+              f"--seconds {seconds:g} --lockstep-steps {lockstep_steps} "
+              f"--cpu {'none' if cpu is None else cpu} --spin-us {spin_us}; rc=$?; "
               "kill $hub; wait $hub 2>/dev/null; exit $rc")
     return subprocess.run(["unshare", "-n", "sh", "-c", script], cwd=REPO).returncode
 
@@ -139,17 +161,17 @@ def has_vcan() -> bool:
 
 
 def main(transports: list[str], seconds: float, lockstep_steps: int,
-         inside_ns: bool = False) -> int:
+         inside_ns: bool = False, cpu: int | None = None, spin_us: int = 0) -> int:
     """Each transport's lines (or why it was skipped)."""
     rc = 0
     start = time.perf_counter()
     for t in transports:
         if t == "canshim":
-            rc |= inside(t, seconds, lockstep_steps) if inside_ns else \
-                run_canshim(seconds, lockstep_steps)
+            rc |= inside(t, seconds, lockstep_steps, cpu=cpu, spin_us=spin_us) \
+                if inside_ns else run_canshim(seconds, lockstep_steps, cpu, spin_us)
         elif t == "vcan":
             if has_vcan():
-                rc |= inside(t, seconds, lockstep_steps)
+                rc |= inside(t, seconds, lockstep_steps, cpu=cpu, spin_us=spin_us)
             else:
                 print("realtime[vcan]: skipped: this kernel has no vcan0 (in the emulated "
                       "kernel the figures would measure the emulator)")

@@ -2,9 +2,25 @@
 #ifndef HAL_LINUX_H
 #define HAL_LINUX_H
 
+#include <stdint.h>
+
 #include "hal_status.h"
 
 /** Set the text hal_last_error() returns. */
 void hal_set_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/**
+ * Linux only: wake spin_us before each deadline and busy-wait (on clock_gettime) the rest,
+ * so that the tick no longer waits for the kernel's timer wake-up. It costs spin_us per
+ * period of a core. 0 (the default) sleeps to the deadline. Call before hal_timer_start(),
+ * which refuses (HAL_ERR_ARG) a spin of half a period or more.
+ */
+void hal_linux_timer_spin(uint32_t spin_us);
+
+/**
+ * Linux only: run the calling thread on CPU cpu alone. Returns HAL_OK, HAL_ERR_ARG (with
+ * hal_last_error() naming the CPUs allowed) when this process may not use that CPU.
+ */
+hal_status_t hal_linux_pin_cpu(unsigned cpu);
 
 #endif /* HAL_LINUX_H */

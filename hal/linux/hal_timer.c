@@ -3,10 +3,12 @@
  * @brief Linux HAL timer: absolute deadlines on CLOCK_MONOTONIC with clock_nanosleep,
  *        overrun counting, a lateness histogram, SCHED_FIFO and mlockall when permitted.
  */
+#define _GNU_SOURCE /* sched_setaffinity, CPU_SET */
 #include "hal_timer.h"
 
 #include <errno.h>
 #include <sched.h>
+#include <stdio.h>
 #include <string.h>
 #include <sys/mman.h>
 #include <time.h>
@@ -18,6 +20,7 @@
 
 static struct timespec next;
 static uint32_t period;
+static uint32_t spin;
 static hal_timer_stats_t stats;
 static uint32_t bins[HIST_BINS];
 static lateness_hist_t hist;
@@ -58,6 +61,11 @@ hal_status_t hal_timer_start(uint32_t period_us)
         hal_set_error("timer period must be > 0");
         return HAL_ERR_ARG;
     }
+    if ((spin > 0U) && (spin >= period_us / 2U)) {
+        hal_set_error("a spin of %u us needs a period of more than %u us (it is %u us)",
+                      (unsigned)spin, 2U * (unsigned)spin, (unsigned)period_us);
+        return HAL_ERR_ARG;
+    }
     period = period_us;
     memset(&stats, 0, sizeof stats);
     lateness_init(&hist, bins, HIST_BINS);
@@ -74,11 +82,25 @@ hal_status_t hal_timer_wait(void)
         stats.overruns++; /* a whole period already gone: skip it */
         advance(&next, period);
     }
-    const int r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+    struct timespec wake = next;
+    if (spin > 0U) { /* wake early, then busy-wait to the deadline */
+        wake.tv_nsec -= (long)spin * 1000L;
+        while (wake.tv_nsec < 0L) {
+            wake.tv_nsec += 1000000000L;
+            wake.tv_sec--;
+        }
+    }
+    const int r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &wake, NULL);
     if (r == EINTR) {
         return HAL_ERR_IO;
     }
     (void)clock_gettime(CLOCK_MONOTONIC, &now);
+    if ((spin > 0U) && (diff_us(&now, &next) < 0)) {
+        stats.spun++;
+        while (diff_us(&now, &next) < 0) {
+            (void)clock_gettime(CLOCK_MONOTONIC, &now);
+        }
+    }
     lateness_add(&hist, diff_us(&now, &next));
     stats.periods++;
     advance(&next, period);
@@ -113,4 +135,36 @@ hal_status_t hal_realtime_setup(int priority)
                   (fifo != 0) ? "SCHED_FIFO" : "", ((fifo != 0) && (lock != 0)) ? " and " : "",
                   (lock != 0) ? "mlockall" : "", strerror((fifo != 0) ? fifo_err : lock_err));
     return HAL_ERR_NOT_PERMITTED;
+}
+
+void hal_linux_timer_spin(uint32_t spin_us)
+{
+    spin = spin_us;
+}
+
+hal_status_t hal_linux_pin_cpu(unsigned cpu)
+{
+    cpu_set_t allowed;
+    CPU_ZERO(&allowed);
+    if ((sched_getaffinity(0, sizeof allowed, &allowed) != 0) || (cpu >= (unsigned)CPU_SETSIZE) ||
+        !CPU_ISSET(cpu, &allowed)) {
+        char list[256] = "";
+        size_t len = 0U;
+        for (unsigned i = 0U; (i < (unsigned)CPU_SETSIZE) && (len + 8U < sizeof list); i++) {
+            if (CPU_ISSET(i, &allowed)) {
+                len += (size_t)snprintf(list + len, sizeof list - len, "%s%u",
+                                        (len > 0U) ? "," : "", i);
+            }
+        }
+        hal_set_error("CPU %u is not one this process may use (allowed: %s)", cpu, list);
+        return HAL_ERR_ARG;
+    }
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(cpu, &one);
+    if (sched_setaffinity(0, sizeof one, &one) != 0) {
+        hal_set_error("cannot pin to CPU %u: %s", cpu, strerror(errno));
+        return HAL_ERR_ARG;
+    }
+    return HAL_OK;
 }

@@ -22,6 +22,7 @@
 #include "app_bridge.h"
 #include "app_xcp.h"
 #include "hal_can.h"
+#include "hal_linux.h"
 #include "hal_timer.h"
 #include "params_json.h"
 #include "version.h"
@@ -50,6 +51,8 @@ typedef struct {
     double xcp_cmd_id;
     double xcp_res_id;
     double xcp_max_load;
+    double cpu;     /* -1: not pinned */
+    double spin_us;
 } options_t;
 
 static void usage(FILE *to)
@@ -57,7 +60,8 @@ static void usage(FILE *to)
     fprintf(to,
             "usage: firmware -c CHANNEL --params PARAMS.json [--lockstep] [--rate HZ]\n"
             "                [--lockstep-timeout-ms MS] [--duration S] [--summary FILE]\n"
-            "                [-i socketcan] [-b BITRATE] [--no-rt] [--quiet]\n"
+            "                [-i socketcan] [-b BITRATE] [--no-rt] [--cpu N] [--spin-us US]\n"
+            "                [--quiet]\n"
             "                [--xcp-secret-file FILE] [--xcp-cmd-id ID] [--xcp-res-id ID]\n"
             "                [--xcp-max-load PCT] [--no-xcp]\n"
             "       firmware --check --params PARAMS.json\n"
@@ -87,6 +91,10 @@ static void usage(FILE *to)
             "                     SIGINT/SIGTERM)\n"
             "      --summary FILE write the exit summary as JSON too\n"
             "      --no-rt        do not ask for SCHED_FIFO and mlockall\n"
+            "      --cpu N        run on CPU N only (one this process may use)\n"
+            "      --spin-us US   real time: wake US microseconds before each tick and\n"
+            "                     busy-wait the rest, [0, period/2) (default 0: sleep to the\n"
+            "                     tick); costs US per period of a core\n"
             "      --xcp-secret-file FILE  XCP seed & key secret, 32 hex digits; without it\n"
             "                     XCP measures (UPLOAD) but calibration and DAQ stay locked\n"
             "      --xcp-cmd-id ID, --xcp-res-id ID  XCP on CAN identifiers, master to slave\n"
@@ -122,7 +130,8 @@ static int parse_number(const char *name, const char *text, double lo, double hi
 }
 
 enum { OPT_LOCKSTEP = 256, OPT_RATE, OPT_TIMEOUT, OPT_DURATION, OPT_SUMMARY, OPT_NO_RT,
-       OPT_CHECK, OPT_NO_XCP, OPT_XCP_SECRET, OPT_XCP_CMD, OPT_XCP_RES, OPT_XCP_LOAD };
+       OPT_CHECK, OPT_NO_XCP, OPT_XCP_SECRET, OPT_XCP_CMD, OPT_XCP_RES, OPT_XCP_LOAD,
+       OPT_CPU, OPT_SPIN };
 
 /* An 11-bit CAN identifier, decimal or 0x hex, from the whole of text. */
 static int parse_id(const char *name, const char *text, double *out)
@@ -189,6 +198,8 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"xcp-cmd-id", required_argument, NULL, OPT_XCP_CMD},
         {"xcp-res-id", required_argument, NULL, OPT_XCP_RES},
         {"xcp-max-load", required_argument, NULL, OPT_XCP_LOAD},
+        {"cpu", required_argument, NULL, OPT_CPU},
+        {"spin-us", required_argument, NULL, OPT_SPIN},
         {"quiet", no_argument, NULL, 'q'},
         {"version", no_argument, NULL, 'V'},
         {"help", no_argument, NULL, 'h'},
@@ -200,6 +211,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->xcp_cmd_id = (double)APP_XCP_ID_CMD;
     o->xcp_res_id = (double)APP_XCP_ID_RES;
     o->xcp_max_load = 90.0;
+    o->cpu = -1.0;
     opterr = 0;
     while (ok && ((c = getopt_long(argc, argv, ":c:i:b:p:qVh", longs, NULL)) != -1)) {
         switch (c) {
@@ -232,6 +244,8 @@ static int parse_args(int argc, char **argv, options_t *o)
         case OPT_XCP_LOAD:
             ok = parse_number("--xcp-max-load", optarg, 1.0, 100.0, 0, &o->xcp_max_load);
             break;
+        case OPT_CPU: ok = parse_number("--cpu", optarg, 0.0, 1023.0, 0, &o->cpu); break;
+        case OPT_SPIN: ok = parse_number("--spin-us", optarg, 0.0, 1e6, 0, &o->spin_us); break;
         case 'q': o->quiet = 1; break;
         case 'V': printf("firmware (rbfctl) %s\n", RBFCTL_VERSION); exit(0);
         case 'h': usage(stdout); exit(0);
@@ -299,10 +313,11 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
         fprintf(stderr,
                 "  loop: %u ticks on time, %u periods skipped (their deadline had passed "
                 "when the loop waited), wake-up lateness p50 %u us, p99 %u us, max %u us; "
-                "%u late samples waited for and controlled\n",
+                "%u late samples waited for and controlled; %u ticks woke early and "
+                "busy-waited (--spin-us)\n",
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
                 (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us,
-                (unsigned)late_samples_waited);
+                (unsigned)late_samples_waited, (unsigned)ts.spun);
     }
     if (o->summary != NULL) {
         /* written under a temporary name, then renamed: a reader never sees half a file */
@@ -323,6 +338,7 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 "\"rejected_inputs\": %u, \"clamps\": %u, \"switching_steps\": %u, "
                 "\"periods\": %u, \"deadline_misses\": %u, \"late_p50_us\": %u, "
                 "\"late_p99_us\": %u, \"late_max_us\": %u, \"late_samples_waited\": %u, "
+                "\"spin_us\": %.0f, \"spun\": %u, \"cpu\": %.0f, "
                 "\"xcp_commands\": %u, \"xcp_bad_keys\": %u, \"xcp_denied\": %u, "
                 "\"cal_applied\": %u, \"xcp_daq_packets\": %u, \"xcp_daq_overload\": %u}\n",
                 why, run_s, o->lockstep ? "true" : "false", (unsigned)app->ticks,
@@ -336,7 +352,8 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 (unsigned)(c->clamps_f + c->clamps_g), (unsigned)c->switching_steps,
                 (unsigned)ts.periods, (unsigned)ts.overruns, (unsigned)ts.late_p50_us,
                 (unsigned)ts.late_p99_us, (unsigned)ts.late_max_us,
-                (unsigned)late_samples_waited, (unsigned)app->xcp.stats.commands,
+                (unsigned)late_samples_waited, o->spin_us, (unsigned)ts.spun, o->cpu,
+                (unsigned)app->xcp.stats.commands,
                 (unsigned)app->xcp.stats.bad_keys, (unsigned)app->xcp.stats.denied,
                 (unsigned)app->cal_applied, (unsigned)app->xcp.stats.daq_packets,
                 (unsigned)app->xcp.stats.daq_overload);
@@ -488,6 +505,16 @@ int main(int argc, char **argv)
         return 2;
     }
     const uint32_t period_us = timable ? (uint32_t)period : 0U; /* unused in lockstep */
+    if (!o.lockstep && (o.spin_us >= (double)(period_us / 2U)) && (o.spin_us > 0.0)) {
+        fprintf(stderr, "firmware: --spin-us %g must be less than half the period (%u us)\n",
+                o.spin_us, (unsigned)period_us);
+        return 2;
+    }
+    if ((o.cpu >= 0.0) && (hal_linux_pin_cpu((unsigned)o.cpu) != HAL_OK)) {
+        fprintf(stderr, "firmware: --cpu: %s\n", hal_last_error());
+        return 2;
+    }
+    hal_linux_timer_spin(o.lockstep ? 0U : (uint32_t)o.spin_us);
     if (hal_can_open(o.channel, filters, cfg.xcp.enabled ? 2U : 1U) != HAL_OK) {
         fprintf(stderr, "firmware: %s\n", hal_last_error());
         return 3;
@@ -508,6 +535,13 @@ int main(int argc, char **argv)
                 o.lockstep ? "lockstep time-out" : "period",
                 o.lockstep ? (unsigned)(o.lockstep_timeout_ms * 1000.0 + 0.5) : (unsigned)period_us,
                 (unsigned)cfg.stale_periods);
+        if (o.cpu >= 0.0) {
+            fprintf(stderr, "firmware: on CPU %.0f only\n", o.cpu);
+        }
+        if (!o.lockstep && (o.spin_us > 0.0)) {
+            fprintf(stderr, "firmware: busy-waits the last %.0f us before each tick\n",
+                    o.spin_us);
+        }
         if (o.bitrate > 0.0) {
             fprintf(stderr, "firmware: note: --bitrate %.0f is not applied: a SocketCAN "
                             "interface has the bitrate 'ip link' gave it\n", o.bitrate);

@@ -131,6 +131,7 @@ void hal_timer_stats(hal_timer_stats_t *s)
     s->late_max_us = hist.max_us;
     s->late_p50_us = lateness_percentile(&hist, 500U);
     s->late_p99_us = lateness_percentile(&hist, 990U);
+    s->spun = 0U; /* no busy-wait on the MCU: the tick is the SysTick interrupt's */
 }
 
 hal_status_t hal_realtime_setup(int priority)

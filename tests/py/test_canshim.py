@@ -2,6 +2,7 @@
 sockets, not the sender; CAN_RAW_FILTER applies; python-can works over it."""
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
@@ -76,3 +77,51 @@ def test_the_firmware_runs_over_the_shim(tmp_path) -> None:
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "ticks" in proc.stderr
+
+
+def test_the_firmware_pinned_and_spinning(tmp_path) -> None:
+    """--cpu 0 --spin-us 300: the firmware runs on CPU 0 only (its affinity while it runs),
+    says both at start-up, and its summary counts the ticks that woke early and
+    busy-waited; without --spin-us none do."""
+    params = REPO / "host_sim" / "scenarios" / "paper_params.json"
+    fw = REPO / "build" / "host" / "firmware"
+    out = {}
+    for name, extra in (("spin", "--cpu 0 --spin-us 300"), ("plain", "")):
+        summary = tmp_path / f"{name}.json"
+        sh = (f"{HUB} >/dev/null & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} {fw} -c vcan0 "
+              f"--params {params} --duration 1 --no-rt --summary {summary} {extra} & fw=$!; "
+              "sleep 0.5; grep Cpus_allowed_list /proc/$fw/status; wait $fw; rc=$?; "
+              "kill $hub; wait $hub; exit $rc")
+        proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True,
+                              text=True, timeout=60)
+        assert proc.returncode == 0, proc.stderr
+        out[name] = (proc, json.loads(summary.read_text()))
+    proc, s = out["spin"]
+    assert proc.stdout.split() == ["Cpus_allowed_list:", "0"]
+    assert "firmware: on CPU 0 only" in proc.stderr
+    assert "busy-waits the last 300 us before each tick" in proc.stderr
+    assert s["cpu"] == 0 and s["spin_us"] == 300 and 0 < s["spun"] <= s["periods"]
+    proc, s = out["plain"]
+    assert s["cpu"] == -1 and s["spin_us"] == 0 and s["spun"] == 0
+    assert "on CPU" not in proc.stderr and "busy-waits" not in proc.stderr
+
+
+def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
+    """host_sim hil --cpu 0 --spin-us 200 in real time: the run's settings say so, the
+    firmware's summary has them, and a CPU this process may not use is a one-line error."""
+    py = REPO / ".venv" / "bin" / "python"
+    hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil --mode realtime "
+           f"--steps 300 -q --no-bus-log --out {tmp_path}")
+    sh = (f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; {hil} --cpu 0 "
+          f"--spin-us 200; rc=$?; {hil} --cpu 1000 2>{tmp_path}/err; echo bad=$?; "
+          "kill $hub; wait $hub; exit $rc")
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=120, cwd=REPO)
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((tmp_path / "adapt_sw_realtime.json").read_text())
+    assert s["plant_rt_settings"]["CPU"] == "plant and firmware on CPU 0 only"
+    assert s["plant_rt_settings"]["firmware spin"] == \
+        "busy-waits the last 200 us before each tick"
+    assert s["firmware"]["cpu"] == 0 and s["firmware"]["spin_us"] == 200
+    assert "bad=2" in proc.stdout
+    assert "--cpu 1000: not a CPU this process may use" in (tmp_path / "err").read_text()

@@ -81,3 +81,27 @@ def test_check_validates_without_a_bus(tmp_path) -> None:
     proc = _fw("--check", "--params", str(bad))
     assert proc.returncode == 1
     assert "ts_s: period ts_s must be in [1e-6, 3600] s" in proc.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--cpu", "1024"], "--cpu '1024': expected a number in"),
+    (["--cpu", "-1"], "--cpu '-1': expected a number in"),
+    (["--cpu", "1000"], "--cpu: CPU 1000 is not one this process may use (allowed: "),
+    (["--spin-us", "500"], "--spin-us 500 must be less than half the period (1000 us)"),
+    (["--spin-us", "x"], "--spin-us 'x': expected a number in"),
+])
+def test_cpu_and_spin_are_checked_before_the_bus(args: list[str], message: str) -> None:
+    """A CPU this process may not use, or a busy-wait of half a period or more (the paper's
+    1 kHz), is a usage error naming what is allowed, before any channel is opened."""
+    proc = _fw("-c", "nosuch0", "--params", str(PAPER_PARAMS), *args)
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr
+
+
+def test_a_spin_that_fits_the_period_reaches_the_bus() -> None:
+    """At 100 Hz a 4 ms busy-wait fits (less than half of 10 ms): the run goes on to open
+    the channel (exit 3 here, there is none); in lockstep the spin has no timer to serve."""
+    for args in (["--rate", "100", "--spin-us", "4000", "--cpu", "0"],
+                 ["--lockstep", "--spin-us", "900000"]):
+        proc = _fw("-c", "nosuch0", "--params", str(PAPER_PARAMS), *args)
+        assert proc.returncode == 3, proc.stderr
