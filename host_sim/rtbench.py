@@ -155,6 +155,40 @@ def run_canshim(seconds: float, lockstep_steps: int, cpu: int | None = None,
     return subprocess.run(["unshare", "-n", "sh", "-c", script], cwd=REPO).returncode
 
 
+def machine_line(seconds: float, cpu: int | None) -> str:
+    """The machine's own wake-up latency at 1 kHz, what any loop here starts from: cyclictest
+    (rt-tests), one SCHED_FIFO thread on the benchmark's CPU, nothing else of ours running.
+    Percentiles from its 1 us histogram (to 20 ms), the maximum from its own report."""
+    if shutil.which("cyclictest") is None:
+        return "machine: skipped: cyclictest not installed (apt-get install rt-tests)"
+    loops = max(1, int(round(seconds * 1000)))
+    cmd = ["cyclictest", "-m", "-p", "80", "-i", "1000", "-l", str(loops), "-t", "1", "-q",
+           "-h", "20000"] + (["-a", str(cpu)] if cpu is not None else [])
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=seconds + 60)
+    hist = [(int(a[0]), int(a[1])) for a in (ln.split() for ln in proc.stdout.splitlines())
+            if len(a) == 2 and a[0].isdigit()]
+    total = sum(c for _, c in hist)
+    if proc.returncode != 0 or total == 0:
+        return f"machine: cyclictest failed ({proc.returncode}): {proc.stderr.strip()[-200:]}"
+
+    def pct(q: float) -> int:
+        acc = 0
+        for us, c in hist:
+            acc += c
+            if acc >= q * total:
+                return us
+        return hist[-1][0]
+    tags = {ln.split(":")[0]: ln.split(":")[1].split() for ln in proc.stdout.splitlines()
+            if ln.startswith("# ") and ":" in ln}
+    overflows = int((tags.get("# Histogram Overflows") or ["0"])[0])
+    late = int((tags.get("# Max Latencies") or ["0"])[0])
+    total += overflows  # beyond the 20 ms histogram: late by more than 1 ms too
+    over = sum(c for us, c in hist if us > 1000) + overflows
+    return (f"machine: cyclictest {seconds:g} s at 1000 Hz{'' if cpu is None else f' on CPU {cpu}'}"
+            f", wake-up late p50/p99/max {pct(0.5)}/{pct(0.99)}/{late} us, {over} of {total} "
+            "more than 1 ms late")
+
+
 def has_vcan() -> bool:
     """Whether vcan0 exists on this kernel."""
     return Path("/sys/class/net/vcan0").exists()
@@ -165,6 +199,8 @@ def main(transports: list[str], seconds: float, lockstep_steps: int,
     """Each transport's lines (or why it was skipped)."""
     rc = 0
     start = time.perf_counter()
+    if not inside_ns:
+        print(machine_line(min(seconds, 20.0), cpu), flush=True)
     for t in transports:
         if t == "canshim":
             rc |= inside(t, seconds, lockstep_steps, cpu=cpu, spin_us=spin_us) \

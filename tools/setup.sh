@@ -20,6 +20,7 @@ APT_PACKAGES=(
   qemu-system-x86 busybox-static kmod # tools/vm/run-in-vm.sh: a kernel with vcan
   qemu-system-arm                     # make pil: the control core on an emulated Cortex-M4F
   chromium                            # the live view's test: a headless browser screenshot
+  rt-tests                            # cyclictest: the machine's own timer latency in rtbench
 )
 
 say() { printf '[setup] %s\n' "$*"; }
