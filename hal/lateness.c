@@ -18,8 +18,11 @@ void lateness_add(lateness_hist_t *h, int64_t late_us)
     const uint32_t bin = (late_us < 0) ? 0U : ((late_us >= (int64_t)last) ? last : (uint32_t)late_us);
     h->bins[bin]++;
     h->total++;
-    if (bin > h->max_us) {
-        h->max_us = bin;
+    /* the maximum is the true one (a 25 ms stall reads 25000, not the last bin's 19999) */
+    const uint32_t late = (late_us < 0) ? 0U : ((late_us > (int64_t)UINT32_MAX) ? UINT32_MAX
+                                                                             : (uint32_t)late_us);
+    if (late > h->max_us) {
+        h->max_us = late;
     }
 }
 

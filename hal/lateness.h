@@ -16,7 +16,7 @@ typedef struct {
     uint32_t *bins;   /**< n_bins counters, bin i = i us late */
     uint32_t n_bins;  /**< >= 1 */
     uint32_t total;   /**< samples added */
-    uint32_t max_us;  /**< largest lateness seen, clipped to n_bins - 1 */
+    uint32_t max_us;  /**< largest lateness seen, in us (not clipped: the bins are) */
 } lateness_hist_t;
 
 /** Start empty over bins[0..n_bins-1] (n_bins >= 1). */

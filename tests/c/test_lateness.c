@@ -16,10 +16,10 @@ static void percentiles_of_a_known_distribution(void **state)
     assert_int_equal(h.total, 100);
     assert_int_equal(lateness_percentile(&h, 500U), 50);
     assert_int_equal(lateness_percentile(&h, 990U), 99);
-    assert_int_equal(h.max_us, 99);
+    assert_int_equal(h.max_us, 100); /* the true maximum; only its bin is clipped */
 }
 
-static void early_counts_as_zero_and_late_is_clipped(void **state)
+static void early_counts_as_zero_and_late_is_binned_last(void **state)
 {
     (void)state;
     uint32_t bins[8];
@@ -29,16 +29,18 @@ static void early_counts_as_zero_and_late_is_clipped(void **state)
     lateness_add(&h, 1000000);
     assert_int_equal(bins[0], 1);
     assert_int_equal(bins[7], 1);
-    assert_int_equal(h.max_us, 7);
+    assert_int_equal(h.max_us, 1000000);
     assert_int_equal(lateness_percentile(&h, 500U), 0);
     assert_int_equal(lateness_percentile(&h, 1000U), 7);
+    lateness_add(&h, (int64_t)1 << 40); /* beyond 32 bits of microseconds: saturates */
+    assert_int_equal(h.max_us, UINT32_MAX);
 }
 
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(percentiles_of_a_known_distribution),
-        cmocka_unit_test(early_counts_as_zero_and_late_is_clipped),
+        cmocka_unit_test(early_counts_as_zero_and_late_is_binned_last),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
