@@ -359,7 +359,10 @@ def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path)
     assert r.fw_t is not None and np.all(np.diff(r.fw_t) > 0)  # the firmware's clock
     assert 0 < s["plant_cpu_percent"] <= 100.0 * os.cpu_count()
     assert set(s["plant_rt_settings"]) == {"SCHED_FIFO", "mlockall", "timer slack",
-                                           "garbage collector"}
+                                           "garbage collector", "CPU", "firmware spin"}
+    assert s["plant_rt_settings"]["CPU"] == "any (not pinned)"
+    assert s["plant_rt_settings"]["firmware spin"] == "off (sleeps to each tick)"
+    assert r.firmware["spun"] == 0 and r.firmware["cpu"] == -1
     assert r.firmware["late_samples_waited"] >= 0  # the firmware's window for late samples
     assert "late samples waited for and controlled" in r.firmware["stderr"]
 
@@ -374,7 +377,9 @@ def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tm
     case = sc.case("pulse_fixed_sw")
     r = hil.run_hil(sc, case, CHANNEL, "realtime", tmp_path, steps=200, rate_hz=25.0,
                     plant_rt=False)
-    assert set(r.rt_settings.values()) == {"off (not asked for)"}
+    assert {k: v for k, v in r.rt_settings.items() if k not in ("CPU", "firmware spin")} \
+        == dict.fromkeys(("SCHED_FIFO", "mlockall", "timer slack", "garbage collector"),
+                         "off (not asked for)")
     assert r.controlled is not None and bool(np.all(r.controlled[1:])), \
         int(np.sum(~r.controlled[1:]))
     assert r.firmware["stale_faults"] == 0
