@@ -1,7 +1,9 @@
 /**
  * @file hal_timer.c
  * @brief Linux HAL timer: absolute deadlines on CLOCK_MONOTONIC with clock_nanosleep,
- *        overrun counting, a lateness histogram, SCHED_FIFO and mlockall when permitted.
+ *        overrun counting, a lateness histogram, SCHED_FIFO and mlockall when permitted,
+ *        and two Linux-only placements (hal_linux.h): a busy-wait before each deadline and
+ *        a CPU to run on.
  */
 #define _GNU_SOURCE /* sched_setaffinity, CPU_SET */
 #include "hal_timer.h"
