@@ -163,7 +163,15 @@ class _Noise:
         return (self.d[j] if self.rng else 0.0), (self.v[j] if self.rng_m else None)
 
 
-def _vector_fg(model: PlantModel, par: dict[str, np.ndarray], runs: int
+def parameter_rows(model: PlantModel, values: Sequence[Mapping[str, float]]
+                   ) -> dict[str, np.ndarray]:
+    """Each parameter's value in every run (run i: values[i], the others nominal), as one
+    array per parameter."""
+    pv = [model.values(v) for v in values]
+    return {k: np.array([v[k] for v in pv]) for k in pv[0]}
+
+
+def vector_fg(model: PlantModel, par: dict[str, np.ndarray], runs: int
                ) -> tuple[Callable[[list[np.ndarray]], np.ndarray],
                           Callable[[list[np.ndarray]], np.ndarray]]:
     """f(xs) and g(xs) over the runs, xs a list of n state rows, parameters bound."""
@@ -185,7 +193,7 @@ class _VectorPlant:
 
     def __init__(self, model: PlantModel, par: dict[str, np.ndarray], runs: int, ts: float,
                  substeps: int, bias: np.ndarray, sines: list[Any], pulses: list[Any]) -> None:
-        self.f, self.g = _vector_fg(model, par, runs)
+        self.f, self.g = vector_fg(model, par, runs)
         self.g_fixed = None if model.depends_on_state("g") else self.g(
             [np.zeros(runs)] * model.order)
         self.n, self.ts, self.sub, self.h = model.order, ts, substeps, ts / substeps
@@ -255,8 +263,7 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
         raise ValueError("a batch needs at least one run")
     if int(p["order"]) != n:
         raise ValueError(f"plant order {n} but the controller's order is {p['order']}")
-    pv = [model.values(v) for v in values]
-    par = {k: np.array([v[k] for v in pv]) for k in pv[0]}
+    par = parameter_rows(model, values)
     ts = float(p["ts_s"])
     ts_us = int(round(ts * 1e6))
     steps = int(round(scenario.duration_s / ts))

@@ -115,13 +115,11 @@ def physical(model: Any, values: list[dict[str, float]]) -> list[str | None]:
     it is counted and reported, not run."""
     import itertools
 
-    from .batch import _vector_fg
+    from .batch import parameter_rows, vector_fg
     runs = len(values)
     if runs == 0:
         return []
-    pv = [model.values(v) for v in values]
-    par = {k: np.array([v[k] for v in pv]) for k in pv[0]}
-    f, g = _vector_fg(model, par, runs)
+    f, g = vector_fg(model, parameter_rows(model, values), runs)
     g_nom = float(model.g([0.5 * (s.region[0] + s.region[1]) for s in model.spec.states],
                           model.nominal()))
     axes = [(s.region[0], s.region[1], 0.5 * (s.region[0] + s.region[1]))
