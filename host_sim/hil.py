@@ -609,6 +609,10 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     if bus.interface != "socketcan":
         raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
                          "speaks SocketCAN only; use -i socketcan")
+    affinity = os.sched_getaffinity(0)
+    if cpu is not None and cpu not in affinity:
+        raise ValueError(f"--cpu {cpu}: not a CPU this process may use (allowed: "
+                         f"{','.join(str(c) for c in sorted(affinity))})")
     out = output_dir(out)
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
@@ -617,10 +621,6 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     fw: Firmware | None = None
     plant: BusPlant | None = None
     res: HilResult | None = None
-    affinity = os.sched_getaffinity(0)
-    if cpu is not None and cpu not in affinity:
-        raise ValueError(f"--cpu {cpu}: not a CPU this process may use (allowed: "
-                         f"{','.join(str(c) for c in sorted(affinity))})")
     try:
         extra = (["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else []) + \
             (["--cpu", str(cpu)] if cpu is not None else []) + \

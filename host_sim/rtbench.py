@@ -49,10 +49,11 @@ def default_cpu() -> int | None:
     return cpus[-1] if len(cpus) > 1 else None
 
 
-def _placement(cpu: int | None, spin_us: int, realtime: bool = True) -> list[str]:
-    """host_sim hil's options for the pinning and the firmware's busy-wait."""
+def _placement(cpu: int | None, spin_us: int) -> list[str]:
+    """host_sim hil's options for the pinning and the firmware's busy-wait (which hil passes
+    on in real time only)."""
     return (["--cpu", str(cpu)] if cpu is not None else []) + \
-        (["--spin-us", str(spin_us)] if spin_us and realtime else [])
+        (["--spin-us", str(spin_us)] if spin_us else [])
 
 
 def _hil(out: Path, mode: str, steps: int, env: dict[str, str],
@@ -82,7 +83,7 @@ def inside(transport: str, seconds: float, lockstep_steps: int,
         print("  real-time settings: " + "; ".join(
             f"{k}: {v}" for k, v in s["plant_rt_settings"].items()), flush=True)
         s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env,
-                 _placement(cpu, spin_us, realtime=False))
+                 _placement(cpu, spin_us))
         print(lockstep_line(transport, s), flush=True)
         if xcp_seconds > 0:
             d = _xcp_daq(Path(tmp) / "xcp", xcp_seconds, env, _placement(cpu, spin_us))

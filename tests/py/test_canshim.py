@@ -112,8 +112,10 @@ def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
     py = REPO / ".venv" / "bin" / "python"
     hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil --mode realtime "
            f"--steps 300 -q --no-bus-log --out {tmp_path}")
+    bad = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil --mode "
+           f"realtime --steps 300 -q --out {tmp_path}/bad --cpu 1000")  # with a bus log
     sh = (f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; {hil} --cpu 0 "
-          f"--spin-us 200; rc=$?; {hil} --cpu 1000 2>{tmp_path}/err; echo bad=$?; "
+          f"--spin-us 200; rc=$?; {bad} 2>{tmp_path}/err; echo bad=$?; "
           "kill $hub; wait $hub; exit $rc")
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=120, cwd=REPO)
@@ -125,3 +127,5 @@ def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
     assert s["firmware"]["cpu"] == 0 and s["firmware"]["spin_us"] == 200
     assert "bad=2" in proc.stdout
     assert "--cpu 1000: not a CPU this process may use" in (tmp_path / "err").read_text()
+    # refused before anything starts: no bus recorder was left running, no log begun
+    assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
