@@ -144,9 +144,9 @@ $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h $(FW_HDR)) $(GE
 	$(CC) $(HAL_CFLAGS) -c $< -o $@
 $(BUILD)/firmware: $(HAL_OBJ) $(CONFIG_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
-# The A2L of each image, from its DWARF (host_sim/a2l.py): the XCP addresses are offsets into
-# app_t, which differ between the 64-bit host and the Cortex-M4.
-A2L_DEPS := host_sim/a2l.py
+# The A2L of each image, from its DWARF (host_sim/xcp/a2l.py): the XCP addresses are offsets
+# into app_t, which differ between the 64-bit host and the Cortex-M4.
+A2L_DEPS := host_sim/xcp/a2l.py
 $(BUILD)/rbfctl.a2l: $(BUILD)/firmware $(A2L_DEPS)
 	$(PY) -m host_sim a2l $< -o $@
 $(TGT)/rbfctl.a2l: $(TGT)/rbfctl.elf $(A2L_DEPS)
@@ -267,7 +267,7 @@ $(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard $(FW_HDR) hal/stm
 	  $(TGT)/pil_vectors_$*.c -lm -o $@
 # and one per library plant of orders 1, 3 and 4, from its host_sim design, 2 s from the start
 $(TGT)/pil_vectors_plant_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
-                            host_sim/plants/%.toml host_sim/plant_design.py
+                            host_sim/plants/%.toml host_sim/design/designer.py
 	@mkdir -p $(TGT)
 	$(PY) tools/pil/make_vectors.py $@ --plant $* --switching-mode discrete --start 0
 pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS))))
@@ -352,9 +352,9 @@ paper: all
 
 # The library's designs (PARAMS.json and scenario per plant), as tests/py expects them.
 designs: all
-	$(PY) -c 'from pathlib import Path; from host_sim import plantfile, params as pm; \
-	from host_sim.plant_design import train, scenario_text; \
-	from host_sim.atomic import write_text_atomic; out = Path("host_sim/plants/designs"); \
+	$(PY) -c 'from pathlib import Path; from host_sim.plant import plantfile; \
+	from host_sim.sil import params as pm; from host_sim.design.designer import train, scenario_text; \
+	from host_sim.support.atomic import write_text_atomic; out = Path("host_sim/plants/designs"); \
 	[(pm.save(train(m).params, out / f"{m.name}_params.json"), \
 	  write_text_atomic(out / f"{m.name}_scenario.toml", \
 	                    scenario_text(m, f"{m.name}_params.json", out)), print(m.name)) \

@@ -1,22 +1,28 @@
-"""Plant emulator and software-in-the-loop driver for the RBF adaptive controller firmware.
+"""Plant emulator, software-in-the-loop and HIL driver for the rbfctl firmware.
 
-Modules:
-    plant        phase-variable plants (the paper's mass-spring-damper (33)), RK4 with ZOH input
-    reference    reference trajectories y_d and their derivatives
-    disturbance  bounded disturbance models and pulses
-    params       PARAMS.json (the controller configuration shared with the firmware)
-    rbf_train    least-squares training of the f network and parameter boxes
-    sil          the firmware core as a shared library, stepped in-process (ctypes)
-    reference_law  the same control law written the obvious way in numpy (comparison, bench)
-    scenario     TOML scenario files
-    runner       closed-loop runs of a scenario case
-    metrics      figures of merit of a run
-    plots        matplotlib figures
-    paper        the paper's Section 4 reproduced
+Subpackages, each importing only from those listed before it (tests/py/test_layout.py checks
+that no arrow runs back up):
+
+    support   files written whole, signals, where things are, the deferred asammdf import
+    schemas   strict schemas of every file host_sim reads (pydantic)
+    plant     the emulated plant: dynamics, plant files, disturbance
+    sil       the firmware core in-process: PARAMS.json, scenarios, runs, batches, numpy law
+    report    a run's metrics and figures
+    design    training, the designer for plant files, the gain check
+    bus       HIL over CAN: protocol, firmware process, lockstep and real-time loops, logs
+    xcp       XCP master, seed & key, the A2L from DWARF
+    monitor   the live view
+    campaign  robustness campaigns on Dask
+    paper     the paper's Section 4 reproduced
+    bench     benchmarks (figures printed)
+    cli       the command line, a module per subcommand
+
+The shipped files sit beside them: scenarios/ (the paper's), plants/ (the plant library and
+plants/designs/), campaigns/.
 """
 
 __version__ = "0.2.0"  # firmware/version.h says the same
 
-from . import _defer
+from host_sim.support import deferred_mf4
 
-_defer.install()  # python-can's asammdf import waits for an .mf4 (host_sim/_defer.py)
+deferred_mf4.install()  # python-can's asammdf import waits for an .mf4 (support/deferred_mf4.py)

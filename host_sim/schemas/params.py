@@ -9,7 +9,7 @@ The rules, on both sides:
 - numbers are finite and representable in single precision (|v| <= FLT_MAX);
 - array sizes follow the network: H centres of n values, H widths, H + 1 estimates.
 What ctl_validate() checks beyond this (boxes, signs, derived quantities) is left to the
-firmware's own code: host_sim.params.load() asks it through the SIL library.
+firmware's own code: host_sim.sil.params.load() asks it through the SIL library.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ from pydantic import AfterValidator, Field, model_validator
 from .common import Reference, Strict
 
 FLT_MAX = 3.4028234663852886e38
-# What a scenario's case may change in the controller file (host_sim.params.with_overrides)
+# What a scenario's case may change in the controller file (host_sim.sil.params.with_overrides)
 OVERRIDABLE = ("adapt", "switching", "switching_mode", "k_s", "lambda", "phi", "s_lim", "g_m",
                "d", "d_f", "d_g", "ts_s", "u_safe", "actuator.u_max", "actuator.slew_per_s",
                "actuator.antiwindup")

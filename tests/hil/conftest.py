@@ -14,9 +14,10 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from host_sim import canbus, hil  # noqa: E402
-from host_sim import scenario as scenario_mod  # noqa: E402
-from host_sim.runner import case_params  # noqa: E402
+from host_sim.bus import protocol  # noqa: E402
+from host_sim.bus.firmware import Firmware  # noqa: E402
+from host_sim.sil import scenario as scenario_mod  # noqa: E402
+from host_sim.sil.runner import case_params  # noqa: E402
 
 CHANNEL = os.environ.get("RBFCTL_CAN", "vcan0")
 
@@ -53,16 +54,16 @@ class Rig:
         self.tmp = tmp
         self.p_path = tmp / "params.json"
         self.p_path.write_text(__import__("json").dumps(self.params))
-        self.bus = canbus.open_bus(CHANNEL)
-        self.fw = hil.Firmware(self.p_path, CHANNEL, lockstep, tmp / "fw.json", extra)
+        self.bus = protocol.open_bus(CHANNEL)
+        self.fw = Firmware(self.p_path, CHANNEL, lockstep, tmp / "fw.json", extra)
         self.counter = 0
         self.t_us = 0
         self.wait_heartbeat()
 
-    def wait_heartbeat(self, timeout: float = 20.0) -> canbus.Actuator:
+    def wait_heartbeat(self, timeout: float = 20.0) -> protocol.Actuator:
         end = time.monotonic() + timeout
         while time.monotonic() < end:
-            act = canbus.decode_actuator(self.bus.recv(timeout=0.2) or _none())
+            act = protocol.decode_actuator(self.bus.recv(timeout=0.2) or _none())
             if act is not None:
                 return act
         raise AssertionError("the firmware sent no FW_ACTUATOR heartbeat")
@@ -75,26 +76,26 @@ class Rig:
         if t_us is None:
             self.t_us += 1000
             t_us = self.t_us
-        for f in canbus.sample_frames(counter, t_us, list(x), flags | canbus.FLAG_LOCKSTEP):
+        for f in protocol.sample_frames(counter, t_us, list(x), flags | protocol.FLAG_LOCKSTEP):
             self.bus.send(f)
         return counter
 
-    def answer(self, counter: int, timeout: float = 3.0) -> canbus.Actuator | None:
+    def answer(self, counter: int, timeout: float = 3.0) -> protocol.Actuator | None:
         """The FW_ACTUATOR echoing counter, or None if none comes in time."""
         end = time.monotonic() + timeout
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=max(end - time.monotonic(), 0.0))
-            act = canbus.decode_actuator(msg) if msg is not None else None
+            act = protocol.decode_actuator(msg) if msg is not None else None
             if act is not None and act.echo == counter and not act.has("stale"):
                 return act
         return None
 
-    def drain(self, seconds: float) -> list[canbus.Actuator]:
+    def drain(self, seconds: float) -> list[protocol.Actuator]:
         out = []
         end = time.monotonic() + seconds
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=0.05)
-            act = canbus.decode_actuator(msg) if msg is not None else None
+            act = protocol.decode_actuator(msg) if msg is not None else None
             if act is not None:
                 out.append(act)
         return out

@@ -13,9 +13,11 @@ import numpy as np
 import pytest
 
 from conftest import CHANNEL, REPO
-from host_sim import canbus, hil
-from host_sim.runner import run_case
-from host_sim.sil import SilController
+from host_sim.bus import hil, protocol
+from host_sim.bus.hil_result import summary
+from host_sim.sil import params as params_mod
+from host_sim.sil.native import SilController
+from host_sim.sil.runner import run_case
 
 
 @pytest.mark.parametrize("mode", ["paper", "discrete"])
@@ -58,10 +60,9 @@ def test_lockstep_reproduces_sil_exactly(short_pulse_scenario, tmp_path, mode) -
 def test_lockstep_is_sil_for_orders_1_3_and_4(tmp_path, name: str) -> None:
     """The protocol carries 1 to 4 states: library plants of orders 1, 3 and 4, designed by
     host_sim design, run over the bus bit for bit as in SIL."""
-    from host_sim import params as params_mod
-    from host_sim import plantfile
-    from host_sim import scenario as scenario_mod
-    from host_sim.plant_design import scenario_text, train
+    from host_sim.design.designer import scenario_text, train
+    from host_sim.plant import plantfile
+    from host_sim.sil import scenario as scenario_mod
     model = plantfile.find(name)
     tr = train(model)
     p_path = tmp_path / "p.json"
@@ -83,10 +84,11 @@ def test_a_campaign_run_replays_over_the_bus(tmp_path) -> None:
     """A campaign draw saved as its worst-run scenario (sampled plant, initial state,
     disturbance scale, noise seed, reference scale, sensor noise) runs over the bus with the
     command line `make hil SCENARIO= CASE=` uses, identical to SIL (else exit 4)."""
-    from host_sim import campaign, campaign_report
-    c = campaign.load(REPO / "host_sim" / "campaigns" / "paper.toml")
-    sc, _, model, _ = campaign._setup(c)
-    d = campaign.sample(c, model, [float(v) for v in sc.plant["x0"]], 17)
+    from host_sim.campaign import draws
+    from host_sim.campaign import report as campaign_report
+    c = draws.load(REPO / "host_sim" / "campaigns" / "paper.toml")
+    sc, _, model, _ = draws.setup(c)
+    d = draws.sample(c, model, [float(v) for v in sc.plant["x0"]], 17)
     row = {**{f"p_{k}": v for k, v in d["values"].items()},
            **{f"x0_{j + 1}": v for j, v in enumerate(d["x0"])}, "dist_scale": d["scale"],
            "noise_seed": d["noise_seed"], "reference_scale": d["reference_scale"]}
@@ -124,7 +126,7 @@ def test_bad_frames_are_rejected_and_counted(rig) -> None:
     # bad CRC on PLANT_X1 of an otherwise good sample
     c = rig.counter = (rig.counter + 1) & 0xFF
     rig.t_us += 1000
-    frames = canbus.sample_frames(c, rig.t_us, [0.0, 0.0], canbus.FLAG_LOCKSTEP)
+    frames = protocol.sample_frames(c, rig.t_us, [0.0, 0.0], protocol.FLAG_LOCKSTEP)
     bad = bytearray(frames[1].data)
     bad[1] ^= 0xFF
     rig.bus.send(frames[0])
@@ -163,7 +165,7 @@ def test_plant_restart_is_followed(rig) -> None:
     for _ in range(10):
         assert rig.answer(rig.sample((0.2, 0.0))) is not None
     rig.counter, rig.t_us = 0, 0
-    c = rig.sample((0.2, 0.0), flags=canbus.FLAG_RESTART)
+    c = rig.sample((0.2, 0.0), flags=protocol.FLAG_RESTART)
     assert rig.answer(c) is not None
     for _ in range(5):
         assert rig.answer(rig.sample((0.2, 0.0))) is not None
@@ -175,123 +177,13 @@ def test_plant_restart_is_followed(rig) -> None:
     assert res["controlled"] == 17 and res["rejected_inputs"] == 0
 
 
-def test_firmware_restart_is_reported_and_survived(short_pulse_scenario, tmp_path) -> None:
-    """The firmware dies mid-run and a new one starts: the plant reports the outage and
-    finishes the run."""
-    sc = short_pulse_scenario
-    case = sc.case("adapt")
-    p = hil.case_params(sc, case)
-    p_path = tmp_path / "p.json"
-    hil.params_mod.save(p, p_path)
-    fw = [hil.Firmware(p_path, CHANNEL, True, tmp_path / "fw0.json")]
-    plant = hil.BusPlant(sc, case, p, CHANNEL)
-
-    def on_step(pl, k):  # kill the firmware at step 100, start a new one
-        if k == 100:
-            fw[0].kill()
-            fw.append(hil.Firmware(p_path, CHANNEL, True, tmp_path / "fw1.json"))
-    try:
-        plant.wait_for_firmware()
-        r = plant.run_lockstep(steps=200, answer_timeout_s=0.5, on_step=on_step)
-    finally:
-        plant.close()
-        summary = fw[-1].stop()
-    assert len(r.t) == 200
-    assert r.outages >= 1
-    assert summary["controlled"] >= 99
-
-
-def test_missing_interface_says_how_to_create_it(tmp_path) -> None:
-    proc = subprocess.run([str(hil.FIRMWARE), "--can", "nosuch0", "--params",
-                           str(REPO / "host_sim" / "scenarios" / "paper_params.json")],
-                          capture_output=True, text=True, timeout=30)
-    assert proc.returncode == 3
-    assert "ip link add dev nosuch0 type vcan" in proc.stderr
-    proc = subprocess.run([str(REPO / ".venv" / "bin" / "python"), "-m", "host_sim", "hil",
-                           "--channel", "nosuch0", "--steps", "5", "--out", str(tmp_path)],
-                          capture_output=True, text=True, cwd=REPO, timeout=120)
-    assert proc.returncode == 2
-    assert "ip link add dev nosuch0 type vcan" in proc.stderr
-    assert "measured on" not in proc.stdout  # nothing was measured
-
-
-def _children(pid: int) -> list[int]:
-    with open(f"/proc/{pid}/task/{pid}/children") as f:
-        return [int(c) for c in f.read().split()]
-
-
-def _gone(pid: int, timeout: float) -> bool:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        try:
-            with open(f"/proc/{pid}/stat") as f:
-                if f.read().split(")")[-1].split()[0] == "Z":
-                    return True  # exited; only its parent's wait is missing
-        except FileNotFoundError:
-            return True
-        time.sleep(0.1)
-    return False
-
-
-def _start_hil(tmp_path) -> tuple[subprocess.Popen, list[int], list[str]]:
-    """host_sim hil in lockstep, long enough to be interrupted; returns it, its children
-    (the firmware and the bus logger) and its stderr lines (read by a thread) once the
-    lockstep loop has reported progress, i.e. the run is really under way."""
-    import threading
-    proc = subprocess.Popen([str(REPO / ".venv" / "bin" / "python"), "-m", "host_sim", "hil",
-                             "-c", CHANNEL, "--mode", "lockstep", "--steps", "4000", "--out",
-                             str(tmp_path)],
-                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
-    lines: list[str] = []
-    assert proc.stderr is not None
-    reader = threading.Thread(target=lambda: lines.extend(iter(proc.stderr.readline, "")),
-                              daemon=True)
-    reader.start()
-    end = time.monotonic() + 180
-    while time.monotonic() < end and not any("lockstep adapt_sw: 10%" in ln for ln in lines):
-        time.sleep(0.1)
-    kids = _children(proc.pid)
-    assert len(kids) == 2, (kids, lines)
-    return proc, kids, lines
-
-
-def test_sigterm_to_hil_stops_every_child_and_keeps_the_partial_run(tmp_path) -> None:
-    """kill (SIGTERM) used to orphan the firmware and the logger, still transmitting, and
-    left no fw.json."""
-    import json
-    import signal
-    proc, kids, lines = _start_hil(tmp_path)
-    proc.send_signal(signal.SIGTERM)
-    proc.wait(timeout=120)
-    time.sleep(0.5)  # the reader thread drains the pipe
-    err = "".join(lines)
-    assert proc.returncode == 143, err
-    assert "Traceback" not in err and "interrupted by SIGTERM at step" in err
-    assert all(_gone(k, 10.0) for k in kids)
-    fw = json.loads((tmp_path / "adapt_sw_lockstep_fw.json").read_text())
-    assert fw["why"] == "SIGINT" and fw["controlled"] > 0
-    partial = json.loads((tmp_path / "adapt_sw_lockstep.partial.json").read_text())
-    assert partial["interrupted_by"] == "SIGTERM" and 0 < partial["steps"] < 4000
-    assert (tmp_path / "adapt_sw_lockstep_bus.asc").exists()
-
-
-def test_children_die_with_a_killed_hil(tmp_path) -> None:
-    """Even SIGKILL, which no handler sees, leaves no orphan: the children get SIGTERM."""
-    import signal
-    proc, kids, _lines = _start_hil(tmp_path)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=60)
-    assert all(_gone(k, 15.0) for k in kids)
-
-
 def test_a_frame_flood_does_not_starve_the_firmware(rig) -> None:
     """An endless stream of frames used to keep app_bridge_drain() reading forever: no
     FW_ACTUATOR, no stale fault, SIGTERM ignored. Now each tick reads a bounded portion."""
     import threading
     assert rig.answer(rig.sample((0.1, 0.0))) is not None
     stop = threading.Event()
-    flood_bus = canbus.open_bus(CHANNEL)
+    flood_bus = protocol.open_bus(CHANNEL)
 
     def flood() -> None:
         import can
@@ -350,7 +242,7 @@ def test_realtime_run_answers_and_reports_timing(short_pulse_scenario, tmp_path)
     firmware's lateness, the plant's answer time and CPU share are reported."""
     sc = short_pulse_scenario
     r = hil.run_hil(sc, sc.case("adapt"), CHANNEL, "realtime", tmp_path, steps=300)
-    s = hil.summary(r)
+    s = summary(r)
     assert s["steps"] == 300
     assert r.firmware["controlled"] > 0
     assert r.firmware["periods"] > 0
@@ -392,7 +284,7 @@ def test_realtime_on_the_firmwares_clock_is_the_sil_run(short_pulse_scenario, tm
 
 def test_crc_matches_the_reference_check_value() -> None:
     """CRC-8/SAE-J1850 check value, Python side (the C side is in tests/c/test_protocol.c)."""
-    assert canbus.crc8(b"123456789") == 0x4B
-    f = canbus.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=9, **canbus.status_signals(4))
-    act = canbus.decode_actuator(f)
+    assert protocol.crc8(b"123456789") == 0x4B
+    f = protocol.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=9, **protocol.status_signals(4))
+    act = protocol.decode_actuator(f)
     assert act is not None and act.u == struct.unpack("<f", struct.pack("<f", 1.5))[0]

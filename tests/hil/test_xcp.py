@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import CHANNEL, REPO, Rig
-from host_sim import a2l, xcp
+from host_sim.xcp import a2l, master
 
 SECRET = bytes.fromhex("8f14e45fceea167a5a36dedd4bea2543")
 ELF = REPO / "build" / "host" / "firmware"
@@ -34,8 +34,8 @@ def xrig(paper, tmp_path, secret_file):
         r.stop()
 
 
-def _session(**kw) -> xcp.Session:
-    return xcp.Session(CHANNEL, ELF, **kw)
+def _session(**kw) -> master.Session:
+    return master.Session(CHANNEL, ELF, **kw)
 
 
 def _step(rig: Rig, x=(0.05, -0.2)) -> float:
@@ -72,14 +72,14 @@ def test_refusals_leave_the_controller_running_on_its_parameters(xrig) -> None:
     with the old parameters."""
     _step(xrig)
     with _session(secret=bytes(16)) as s:  # the wrong secret
-        with pytest.raises(xcp.XcpError, match="ACCESS_LOCKED"):
+        with pytest.raises(master.XcpError, match="ACCESS_LOCKED"):
             s.unlock()
     with _session(secret=SECRET) as s:
         assert s.read("xcp_bad_keys") == 1
         secret_at = a2l.member(ELF, "xcp.cfg.secret")
-        with pytest.raises(xcp.XcpError, match="ACCESS_DENIED"):
+        with pytest.raises(master.XcpError, match="ACCESS_DENIED"):
             s.read_raw(secret_at, 4)  # the secret is in app_t, but in no object of the table
-        with pytest.raises(xcp.XcpError, match="ACCESS_DENIED"):
+        with pytest.raises(master.XcpError, match="ACCESS_DENIED"):
             s.unlock()  # GET_SEED is refused for 1000 periods after a wrong key
     _step(xrig)  # still answering, and it controlled both samples
     summary = xrig.stop()
@@ -100,7 +100,7 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
         with _session(secret=SECRET) as s:
             s.unlock()
             phi, s_lim = s.read("phi"), s.read("s_lim")
-            with pytest.raises(xcp.XcpError, match="OUT_OF_RANGE"):
+            with pytest.raises(master.XcpError, match="OUT_OF_RANGE"):
                 s.write("phi", 2.0 * s_lim)
             assert s.read("phi") == phi
             u_same = _step(rig, x)
@@ -126,7 +126,7 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
 def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
     """A DAQ list (S and the tick counter: two ODTs, 98 % of 1 Mbit/s with the control
     traffic) on the control period's event: each lockstep tick is one record, in order."""
-    col = xcp.DaqCollector([a2l.objects(ELF)[n] for n in ("S", "ticks")], 1000)
+    col = master.DaqCollector([a2l.objects(ELF)[n] for n in ("S", "ticks")], 1000)
     with _session(secret=SECRET, policy=col.policy) as s:
         s.unlock()
         col.policy.setup()
@@ -160,10 +160,10 @@ def test_daq_in_real_time_loses_no_odt(paper, tmp_path, secret_file) -> None:
                      "--xcp-max-load", "100"])
     try:
         period_us = int(1e6 / float(rate))
-        col = xcp.run_daq(CHANNEL, ["S", "ticks"], 3.0, SECRET, ELF, period_us=period_us)
+        col = master.run_daq(CHANNEL, ["S", "ticks"], 3.0, SECRET, ELF, period_us=period_us)
         assert len(col.rows) > 0 and col.lost == 0
         big = ["S", "S_Delta", "u", "u_c", "u_sw", "f_hat", "den", "theta_g_0"]
-        with pytest.raises(xcp.XcpError, match="would add"):
-            xcp.run_daq(CHANNEL, big, 0.5, SECRET, ELF, period_us=1000)
+        with pytest.raises(master.XcpError, match="would add"):
+            master.run_daq(CHANNEL, big, 0.5, SECRET, ELF, period_us=1000)
     finally:
         rig.stop()

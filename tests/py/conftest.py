@@ -10,8 +10,8 @@ import pytest
 REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
-from host_sim import params as params_mod  # noqa: E402
-from host_sim import scenario as scenario_mod  # noqa: E402
+from host_sim.sil import params as params_mod  # noqa: E402
+from host_sim.sil import scenario as scenario_mod  # noqa: E402
 
 PAPER_SCENARIO = REPO / "host_sim" / "scenarios" / "paper.toml"
 PAPER_TRAINING = REPO / "host_sim" / "scenarios" / "paper_train.toml"

@@ -6,10 +6,10 @@ import copy
 import numpy as np
 import pytest
 
-from host_sim import plantfile
-from host_sim.batch import BatchController, run_batch
-from host_sim.runner import run_case
-from host_sim.sil import SilController
+from host_sim.plant import plantfile
+from host_sim.sil.batch import BatchController, run_batch
+from host_sim.sil.native import SilController
+from host_sim.sil.runner import run_case
 
 
 def _one_run(sc, case_name, params, values, x0, seed, scale=1.0, amplitude=None):

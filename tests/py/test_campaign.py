@@ -14,15 +14,17 @@ import pyarrow.parquet as pq
 import pytest
 
 from conftest import REPO
-from host_sim import campaign, campaign_report, scenario
-from host_sim.runner import run_case
-from host_sim.sil import SilController
+from host_sim.campaign import analysis, draws, engine
+from host_sim.campaign import report as campaign_report
+from host_sim.sil import scenario
+from host_sim.sil.native import SilController
+from host_sim.sil.runner import run_case
 
 CAMPAIGN = REPO / "host_sim" / "campaigns" / "paper.toml"
 
 
 def _small(runs: int = 6) -> dict:
-    c = campaign.load(CAMPAIGN)
+    c = draws.load(CAMPAIGN)
     c.update(runs=runs, duration_s=0.4, transient_s=0.1, worst=2)
     c["sampling"].update(measurement_noise=[1e-4, 1e-3], reference_scale=[0.6, 1.0])
     return c
@@ -35,17 +37,17 @@ def _table(out) -> list[dict]:
 @pytest.fixture(scope="module")
 def one_worker(tmp_path_factory):
     out = tmp_path_factory.mktemp("one")
-    campaign.run(_small(), out, workers=1, progress=False)
+    engine.run(_small(), out, workers=1, progress=False)
     return out
 
 
 def test_the_results_do_not_depend_on_the_workers(one_worker, tmp_path) -> None:
-    campaign.run(_small(), tmp_path, workers=2, progress=False)
+    engine.run(_small(), tmp_path, workers=2, progress=False)
     a, b = _table(one_worker), _table(tmp_path)
     assert len(a) == 6 and a == b
     assert len({r["p_m"] for r in a}) == 6  # the runs did draw different plants
     # and chunking is not what decides: a run is its own seed's, in a larger campaign too
-    assert campaign.sample(_small(), campaign._setup(_small())[2], [-0.5, 0.0], 3)["values"] \
+    assert draws.sample(_small(), draws.setup(_small())[2], [-0.5, 0.0], 3)["values"] \
         == {k[2:]: v for k, v in a[3].items() if k.startswith("p_")}
 
 
@@ -70,7 +72,7 @@ def test_an_external_dask_scheduler_gives_the_same_table(one_worker, tmp_path) -
         with Client(address) as client:
             client.wait_for_workers(2, timeout=60)
         out = tmp_path / "ext"
-        s = campaign.run(_small(), out, scheduler=address, progress=False)
+        s = engine.run(_small(), out, scheduler=address, progress=False)
         assert s["workers"] == 2
         assert _table(out) == _table(one_worker)
     finally:
@@ -114,15 +116,15 @@ def test_measurement_noise_must_match_the_order(tmp_path) -> None:
     c = _small()
     c["sampling"]["measurement_noise"] = [1e-3]
     with pytest.raises(ValueError, match="needs 2 values"):
-        campaign._setup(c)
+        draws.setup(c)
 
 
 def test_clopper_pearson() -> None:
-    lo, hi = campaign_report.clopper_pearson(40, 40)
+    lo, hi = analysis.clopper_pearson(40, 40)
     assert hi == 1.0 and lo == pytest.approx(0.0881 ** 0 * (0.025 ** (1 / 40)), rel=1e-9)
-    lo, hi = campaign_report.clopper_pearson(0, 10)
+    lo, hi = analysis.clopper_pearson(0, 10)
     assert lo == 0.0 and hi == pytest.approx(1 - 0.025 ** (1 / 10), rel=1e-9)
-    lo, hi = campaign_report.clopper_pearson(5, 10)
+    lo, hi = analysis.clopper_pearson(5, 10)
     assert lo < 0.5 < hi and lo == pytest.approx(1 - hi, rel=1e-9)
 
 
@@ -137,7 +139,7 @@ def test_a_scenario_without_a_plant_file_is_refused(tmp_path) -> None:
                            + str(REPO / "host_sim" / "scenarios" / "paper_params.json") + '"'))
     bad.write_text(f'name = "x"\nscenario = "{sc}"\ncase = "adapt"\nruns = 2\n')
     with pytest.raises(ValueError, match="must be a plant file"):
-        campaign._setup(campaign.load(bad))
+        draws.setup(draws.load(bad))
     proc = subprocess.run([sys.executable, "-m", "host_sim", "campaign", str(bad), "--runs",
                            "0"], capture_output=True, text=True, cwd=REPO, timeout=60)
     assert proc.returncode == 2 and "--runs: 0 is outside" in proc.stderr
@@ -182,13 +184,13 @@ def test_failure_region_finds_the_deciding_quantity() -> None:
     rng = np.random.default_rng(5)
     rows = [{"run": i, "p_q": float(q), "p_r": float(r), "p_fixed": 1.0,
              "passed": bool(q <= 0.7)} for i, (q, r) in enumerate(rng.uniform(0, 1, (200, 2)))]
-    region = campaign_report.failure_region(rows)
+    region = analysis.failure_region(rows)
     assert [x["quantity"] for x in region] == ["p_q", "p_r"]  # the fixed one says nothing
     q, r = region
     assert q["separation"] == 1.0 and r["separation"] < 0.25
     assert q["failed"][0] > 0.7 >= q["passed"][1] and q["failed_share"][:3] == [0.0, 0.0, 0.0]
     assert q["failed_share"][4] == 1.0
-    assert campaign_report.failure_region([{**x, "passed": True} for x in rows]) == []
+    assert analysis.failure_region([{**x, "passed": True} for x in rows]) == []
 
 
 @pytest.fixture(scope="module")
@@ -198,7 +200,7 @@ def stressed(tmp_path_factory):
     out = tmp_path_factory.mktemp("stressed")
     c = _small(24)
     c["sampling"]["stress"] = 1.5
-    return out, campaign.run(c, out, workers=1, progress=False)
+    return out, engine.run(c, out, workers=1, progress=False)
 
 
 def test_draws_that_are_not_plants_are_counted_not_run(stressed) -> None:
@@ -233,7 +235,7 @@ def test_a_worst_run_replays_in_ctl_replay(stressed) -> None:
     command on them, to the last bit."""
     out, s = stressed
     run = s["worst"][0]
-    cmds = campaign_report.replay_commands(campaign.load(CAMPAIGN), out, run)
+    cmds = campaign_report.replay_commands(draws.load(CAMPAIGN), out, run)
     assert cmds[2].startswith("make hil SCENARIO=") and cmds[2].endswith("CASE=adapt_sw")
     assert cmds[0] in (out / "report.md").read_text()
     args = cmds[0].split()[4:]  # after "python -m host_sim run"
@@ -255,8 +257,8 @@ def test_a_worst_run_replays_in_ctl_replay(stressed) -> None:
 def test_every_shipped_campaign_loads_and_runs(path, tmp_path) -> None:
     """Each shipped campaign file passes its schema, finds its scenario, plant and controller,
     and two of its runs go through the engine (chunk of 2, 0.2 s)."""
-    c = campaign.load(path)
+    c = draws.load(path)
     c.update(duration_s=0.2, transient_s=0.1)
-    res = campaign.run_chunk(c, 0, 2)
+    res = engine.run_chunk(c, 0, 2)
     assert [r["run"] for r in res["rows"]] == [0, 1]
     assert c["name"] == path.stem

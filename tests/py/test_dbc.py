@@ -5,12 +5,12 @@ from __future__ import annotations
 import can
 import pytest
 
-from host_sim import canbus
-from host_sim.hil import mark_direction
+from host_sim.bus import protocol
+from host_sim.bus.logs import mark_direction
 
 
 def test_value_tables_give_names() -> None:
-    db = canbus.database()
+    db = protocol.database()
     health = db.get_message_by_name("FW_TLM_HEALTH")
     data = health.encode({"FaultState": 2, "Restarts": 0, "UnknownId": 0, "ErrorFrames": 0,
                           "TxDropped": 0})
@@ -25,12 +25,12 @@ def test_value_tables_give_names() -> None:
     ("FW_TLM_CONTROL", "Uc", "N"), ("FW_TLM_CONTROL", "Usw", "N"), ("PLANT_X1", "X1", "m"),
     ("FW_SYNC", "TimeUs", "us"), ("PLANT_TIME", "TimeUs", "us")])
 def test_physical_signals_have_units(message: str, signal: str, unit: str) -> None:
-    sig = canbus.database().get_message_by_name(message).get_signal_by_name(signal)
+    sig = protocol.database().get_message_by_name(message).get_signal_by_name(signal)
     assert sig.unit == unit
 
 
 def test_cycle_times_and_the_stale_comment() -> None:
-    db = canbus.database()
+    db = protocol.database()
     for m in db.messages:
         assert m.cycle_time in (1, 10), m.name   # per period, or per telemetry group
     assert db.get_message_by_name("FW_TLM_HEALTH").cycle_time == 10
@@ -51,8 +51,8 @@ def test_telemetry_groups_are_placed_by_their_time_frame() -> None:
     the group its time on the firmware's clock; a group cut short gets none."""
     from types import SimpleNamespace
 
-    from host_sim import fastcodec
-    from host_sim.hil import BusPlant
+    from host_sim.bus import fastcodec
+    from host_sim.bus.node import PlantNode
     lay = fastcodec.layouts()
     metric, tlm_time = lay["FW_TLM_METRIC"], lay["FW_TLM_TIME"]
     raw = []
@@ -61,7 +61,7 @@ def test_telemetry_groups_are_placed_by_their_time_frame() -> None:
         raw.append((float(i), tlm_time.frame_id, tlm_time.encode({"Counter": i, "TimeUs": us})))
     raw.append((9.0, metric.frame_id, metric.encode({"S": 1.0, "SDelta": 0.0})))
     obj = SimpleNamespace(telemetry=[])
-    BusPlant._decode_telemetry(obj, raw, t0_us=2**32 - 5000)  # type: ignore[arg-type]
+    PlantNode.decode_telemetry(obj, raw, t0_us=2**32 - 5000)  # type: ignore[arg-type]
     fw_t = [t["fw_t"] for t in obj.telemetry]
     assert fw_t[:6] == pytest.approx([0.0, 0.0, 0.004, 0.004, 0.008, 0.008])
     assert fw_t[6] != fw_t[6]  # NaN: its group never ended
@@ -91,13 +91,13 @@ def test_cantools_monitor_shows_names_and_units(monkeypatch) -> None:
 
     ap = argparse.ArgumentParser()
     monitor.add_subparser(ap.add_subparsers())
-    args = ap.parse_args(["monitor", "-i", "virtual", "-c", "rbfctl_test", str(canbus.DBC)])
+    args = ap.parse_args(["monitor", "-i", "virtual", "-c", "rbfctl_test", str(protocol.DBC)])
     mon = monitor.Monitor(Screen(), args)
     try:
-        frames = canbus.sample_frames(5, 1000, [0.1, -0.2], canbus.FLAG_LOCKSTEP)
-        frames.append(canbus.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=5,
-                                    **canbus.status_signals(0x28)))  # safe + stale
-        frames.append(canbus.encode("FW_TLM_HEALTH", Counter=1, FaultState=2))
+        frames = protocol.sample_frames(5, 1000, [0.1, -0.2], protocol.FLAG_LOCKSTEP)
+        frames.append(protocol.encode("FW_ACTUATOR", Counter=3, U=1.5, Echo=5,
+                                    **protocol.status_signals(0x28)))  # safe + stale
+        frames.append(protocol.encode("FW_TLM_HEALTH", Counter=1, FaultState=2))
         for f in frames:
             f.timestamp = 1.0
             assert mon.try_update_message(f) == monitor.MessageFormattingResult.Ok

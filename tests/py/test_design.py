@@ -4,8 +4,8 @@ from __future__ import annotations
 import copy
 
 from conftest import PAPER_PARAMS
-from host_sim import params as params_mod
-from host_sim.design import gain_warnings
+from host_sim.design.gain_check import gain_warnings
+from host_sim.sil import params as params_mod
 
 
 def test_the_papers_g_gain_is_flagged_and_a_lower_one_is_not() -> None:

@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from host_sim import canbus, fastcodec
+from host_sim.bus import fastcodec, protocol
 
 
 def test_the_table_crc_is_crccheck_on_random_data() -> None:
@@ -14,10 +14,10 @@ def test_the_table_crc_is_crccheck_on_random_data() -> None:
     assert fastcodec.crc8(b"123456789") == 0x4B
     for _ in range(2000):
         data = bytes(rng.randrange(256) for _ in range(rng.randrange(0, 12)))
-        assert fastcodec.crc8(data) == canbus.crc8(data)
+        assert fastcodec.crc8(data) == protocol.crc8(data)
     for _ in range(2000):
         fid, payload = rng.randrange(0x800), bytes(rng.randrange(256) for _ in range(8))
-        assert fastcodec.frame_crc(fid, payload) == canbus.frame_crc(fid, payload)
+        assert fastcodec.frame_crc(fid, payload) == protocol.frame_crc(fid, payload)
 
 
 def _random_values(msg, rng: random.Random) -> dict[str, float]:
@@ -34,9 +34,9 @@ def _random_values(msg, rng: random.Random) -> dict[str, float]:
     return out
 
 
-@pytest.mark.parametrize("name", sorted(m.name for m in canbus.database().messages))
+@pytest.mark.parametrize("name", sorted(m.name for m in protocol.database().messages))
 def test_every_message_encodes_and_decodes_as_cantools_does(name: str) -> None:
-    db = canbus.database()
+    db = protocol.database()
     msg = db.get_message_by_name(name)
     lay = fastcodec.layouts()[name]
     assert lay.frame_id == msg.frame_id
@@ -45,7 +45,7 @@ def test_every_message_encodes_and_decodes_as_cantools_does(name: str) -> None:
         values = _random_values(msg, rng)
         ref = msg.encode(values, strict=False)
         if "Crc" in values:
-            ref = canbus.seal(msg.frame_id, ref)
+            ref = protocol.seal(msg.frame_id, ref)
         fast = lay.encode(values)
         assert fast == ref, (name, values)
         assert lay.check_crc(fast)
@@ -67,7 +67,7 @@ def test_sample_frames_are_canbus_sample_frames(order: int) -> None:
     for _ in range(200):
         x = [rng.uniform(-100, 100) for _ in range(order)]
         counter, t_us, flags = rng.randrange(256), rng.randrange(2**32), rng.randrange(4)
-        ref = canbus.sample_frames(counter, t_us, x, flags)
+        ref = protocol.sample_frames(counter, t_us, x, flags)
         fast = enc.frames(counter, t_us, x, flags)
         assert [(m.arbitration_id, bytes(m.data)) for m in ref] == fast
 
@@ -86,8 +86,8 @@ def test_a_signal_neither_whole_bytes_nor_a_plain_bit_field_is_refused(sig: str)
 def test_bit_fields_of_one_byte_share_it() -> None:
     """FW_ACTUATOR's seven status bits are one byte of the layout, each its own signal."""
     lay = fastcodec.layouts()["FW_ACTUATOR"]
-    data = lay.encode({"Counter": 1, "U": 2.0, "Echo": 3, **canbus.status_signals(0x25)})
+    data = lay.encode({"Counter": 1, "U": 2.0, "Echo": 3, **protocol.status_signals(0x25)})
     assert data[6] == 0x25
-    assert canbus.status_value(lay.decode(data)) == 0x25
-    assert canbus.decode_actuator(__import__("can").Message(
+    assert protocol.status_value(lay.decode(data)) == 0x25
+    assert protocol.decode_actuator(__import__("can").Message(
         arbitration_id=0x180, data=data)).status == 0x25

@@ -6,29 +6,30 @@ from __future__ import annotations
 import can
 import numpy as np
 
-from host_sim import canbus, hil
+from host_sim.bus import protocol
+from host_sim.bus.logs import mark_direction, write_logs
 
 
 def _frames() -> list[can.Message]:
-    db = canbus.database()
+    db = protocol.database()
     act = db.get_message_by_name("FW_ACTUATOR")
     out = []
     for k in range(20):
         t = 1_000.0 + k * 1e-3
-        for f in canbus.sample_frames(k, 1000 * k, [0.01 * k, -0.02 * k], 1):
+        for f in protocol.sample_frames(k, 1000 * k, [0.01 * k, -0.02 * k], 1):
             f.timestamp = t
             out.append(f)
         data = act.encode({"Counter": k, "Crc": 0, "U": 0.5 * k, "Echo": k,
-                           **canbus.status_signals(4)},
+                           **protocol.status_signals(4)},
                           strict=False)
         out.append(can.Message(arbitration_id=act.frame_id, data=data, is_extended_id=False,
                                timestamp=t + 2e-4))
-    return [hil.mark_direction(m) for m in out]
+    return [mark_direction(m) for m in out]
 
 
 def test_every_format_reads_back_with_direction(tmp_path) -> None:
     msgs = _frames()
-    paths = hil.write_logs(msgs, tmp_path / "run_bus")
+    paths = write_logs(msgs, tmp_path / "run_bus")
     assert [p[-4:] for p in paths] == [".log", ".asc", ".blf", ".mf4"]
     assert not list(tmp_path.glob("*.part"))
     for p in paths:
@@ -42,8 +43,8 @@ def test_every_format_reads_back_with_direction(tmp_path) -> None:
 
 def test_asammdf_decodes_the_mf4_with_the_dbc(tmp_path) -> None:
     from asammdf import MDF
-    paths = hil.write_logs(_frames(), tmp_path / "run_bus")
-    mdf = MDF(paths[-1]).extract_bus_logging({"CAN": [(str(canbus.DBC), 0)]})
+    paths = write_logs(_frames(), tmp_path / "run_bus")
+    mdf = MDF(paths[-1]).extract_bus_logging({"CAN": [(str(protocol.DBC), 0)]})
     u = [s for s in mdf.iter_channels() if s.name == "U"]
     assert len(u) == 1 and u[0].unit == "N"
     assert np.allclose(u[0].samples, 0.5 * np.arange(20), atol=1e-6)
@@ -53,8 +54,8 @@ def test_asammdf_decodes_the_mf4_with_the_dbc(tmp_path) -> None:
 
 def test_a_subset_of_formats_and_a_wrong_one(tmp_path) -> None:
     import pytest
-    paths = hil.write_logs(_frames(), tmp_path / "b", (".log", ".blf"))
+    paths = write_logs(_frames(), tmp_path / "b", (".log", ".blf"))
     assert [p[-4:] for p in paths] == [".log", ".blf"]
     assert not (tmp_path / "b.mf4").exists()
     with pytest.raises(ValueError, match="log formats"):
-        hil.write_logs(_frames(), tmp_path / "c", (".log", ".csv"))
+        write_logs(_frames(), tmp_path / "c", (".log", ".csv"))

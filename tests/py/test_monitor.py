@@ -1,4 +1,4 @@
-"""The live view (host_sim/monitor.py): its decoder places telemetry on the firmware's clock,
+"""The live view (host_sim/monitor/): its decoder places telemetry on the firmware's clock,
 and the page, opened in headless Chromium, shows the data of a recorded log (or of a live
 HIL run over the CAN-socket stand-in), with the limits drawn."""
 from __future__ import annotations
@@ -14,7 +14,9 @@ import pytest
 from browser import chromium, count_color, screenshot
 
 from conftest import REPO, can_unshare
-from host_sim import canbus, hil, monitor
+from host_sim.bus import protocol
+from host_sim.bus.logs import write_logs
+from host_sim.monitor.telemetry import Telemetry
 
 PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
 S_BLUE = (0x1F, 0x77, 0xB4)
@@ -28,7 +30,7 @@ def _group(k: int, t: float, s: float, state: int, time_us: int) -> list[can.Mes
                       ("FW_TLM_THETA", dict(Net=k % 2, Index=k % 9, Value=0.1 * (k % 9))),
                       ("FW_TLM_HEALTH", dict(FaultState=state)),
                       ("FW_TLM_TIME", dict(Counter=k & 255, TimeUs=time_us))]:
-        m = canbus.encode(name, **sig)
+        m = protocol.encode(name, **sig)
         m.timestamp = t
         out.append(m)
     return out
@@ -41,20 +43,20 @@ def _log(tmp: Path, groups: int = 300, telemetry: bool = True) -> Path:
         s = 0.3 * math.sin(math.pi * 0.01 * k)
         if telemetry:
             msgs += _group(k, t, s, 0 if k < 200 else 2, 2_000_000 + 10_000 * k)
-        act = canbus.encode("FW_ACTUATOR", Counter=k & 255, U=2 * s, Echo=0,
-                            **canbus.status_signals(0))
+        act = protocol.encode("FW_ACTUATOR", Counter=k & 255, U=2 * s, Echo=0,
+                            **protocol.status_signals(0))
         act.timestamp = t + 0.002
         msgs.append(act)
-    return Path(hil.write_logs(msgs, tmp / "run_bus")[2])  # the .blf
+    return Path(write_logs(msgs, tmp / "run_bus")[2])  # the .blf
 
 
 def test_the_decoder_places_groups_by_their_time_and_unwraps_it() -> None:
-    tel = monitor.Telemetry()
+    tel = Telemetry()
     wrap = (1 << 32) - 5_000
     for k, us in enumerate([wrap, (wrap + 10_000) & 0xFFFFFFFF]):
         for m in _group(k, 10.0 + k, 0.1 * (k + 1), 2 * k, us):
             tel.feed(m)
-    act = canbus.encode("FW_ACTUATOR", Counter=1, U=1.5, Echo=0, **canbus.status_signals(0))
+    act = protocol.encode("FW_ACTUATOR", Counter=1, U=1.5, Echo=0, **protocol.status_signals(0))
     act.timestamp = 11.5
     tel.feed(act)
     since: dict[str, int] = {}

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from host_sim.paper import reproduce
+from host_sim.paper.reproduce import reproduce
 
 
 @pytest.fixture(scope="module")
@@ -95,8 +95,8 @@ def test_the_nominal_cases_are_the_same_in_both_modes(paper_scenario, paper_para
 
     import numpy as np
 
-    from host_sim.runner import run_case
-    from host_sim.sil import SilController
+    from host_sim.sil.native import SilController
+    from host_sim.sil.runner import run_case
     runs = {}
     for mode in ("paper", "discrete"):
         p = copy.deepcopy(paper_params)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from conftest import REPO
-from host_sim import params as params_mod
-from host_sim.sil import firmware_verdict
+from host_sim.sil import params as params_mod
+from host_sim.sil.native import firmware_verdict
 
 CORPUS = REPO / "tests" / "corpus" / "params"
 FIRMWARE = REPO / "build" / "host" / "firmware"

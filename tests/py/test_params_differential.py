@@ -12,8 +12,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import REPO
-from host_sim import params as params_mod
-from host_sim.sil import firmware_verdict
+from host_sim.sil import params as params_mod
+from host_sim.sil.native import firmware_verdict
 
 GOOD = REPO / "tests" / "corpus" / "params" / "good"
 SEEDS = [p.read_bytes() for p in sorted(GOOD.glob("*.json"))]

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from host_sim.disturbance import DisturbanceModel, Pulse, make_disturbance
-from host_sim.plant import LinearChain, MassSpringDamper, PhaseVariablePlant, make_plant
-from host_sim.reference import MultiSine, make_reference
+from host_sim.plant.disturbance import DisturbanceModel, Pulse, make_disturbance
+from host_sim.plant.dynamics import LinearChain, MassSpringDamper, PhaseVariablePlant
+from host_sim.plant.from_scenario import make_plant
+from host_sim.sil.reference_signal import MultiSine, make_reference
 
 
 def _rk4_run(plant: PhaseVariablePlant, x0, inputs, ts, substeps, dist):

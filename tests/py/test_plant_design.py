@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from conftest import PAPER_PARAMS, REPO
-from host_sim import plantfile
-from host_sim.plant_design import design, train, training_samples
-from host_sim.rbf_train import fit_weights, regressor_matrix
+from host_sim.design.designer import design, train, training_samples
+from host_sim.design.training import fit_weights, regressor_matrix
+from host_sim.plant import plantfile
 
 
 def _chain(order: int) -> str:
@@ -116,9 +116,9 @@ def test_ctl_replay_reproduces_a_designed_run(tmp_path, name: str) -> None:
     """The designed PARAMS.json drives ctl_replay too: the SIL run's inputs give its outputs."""
     import io
 
-    from host_sim import scenario
-    from host_sim.runner import run_case
-    from host_sim.sil import SilController
+    from host_sim.sil import scenario
+    from host_sim.sil.native import SilController
+    from host_sim.sil.runner import run_case
     model = plantfile.find(name)
     s = design(model, tmp_path, progress=False)
     sc = scenario.load(s["scenario"])
@@ -138,7 +138,7 @@ def test_ctl_replay_reproduces_a_designed_run(tmp_path, name: str) -> None:
 def test_the_shipped_designs_are_what_design_makes(name: str) -> None:
     """host_sim/plants/designs/ holds each plant's PARAMS.json and scenario (make designs
     writes them); they must be what the plant file gives today."""
-    from host_sim.plant_design import scenario_text
+    from host_sim.design.designer import scenario_text
     folder = REPO / "host_sim" / "plants" / "designs"
     model = plantfile.find(name)
     shipped = json.loads((folder / f"{name}_params.json").read_text())

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from conftest import REPO
-from host_sim import plantfile
-from host_sim.metrics import run_metrics
-from host_sim.plant import MassSpringDamper
-from host_sim.runner import run_case
-from host_sim.sil import SilController
+from host_sim.plant import plantfile
+from host_sim.plant.dynamics import MassSpringDamper
+from host_sim.report.metrics import run_metrics
+from host_sim.sil.native import SilController
+from host_sim.sil.runner import run_case
 
 BASE = """name = "t"
 source = "a test"

@@ -11,9 +11,10 @@ from conftest import PAPER_TRAINING
 
 matplotlib.use("Agg")
 
-from host_sim import plots, rbf_train  # noqa: E402
-from host_sim.runner import run_case  # noqa: E402
-from host_sim.sil import SilController  # noqa: E402
+from host_sim.design import training, training_figures  # noqa: E402
+from host_sim.report import plots
+from host_sim.sil.native import SilController  # noqa: E402
+from host_sim.sil.runner import run_case  # noqa: E402
 
 
 @pytest.fixture()
@@ -25,6 +26,7 @@ def figures(monkeypatch, tmp_path):
         saved[path.name] = fig
 
     monkeypatch.setattr(plots, "savefig_atomic", keep)
+    monkeypatch.setattr(training_figures, "savefig_atomic", keep)
     monkeypatch.setattr(plots.plt, "close", lambda fig: None)
     return saved
 
@@ -42,7 +44,7 @@ def short_runs(paper_scenario_module):
 @pytest.fixture(scope="module")
 def paper_scenario_module():
     from conftest import PAPER_SCENARIO
-    from host_sim import scenario
+    from host_sim.sil import scenario
     return scenario.load(PAPER_SCENARIO)
 
 
@@ -57,8 +59,8 @@ def _every_axis_has_units(fig) -> None:
 
 
 def test_training_figures(figures, tmp_path) -> None:
-    tr = rbf_train.train(rbf_train.load_training_file(PAPER_TRAINING), PAPER_TRAINING)
-    plots.fig_training(tr, tmp_path)
+    tr = training.train(training.load_training_file(PAPER_TRAINING), PAPER_TRAINING)
+    training_figures.fig_training(tr, tmp_path)
     for name in ("fig1_training_data.png", "fig2_learned_data.png"):
         fig = figures[name]
         assert fig._suptitle.get_text().startswith(f"Fig. {name[3]}:")

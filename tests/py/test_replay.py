@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from conftest import BUILD, PAPER_PARAMS
-from host_sim.runner import run_case
-from host_sim.sil import SilController
+from host_sim.sil.native import SilController
+from host_sim.sil.runner import run_case
 
 REPLAY = BUILD / "ctl_replay"
 

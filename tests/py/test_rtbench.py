@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 
-from host_sim import rtbench
+from host_sim.bench import rtbench
 
 REPORT = """# /dev/cpu_dma_latency set to 0us
 000000 000000

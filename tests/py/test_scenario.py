@@ -4,8 +4,8 @@ from __future__ import annotations
 import pytest
 
 from conftest import PAPER_PARAMS
-from host_sim import params as params_mod
-from host_sim import scenario
+from host_sim.sil import params as params_mod
+from host_sim.sil import scenario
 
 
 def test_paper_scenario_loads(paper_scenario) -> None:

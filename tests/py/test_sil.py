@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from host_sim.reference_law import NumpyController
-from host_sim.runner import run_case
-from host_sim.scenario import Case
-from host_sim.sil import SilController
+from host_sim.sil.native import SilController
+from host_sim.sil.numpy_law import NumpyController
+from host_sim.sil.runner import run_case
+from host_sim.sil.scenario import Case
 
 
 def test_runs_are_deterministic(paper_scenario, paper_params) -> None:

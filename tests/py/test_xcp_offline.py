@@ -8,7 +8,7 @@ import os
 import pytest
 
 from conftest import REPO
-from host_sim import a2l, xcpkey
+from host_sim.xcp import a2l, key
 
 HOST_ELF = REPO / "build" / "host" / "firmware"
 TARGET_ELF = REPO / "build" / "target" / "rbfctl.elf"
@@ -79,15 +79,15 @@ def _c_key(secret: bytes, seed: bytes, resource: int) -> bytes:
 
 
 def test_the_master_key_is_the_firmware_key() -> None:
-    """Random secrets and seeds: host_sim.xcpkey (the siphash24 package) == xcp_key (C)."""
+    """Random secrets and seeds: host_sim.xcp.key (the siphash24 package) == xcp_key (C)."""
     import random
     rng = random.Random(7)
     for _ in range(200):
         secret = bytes(rng.randrange(256) for _ in range(16))
         seed = bytes(rng.randrange(256) for _ in range(6))
         res = rng.choice((1, 4))
-        assert xcpkey.key_for(secret, seed, res) == _c_key(secret, seed, res)
-    assert xcpkey.key_for(bytes(16), bytes(6), 1) != xcpkey.key_for(bytes(16), bytes(6), 4)
+        assert key.key_for(secret, seed, res) == _c_key(secret, seed, res)
+    assert key.key_for(bytes(16), bytes(6), 1) != key.key_for(bytes(16), bytes(6), 4)
 
 
 def test_the_c_siphash_is_the_reference_on_every_length() -> None:
@@ -112,6 +112,6 @@ def test_a_bad_secret_file_says_what_is_wrong(tmp_path, text, what) -> None:
     f = tmp_path / "s.hex"
     f.write_text(text)
     with pytest.raises(ValueError, match=what):
-        xcpkey.read_secret(f)
+        key.read_secret(f)
     f.write_text("0011 2233 4455 6677\n8899 aabb ccdd eeff\n")
-    assert xcpkey.read_secret(f) == bytes.fromhex("00112233445566778899aabbccddeeff")
+    assert key.read_secret(f) == bytes.fromhex("00112233445566778899aabbccddeeff")

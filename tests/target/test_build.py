@@ -61,9 +61,9 @@ def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: st
     report (which fails the build over a budget) passes."""
     import sys
     sys.path.insert(0, str(REPO))
-    from host_sim import params as params_mod
-    from host_sim import plantfile
-    from host_sim.plant_design import train
+    from host_sim.design.designer import train
+    from host_sim.plant import plantfile
+    from host_sim.sil import params as params_mod
     params = train(plantfile.find(name)).params
     p = tmp_path / f"{name}.json"
     params_mod.save(params, p)

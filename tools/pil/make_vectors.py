@@ -23,10 +23,10 @@ sys.path.insert(0, str(REPO / "tools" / "target"))
 
 from cinit import arr, ctl_params_init, f32  # noqa: E402
 
-from host_sim import params as params_mod  # noqa: E402
-from host_sim import scenario as scenario_mod  # noqa: E402
-from host_sim.runner import run_case  # noqa: E402
-from host_sim.sil import SilController  # noqa: E402
+from host_sim.sil import params as params_mod  # noqa: E402
+from host_sim.sil import scenario as scenario_mod  # noqa: E402
+from host_sim.sil.native import SilController  # noqa: E402
+from host_sim.sil.runner import run_case  # noqa: E402
 
 
 def main() -> int:
@@ -41,8 +41,8 @@ def main() -> int:
                                     "controller from host_sim design, its design scenario")
     a = ap.parse_args()
     if a.plant:
-        from host_sim import plantfile
-        from host_sim.plant_design import scenario_text, train
+        from host_sim.design.designer import scenario_text, train
+        from host_sim.plant import plantfile
         model = plantfile.find(a.plant)
         p = train(model).params
         with tempfile.TemporaryDirectory() as tmp:

@@ -6,7 +6,7 @@ The MCU has no file system: the application's configuration (app_config_t: contr
 reference, stale-fault and telemetry settings) becomes a C initializer. By default it is what
 `python -m host_sim hil` runs: the paper scenario's case adapt_sw with the scenario's
 reference. --params takes a PARAMS.json as the Linux firmware reads it (--params).
-Either way the configuration is first checked as the firmware checks it (host_sim.params:
+Either way the configuration is first checked as the firmware checks it (host_sim.sil.params:
 strict JSON, the schema, then the firmware's own loader and ctl_validate()), so that an image
 is never built from a configuration it would reject at boot.
 """
@@ -39,9 +39,9 @@ def main() -> int:
                     help="XCP seed & key secret (32 hex digits); without it calibration and "
                          "DAQ stay locked on the image")
     a = ap.parse_args()
-    from host_sim import params as params_mod
-    from host_sim import xcpkey
-    from host_sim.atomic import write_text_atomic
+    from host_sim.sil import params as params_mod
+    from host_sim.support.atomic import write_text_atomic
+    from host_sim.xcp import key
     try:
         if a.params is not None:
             what = str(a.params)
@@ -51,13 +51,13 @@ def main() -> int:
             else:
                 p = params_mod.load(a.params)
         else:
-            from host_sim import scenario as scenario_mod
-            from host_sim.runner import case_params
+            from host_sim.sil import scenario as scenario_mod
+            from host_sim.sil.runner import case_params
             sc = scenario_mod.load(a.scenario)
             what = f"{a.scenario.name} case {a.case}"
             p = case_params(sc, sc.case(a.case))
             params_mod.parse(json.dumps(p).encode(), what)
-        secret = xcpkey.read_secret(a.xcp_secret_file) if a.xcp_secret_file else None
+        secret = key.read_secret(a.xcp_secret_file) if a.xcp_secret_file else None
         body = app_config_init("fw_config", p, secret)
     except (OSError, KeyError, ValueError, TypeError) as e:
         print(f"make_config: {e}\nmake_config: no image is built from a configuration the "

@@ -334,7 +334,7 @@ def xcp_cost(elf: Path, map_file: Path) -> dict | None:
         if m and Path(m.group(3)).name in XCP_OBJECTS and int(m.group(1), 16) >= 0x08000000:
             flash += int(m.group(2), 16)
     sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-    from host_sim.a2l import _find_struct
+    from host_sim.xcp.a2l import _find_struct
     app = _find_struct(elf, "app_t")
     ram = sum(app.members[k][1].size for k in ("xcp", "cal", "cal_ref"))
     tx = app.members["tx"][1]

@@ -1,0 +1,208 @@
+"""`host_sim design PLANT.toml`: from a plant file to a checked controller, for any order 1..4.
+
+1. training: an RBF grid over the operating region, the f weights fitted by ridge least
+   squares at the parameter values of [design] train_at (default: nominal);
+2. boxes: the weights refitted at every corner of the parameter ranges and at range_draws
+   random points inside them; each weight's box is the extremes widened by box_margin of the
+   span (a weight that the ranges move by less than 1/1000 of the most moved one gets the
+   median span of the others, centred on its value);
+3. g: a bias-only network (as in the paper's example), its box the extremes of g over the
+   region and the ranges, widened, with Omega_delta kept away from zero (A7); g must be > 0;
+4. the design check (host_sim.design.gain_check), a complete PARAMS.json (the reference included), a
+   scenario, a SIL run on the nominal plant, and a report (markdown and a figure) that says
+   whether the plant file's tracking target holds.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from host_sim.design.gain_check import gain_warnings
+from host_sim.design.training import fit_weights, grid_centres, regressor_matrix, weight_boxes
+from host_sim.plant.plantfile import PlantModel
+from host_sim.sil import params as params_mod
+from host_sim.support.atomic import output_dir, write_text_atomic
+
+DEFAULT_GRID = {1: [8], 2: [4, 2], 3: [2, 2, 2], 4: [2, 2, 2, 2]}
+DEFAULT_SAMPLES = {1: 201, 2: 41, 3: 15, 4: 9}
+
+
+@dataclass
+class Trained:
+    """What training produced for a plant file."""
+
+    params: dict[str, Any]
+    rms_error: float
+    max_error: float
+    f_scale: float
+
+
+def _parameter_draws(model: PlantModel, draws: int, seed: int = 0) -> list[dict[str, float]]:
+    """Every corner of the parameter ranges, the nominal values and random points inside."""
+    names = list(model.spec.parameters)
+    ranges = [model.spec.parameters[k].range for k in names]
+    out = [dict(zip(names, c)) for c in itertools.product(*ranges)] if names else [{}]
+    out.append(model.nominal())
+    rng = np.random.default_rng(seed)
+    for _ in range(draws if names else 0):
+        out.append({k: float(rng.uniform(lo, hi)) for k, (lo, hi) in zip(names, ranges)})
+    return out
+
+
+def training_samples(model: PlantModel) -> np.ndarray:
+    """The (N, n) grid of states the f network is fitted on: samples per state over the
+    operating region ([design] samples, default by order)."""
+    assert model.spec.design is not None
+    per_axis = model.spec.design.samples or DEFAULT_SAMPLES[model.order]
+    axes = [np.linspace(s.region[0], s.region[1], per_axis) for s in model.spec.states]
+    return np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
+
+
+def train(model: PlantModel) -> Trained:
+    """The controller's networks and boxes for a plant file with a [design] table."""
+    spec = model.spec
+    if spec.design is None:
+        raise ValueError(f"{model.path}: no [design] table: host_sim design needs at least "
+                         "u_max, slew_per_s and a reference there")
+    d = spec.design
+    n = model.order
+    domain = np.array([s.region for s in spec.states], dtype=float)
+    grid = d.grid or DEFAULT_GRID[n]
+    if len(grid) != n or int(np.prod(grid)) > 16:
+        raise ValueError(f"{model.path}: design.grid {grid} needs {n} counts whose product is "
+                         "at most 16 (CTL_MAX_NEURONS)")
+    centres, widths = grid_centres(domain, grid)
+    widths = widths * d.width_factor
+    per_axis = d.samples or DEFAULT_SAMPLES[n]
+    x = training_samples(model)
+    phi = regressor_matrix(x, centres, widths)
+    xs = [x[:, i] for i in range(n)]
+
+    def fit(p: dict[str, float]) -> np.ndarray:
+        return fit_weights(phi, np.asarray(model.f(xs, p), dtype=float), d.ridge)
+
+    train_at = model.values(d.train_at)
+    theta0 = fit(train_at)
+    y = np.asarray(model.f(xs, train_at), dtype=float)
+    err = phi @ theta0 - y
+    draws = _parameter_draws(model, d.range_draws)
+    weights = np.array([fit(p) for p in draws] + [theta0])
+    lower_f, upper_f = weight_boxes(weights.min(axis=0), weights.max(axis=0), d.box_margin,
+                                    fallback_span=max(float(np.max(np.abs(y))), 1.0))
+    delta_f = max(d.delta_fraction * float(np.median(upper_f - lower_f)), 1e-6)
+
+    g_values = np.concatenate([np.broadcast_to(np.asarray(model.g(xs, p), dtype=float),
+                                               (len(x),)) for p in draws])
+    if not np.all(g_values > 0):
+        raise ValueError(f"{model.path}: g must be > 0 over the region and the ranges (the "
+                         "law needs g >= g_m > 0, A1); write the plant with -u as its input")
+    g_lo, g_hi = float(g_values.min()), float(g_values.max())
+    g0 = float(np.mean(np.asarray(model.g(xs, train_at), dtype=float) + np.zeros(len(x))))
+    lower_g, upper_g = g_lo * (1.0 - d.box_margin), g_hi * (1.0 + d.box_margin)
+    delta_g = min(d.delta_fraction * (upper_g - lower_g), 0.5 * lower_g)
+    if delta_g <= 0.0:
+        delta_g = 0.5 * lower_g
+    ref = d.reference
+    params: dict[str, Any] = {
+        "format": params_mod.FORMAT,
+        "comment": f"Generated by 'python -m host_sim design' from {model.path.name}; edit "
+                   "the plant file, not this.",
+        "order": n, "ts_s": d.ts_s, "lambda": d.lambda_, "k_s": d.k_s, "phi": d.phi,
+        "s_lim": d.s_lim, "g_m": d.g_m if d.g_m is not None else 0.5 * g_lo, "d": d.d,
+        "d_f": d.d_f, "d_g": d.d_g, "adapt": True, "switching": True,
+        "switching_mode": d.switching_mode, "u_safe": 0.0,
+        "actuator": {"u_max": d.u_max, "slew_per_s": d.slew_per_s, "antiwindup": "freeze"},
+        "f": {"centres": centres.round(9).tolist(), "sigma": widths.round(9).tolist(),
+              "theta0": theta0.round(9).tolist(), "lower": lower_f.round(9).tolist(),
+              "upper": upper_f.round(9).tolist(), "gamma": d.gamma_f,
+              "delta": round(delta_f, 9)},
+        "g": {"centres": [], "sigma": [], "theta0": [round(min(max(g0, g_lo), g_hi), 9)],
+              "lower": [round(lower_g, 9)], "upper": [round(upper_g, 9)], "gamma": d.gamma_g,
+              "delta": round(delta_g, 9)},
+        "reference": {"amplitude": list(ref.amplitude), "omega_rad_s": list(ref.omega_rad_s),
+                      "phase_rad": list(ref.phase_rad), "offset": ref.offset},
+        "meta": {"plant": model.name, "source": model.spec.source, "train_at": train_at,
+                 "grid": grid, "samples_per_state": per_axis,
+                 "fit_rms_error": float(np.sqrt(np.mean(err**2))),
+                 "fit_max_error": float(np.max(np.abs(err))),
+                 "g_range": [g_lo, g_hi]},
+    }
+    return Trained(params, params["meta"]["fit_rms_error"], params["meta"]["fit_max_error"],
+                   float(np.max(np.abs(y))))
+
+
+def scenario_text(model: PlantModel, params_name: str, folder: Path | None = None) -> str:
+    """A scenario for the designed controller: the nominal plant, starting on the reference.
+    The plant file is named relative to folder (where the scenario goes), else absolutely."""
+    d = model.spec.design
+    assert d is not None
+    from host_sim.sil.reference_signal import MultiSine
+    ref = MultiSine(tuple(d.reference.amplitude), tuple(d.reference.omega_rad_s),
+                    tuple(d.reference.phase_rad), d.reference.offset)
+    x0 = ref.derivatives(0.0, model.order)[:model.order]
+    values = ", ".join(f"{k} = {v!r}" for k, v in model.nominal().items())
+    plant_ref = (os.path.relpath(model.path.resolve(), folder.resolve()) if folder is not None
+                 else str(model.path.resolve()))
+    return (f'# Written by host_sim design for {model.name}; the nominal plant of '
+            f'{model.path.name}.\nname = "{model.name}"\nduration_s = {d.duration_s!r}\n'
+            f'transient_s = {d.transient_s!r}\nparams = "{params_name}"\n\n[plant]\n'
+            f'model = "file"\nfile = "{plant_ref}"\nparameters = {{ {values} }}\n'
+            f'x0 = {json.dumps(x0)}\n\n[reference]\namplitude = {list(d.reference.amplitude)}\n'
+            f'omega_rad_s = {list(d.reference.omega_rad_s)}\n'
+            f'phase_rad = {list(d.reference.phase_rad)}\noffset = {d.reference.offset!r}\n\n'
+            '[[cases]]\nname = "design"\ntitle = "Adaptation and switching, nominal plant"\n')
+
+
+def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any]:
+    """Train, check, write PARAMS.json and a scenario, run SIL, report; returns the summary."""
+    from host_sim.report import plots
+    from host_sim.report.metrics import run_metrics
+    from host_sim.sil import scenario
+    from host_sim.sil.native import SilController
+    from host_sim.sil.runner import run_case
+
+    def say(msg: str) -> None:
+        if progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    out = output_dir(out)
+    say(f"design {model.name}: training (order {model.order})")
+    tr = train(model)
+    params_path = out / f"{model.name}_params.json"
+    params_mod.save(tr.params, params_path)
+    params_mod.load(params_path)  # the firmware's own loader accepts it
+    warnings = gain_warnings(tr.params)
+    for w in warnings:
+        say(f"warning: {w}")
+    sc_path = out / f"{model.name}_scenario.toml"
+    write_text_atomic(sc_path, scenario_text(model, params_path.name, out))
+    sc = scenario.load(sc_path)
+    say(f"design {model.name}: SIL run, {sc.duration_s:g} s")
+    r = run_case(sc, sc.case("design"), SilController, params=tr.params, progress=progress)
+    r.save(out)
+    fig = plots.fig_single(r, out)
+    m = run_metrics(r, sc.transient_s)
+    target = model.spec.target
+    met = bool(m["rms_e"] <= target.rms_e_max)
+    figure = f"RMS e = {m['rms_e']:.3g} {'<=' if met else '>'} {target.rms_e_max:g}"
+    summary = {"plant": model.name, "order": model.order, "target": target.text,
+               "target_met": met, "figure": figure, "rms_e": m["rms_e"], "rms_S": m["rms_S"],
+               "fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error,
+               "warnings": warnings, "params": str(params_path), "scenario": str(sc_path),
+               "figure_png": str(fig)}
+    md = [f"# Design of {model.name} (order {model.order})\n", f"Source: {model.spec.source}\n",
+          f"- fit of f at {tr.params['meta']['train_at']}: RMS error {tr.rms_error:.3g}, max "
+          f"{tr.max_error:.3g} (largest |f| {tr.f_scale:.3g})",
+          f"- g in {tr.params['meta']['g_range']} over the region and the ranges",
+          f"- target: {target.text}: **{'met' if met else 'missed'}** ({figure})",
+          *[f"- warning: {w}" for w in warnings], "", f"![{model.name}]({fig.name})", ""]
+    write_text_atomic(out / f"{model.name}_design.md", "\n".join(md))
+    write_text_atomic(out / f"{model.name}_design.json", json.dumps(summary, indent=1) + "\n")
+    return summary

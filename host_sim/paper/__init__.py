@@ -1,0 +1,2 @@
+"""The paper's Section 4 reproduced and its claims judged (reproduce): `make paper`.
+"""

@@ -1,0 +1,270 @@
+"""XCP on CAN master for the firmware, on pyxcp over python-can: measure, calibrate, DAQ.
+
+The objects (names, addresses, types) come from the firmware ELF's DWARF (host_sim.xcp.a2l), the
+same source as the A2L files, so `read("S")` reads what the A2L's MEASUREMENT S names.
+Keys come from the secret file (host_sim.xcp.key). `python -m host_sim xcp --help` is the
+command line; the README has the equivalent pyxcp configuration for other tools.
+"""
+from __future__ import annotations
+
+import logging
+import struct
+import threading
+import time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+from host_sim.support.paths import FIRMWARE
+from host_sim.xcp import a2l
+from host_sim.xcp.key import key_for, seed_n_key
+
+DEFAULT_ELF = FIRMWARE
+ID_CMD, ID_RES = 0x7F0, 0x7F1
+RES_CALPAG, RES_DAQ = 0x01, 0x04
+# pyxcp's DAQ type names by struct format
+_DAQ_TYPE = {"f": "F32", "d": "F64", "B": "U8", "b": "I8", "H": "U16", "h": "I16", "I": "U32",
+             "i": "I32", "Q": "U64", "q": "I64"}
+
+
+class XcpError(ValueError):
+    """What the slave refused, with the XCP error's name (a ValueError: bad input to the
+    firmware, which the command line reports as such)."""
+
+
+def _master_config(channel: str, interface: str, cmd_id: int, res_id: int, timeout: float,
+                   secret: bytes | None) -> SimpleNamespace:
+    from pyxcp.config import General, Transport
+    from traitlets.config import Config
+    c = Config()
+    c.Transport.layer = "CAN"
+    c.Transport.timeout = timeout
+    c.Transport.Can.interface = interface
+    c.Transport.Can.channel = channel
+    c.Transport.Can.can_id_master = cmd_id
+    c.Transport.Can.can_id_slave = res_id
+    c.General.disable_error_handling = True  # errors are raised, not retried
+    if secret is not None:
+        c.General.seed_n_key_function = seed_n_key(secret)
+    return SimpleNamespace(general=General(config=c), transport=Transport(config=c))
+
+
+class Session:
+    """One connection: `with Session("vcan0", secret=...) as s: s.read("S")`."""
+
+    def __init__(self, channel: str, elf: str | Path = DEFAULT_ELF,
+                 secret: bytes | None = None, interface: str = "socketcan",
+                 cmd_id: int = ID_CMD, res_id: int = ID_RES, timeout: float = 2.0,
+                 policy: Any = None) -> None:
+        from pyxcp.master import Master
+
+        from host_sim.bus.channel import open_bus
+        logging.getLogger("pyxcp").setLevel(logging.ERROR)
+        self.objects = a2l.objects(elf)
+        open_bus(channel, interface).shutdown()  # a missing bus: say how to make one
+        self.secret = secret
+        cfg = _master_config(channel, interface, cmd_id, res_id, timeout, secret)
+        self.master = Master("can", config=cfg, policy=policy)
+
+    def __enter__(self) -> Session:
+        self.master.__enter__()
+        try:
+            self.master.connect()
+        except BaseException:
+            self.master.__exit__(None, None, None)  # close the transport and its listener
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        try:
+            self.master.disconnect()
+        except Exception:  # noqa: BLE001 - the slave may have ended the session itself
+            pass
+        self.master.__exit__(None, None, None)
+
+    def _call(self, fn: Any, *args: Any) -> Any:
+        from pyxcp.types import XcpResponseError
+        try:
+            return fn(*args)
+        except XcpResponseError as e:
+            raise XcpError(str(e)) from None
+
+    def unlock(self, resources: int = RES_CALPAG | RES_DAQ) -> int:
+        """GET_SEED/UNLOCK each locked resource; returns the protection left (bits)."""
+        if self.secret is None:
+            raise XcpError("no secret: calibration and DAQ stay locked (--secret-file)")
+        left = 0
+        for r in (RES_CALPAG, RES_DAQ):
+            if not resources & r:
+                continue
+            seed = self._call(self.master.getSeed, 0, r)
+            if seed.length == 0:
+                continue
+            key = key_for(self.secret, bytes(seed.seed), r)
+            status = self._call(self.master.unlock, len(key), key)
+            left = (RES_CALPAG if status.calpag else 0) | (RES_DAQ if status.daq else 0)
+        return left
+
+    def obj(self, name: str) -> a2l.XcpObject:
+        """The object called name, or a ValueError listing near names."""
+        if name not in self.objects:
+            near = [n for n in self.objects if n.lower().startswith(name.lower()[:3])]
+            raise ValueError(f"no XCP object {name!r}" + (f" (did you mean {', '.join(near[:6])}?)"
+                                                          if near else ""))
+        return self.objects[name]
+
+    def read(self, name: str) -> float | int:
+        """The object's current value (SHORT_UPLOAD)."""
+        o = self.obj(name)
+        return struct.unpack("<" + o.fmt, self.read_raw(o.address, o.size))[0]
+
+    def read_raw(self, address: int, size: int) -> bytes:
+        """size bytes at an address, in SHORT_UPLOADs of at most MAX_CTO - 1 = 7 bytes."""
+        out = b""
+        while len(out) < size:
+            n = min(7, size - len(out))
+            out += bytes(self._call(self.master.shortUpload, n, address + len(out), 0))
+        return out
+
+    def write(self, name: str, value: float) -> None:
+        """DOWNLOAD a calibration value into the working page (the firmware checks the whole
+        set and applies it at the next period, or refuses: XcpError)."""
+        o = self.obj(name)
+        if not o.calibration:
+            raise ValueError(f"{name} is a measurement, not a calibration object")
+        self._call(self.master.setMta, o.address, 0)
+        self._call(self.master.download, struct.pack("<" + o.fmt, value))
+
+    def set_page(self, page: int, ecu: bool = True, xcp: bool = True) -> None:
+        """SET_CAL_PAGE: 0 reference (the configuration), 1 working."""
+        mode = (0x01 if ecu else 0) | (0x02 if xcp else 0)
+        self._call(self.master.setCalPage, mode, 0, page)
+
+    def page(self, ecu: bool = True) -> int:
+        """GET_CAL_PAGE of the ECU (or the XCP access)."""
+        return int(self._call(self.master.getCalPage, 0x01 if ecu else 0x02, 0))
+
+
+class DaqCollector:
+    """A pyxcp on-line DAQ policy that keeps every record of one list in memory: values and,
+    with timestamps, the firmware's clock (us, from the first record). Records lost: gaps in
+    the firmware's `ticks` when the list carries it (pyxcp hands on complete records only, so
+    a record with an ODT missing is a gap too), else gaps in the timestamps (which also count
+    periods the firmware's loop skipped, when no event ran)."""
+
+    def __init__(self, objects: list[a2l.XcpObject], period_us: int, prescaler: int = 1,
+                 timestamps: bool = False, name: str = "rbfctl") -> None:
+        from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
+
+        outer = self
+
+        class _Policy(DaqOnlinePolicy):
+            def initialize(self) -> None:
+                pass
+
+            def on_daq_list(self, daq_list: int, ts0: int, ts1: int, payload: list) -> None:
+                outer._record(ts1, payload)  # ts1: the slave's timestamp, ts0 the arrival
+
+            def finalize(self) -> None:
+                pass
+
+        self.names = [o.name for o in objects]
+        self.lists = [DaqList(name=name, event_num=0, stim=False, enable_timestamps=timestamps,
+                              measurements=[(o.name, o.address, 0, _DAQ_TYPE[o.fmt])
+                                            for o in objects], priority=0, prescaler=prescaler)]
+        self.policy = _Policy(self.lists, logger=logging.getLogger("pyxcp.daq"))
+        self.policy.pid_off = False  # set from a pyxcp application config otherwise
+        self.prescaler = prescaler
+        self.step_us = period_us * prescaler
+        self.timestamps = timestamps
+        self.lock = threading.Lock()
+        self.t_us: list[int] = []
+        self.rows: list[list[float]] = []
+        self.lost = 0
+        self.bus_load = float("nan")  # run_daq: the firmware's bus load while the list ran
+        self.overload = 0             # run_daq: DAQ packets the firmware could not queue
+        self._tick = self.names.index("ticks") if "ticks" in self.names else None
+        self._last: int | None = None
+
+    def _record(self, ts_ns: int, payload: list) -> None:
+        with self.lock:
+            if self._tick is not None:
+                mark, step = int(payload[self._tick]), self.prescaler
+            else:
+                mark, step = int(ts_ns) // 1000, self.step_us  # pyxcp gives nanoseconds
+            if self._last is not None:
+                self.lost += max(0, round(((mark - self._last) % (1 << 32)) / step) - 1)
+            self._last = mark
+            self.t_us.append(int(ts_ns) // 1000)
+            self.rows.append([float(v) for v in payload])
+
+    def odts(self) -> int:
+        """ODTs (CAN frames) per record, as pyxcp laid the list out."""
+        return len(self.lists[0].measurements_opt)
+
+    def odts_lost(self) -> int:
+        """ODTs lost: those of the records lost, and those the firmware could not queue."""
+        return self.lost * self.odts() + self.overload
+
+    def column(self, name: str) -> list[float]:
+        """One signal's values, in record order."""
+        k = self.names.index(name)
+        with self.lock:
+            return [r[k] for r in self.rows]
+
+
+def frame_bits(dlc: int) -> int:
+    """Worst-case bits of a standard CAN data frame of dlc bytes (firmware/comm/xcp.h)."""
+    return 47 + 8 * dlc + (34 + 8 * dlc - 1) // 4
+
+
+def daq_load_pct(col: DaqCollector, period_us: int, bitrate: int) -> float:
+    """The bus load in percent the collector's list adds, as the firmware counts it."""
+    bits = 0
+    for j, odt in enumerate(col.lists[0].measurements_opt):
+        dlc = 1 + (4 if (j == 0 and col.timestamps) else 0) + sum(e.length for e in odt.entries)
+        bits += frame_bits(dlc)
+    return 100.0 * bits / col.prescaler * (1e6 / period_us) / bitrate
+
+
+def budget_text(s: Session, col: DaqCollector, period_us: int) -> str:
+    """Why a list did not fit, in the firmware's own figures."""
+    try:
+        base, rate, top = s.read("bus_base_bits"), s.read("bus_bitrate"), s.read("bus_max_load")
+        now = s.read("bus_load")
+        add = daq_load_pct(col, period_us, int(rate))
+    except Exception:  # noqa: BLE001 - the session may be gone
+        return "the firmware refuses a DAQ configuration the bus could not carry"
+    running = " and the running DAQ lists" if now > 100.0 * base / rate + 0.05 else ""
+    verb = "take" if running else "takes"
+    return (f"the control traffic{running} {verb} {now:.1f} % of {rate / 1e6:g} Mbit/s (worst "
+            f"case); this list ({col.odts()} ODTs every {col.prescaler} period(s)) would add "
+            f"{add:.1f} %, over the firmware's limit of {top} % (--xcp-max-load); use fewer "
+            f"signals or --prescaler")
+
+
+def run_daq(channel: str, names: list[str], seconds: float, secret: bytes,
+            elf: str | Path = DEFAULT_ELF, period_us: int = 1000, prescaler: int = 1,
+            timestamps: bool = False, interface: str = "socketcan", cmd_id: int = ID_CMD,
+            res_id: int = ID_RES) -> DaqCollector:
+    """Connect, unlock, run a DAQ list of names for seconds, stop; the records."""
+    objs = a2l.objects(elf)
+    unknown = [n for n in names if n not in objs]
+    if unknown:
+        raise ValueError(f"no XCP object {', '.join(unknown)}")
+    col = DaqCollector([objs[n] for n in names], period_us, prescaler, timestamps)
+    with Session(channel, elf, secret, interface, cmd_id, res_id, policy=col.policy) as s:
+        s.unlock()
+        try:
+            col.policy.setup()
+            col.policy.start()  # START_STOP_SYNCH: where the slave checks the bus budget
+        except Exception as e:  # noqa: BLE001 - pyxcp raises its own errors
+            raise XcpError(f"DAQ refused: {e}; {budget_text(s, col, period_us)}") from None
+        settle = min(0.5, seconds / 4)
+        time.sleep(settle)
+        col.bus_load = float(s.read("bus_load"))  # the firmware's worst case, with this list
+        time.sleep(seconds - settle)
+        col.policy.stop()
+        time.sleep(0.05)  # the last packets in flight
+        col.overload = int(s.read("xcp_daq_overload"))
+    return col
