@@ -1,6 +1,6 @@
 # Top-level build. `make` builds the host artefacts under build/host/; `make test` runs every
 # test; `make bench` prints the benchmark figures; `make paper` reproduces the paper into out/.
-# See README.md.
+# See README.md and docs/.
 
 SHELL     := /bin/bash
 CC        ?= gcc

@@ -6,7 +6,7 @@ tick is driven by the samples, so the run is the SIL run, number for number.
 Real time: the firmware is the time master. Its periodic loop sends FW_ACTUATOR and then
 FW_SYNC at each tick; on FW_SYNC the plant integrates one period with the command it holds,
 samples and answers, and the firmware controls that sample at its next tick (the timing
-diagram is in firmware/app.h and README.md). The plant's time is k Ts whatever the wall
+diagram is in firmware/app.h and docs/hil.md). The plant's time is k Ts whatever the wall
 clock does, so a run in which every period is controlled is the SIL run; the report counts
 the periods that were not, the plant's answer times, the latency from sample to actuator
 frame, the firmware's loop lateness and the plant's CPU share.

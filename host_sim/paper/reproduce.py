@@ -1,6 +1,6 @@
 """The paper's Section 4 reproduced: training, the cases of the paper scenario, figures, metrics.
 
-Claims checked (README, "The paper reproduced"):
+Claims checked (docs/paper.md):
  1-2. adaptation improves the convergence of S over the fixed initial network,
  3.   with the switching term |S| is held at S_LIM under a disturbance that, without it,
       drives |S| well past S_LIM,

@@ -1,4 +1,4 @@
-"""Schema of a campaign file (TOML), see host_sim/campaigns/ and README ("Campaigns")."""
+"""Schema of a campaign file (TOML), see host_sim/campaigns/ and docs/campaigns.md."""
 from __future__ import annotations
 
 from typing import Annotated

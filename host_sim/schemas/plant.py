@@ -1,5 +1,5 @@
 """Schema of a plant file (TOML): a phase-variable SISO plant of order 1..4, see
-host_sim/plants/msd.toml and README ("Your own plant")."""
+host_sim/plants/msd.toml and docs/your-plant.md."""
 from __future__ import annotations
 
 from typing import Annotated, Literal

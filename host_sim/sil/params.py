@@ -1,6 +1,6 @@
 """PARAMS.json: the controller configuration shared by the firmware tools and host_sim.
 
-The format ("rbfctl-params/1") is documented in README.md; the C loader
+The format ("rbfctl-params/1") is documented in docs/params-json.md; the C loader
 (config/params_json.c) is the authority on what is accepted. This module reads and writes
 the file and applies per-case overrides (adapt, switching, ...).
 """

@@ -3,7 +3,7 @@
 The objects (names, addresses, types) come from the firmware ELF's DWARF (host_sim.xcp.a2l), the
 same source as the A2L files, so `read("S")` reads what the A2L's MEASUREMENT S names.
 Keys come from the secret file (host_sim.xcp.key). `python -m host_sim xcp --help` is the
-command line; the README has the equivalent pyxcp configuration for other tools.
+command line; docs/xcp.md has the equivalent pyxcp configuration for other tools.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """The paper's claims 1-4 (Section 4, Figs. 3-4) as inequalities with margins, end to end.
 
 Runs the main job (training, six SIL cases, figures, metrics) into a temporary folder.
-Margins are chosen against the measured values (README table) so that the test fails when a
+Margins are chosen against the measured values (docs/paper.md's table) so that the test fails when a
 claim stops holding, not when the fourth digit moves.
 """
 from __future__ import annotations

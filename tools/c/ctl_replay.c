@@ -22,7 +22,7 @@ static void usage(FILE *to)
             "Replays recorded inputs through the firmware control core (the same code that\n"
             "runs on the target) and writes every output of every step.\n"
             "\n"
-            "  PARAMS.json  controller configuration (format rbfctl-params/1, see README)\n"
+            "  PARAMS.json  controller configuration (format rbfctl-params/1, docs/params-json.md)\n"
             "  IN.csv       header row with t, x1..xn, yd0..ydn (n = order in PARAMS.json);\n"
             "               t in seconds, increasing; other columns are ignored\n"
             "  OUT.csv      t,u,u_law,u_c,u_sw,S,S_delta,f_hat,den,flags,status,\n"
