@@ -49,7 +49,7 @@ TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
 TGT       := build/target
 ARM_FLAGS := -mcpu=cortex-m4 -mthumb -mfpu=fpv4-sp-d16 -mfloat-abi=hard
-CORE_SRC  := $(addprefix firmware/control/,ctl.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
+CORE_SRC  := $(addprefix firmware/control/,ctl.c ctl_validate.c ctl_math.c metric.c rbf.c projection.c law.c actuator.c)
 PIL_SRC   := $(CORE_SRC) hal/stm32f4/startup.c hal/stm32f4/semihost.c tools/pil/pil_main.c
 PIL_MODES := paper discrete
 PIL_PLANTS := cruise dcmotor3 twomass

@@ -7,6 +7,13 @@
  * named error code), then call ctl_step() once per period Ts with the sample time, the
  * measured state and the reference with its n derivatives.
  *
+ * This header is the controller's whole manual; two files implement it. ctl_validate.c:
+ * ctl_validate_at(), ctl_validate() and ctl_status_str() (the codes' text). ctl.c: ctl_init(),
+ * ctl_step() with the adaptation (17), the anti-windup decision and the discrete switching
+ * action, ctl_safe_step(), ctl_theta_f_size() and ctl_theta_g_size(). The equations they
+ * compose are in law.c ((16)-(21)), metric.c (S), rbf.c ((3)-(5)), projection.c ((10)-(11))
+ * and actuator.c (the limits).
+ *
  * All state lives in the caller-owned ctl_t; nothing is allocated, no globals hold state.
  * ctl_init() and ctl_step() are reentrant for distinct ctl_t objects. ctl_step() is meant to
  * run from the control interrupt: its loops run at most CTL_MAX_ORDER * CTL_MAX_NEURONS times
