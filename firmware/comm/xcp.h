@@ -45,6 +45,12 @@
  * Work per call is bounded: a command loops over the object table at most once per byte
  * range; an event writes at most XCP_MAX_ODT packets. Not reentrant for one xcp_t: call
  * xcp_command() and xcp_event() from one context (the application's).
+ *
+ * This header is the slave's whole manual; three files implement it. xcp.c: xcp_init(),
+ * xcp_command() (the dispatch, CONNECT and the session commands, seed & key with xcp_key(),
+ * MTA, UPLOAD, SHORT_UPLOAD, DOWNLOAD, the calibration pages); xcp_daq.c: the DAQ list
+ * commands and xcp_event(); xcp_budget.c: the bus budget and xcp_bus_load_pct().
+ * xcp_internal.h, what they share, is not part of this interface.
  */
 #ifndef XCP_H
 #define XCP_H
