@@ -20,10 +20,12 @@
  * Per tick: a fresh sample is controlled: the reference y_d^(0..n) is computed at the sample's
  * time, ctl_step() runs, and FW_ACTUATOR carries u, the status bits and the sample's counter.
  * Without a fresh sample the last command is held; after stale_periods ticks in a row without
- * one the command goes to u_safe, FW_ACTUATOR says PROTO_STATUS_STALE, the fault is counted,
- * and the next fresh sample (any counter) clears it. A plant sample time that goes backwards
- * (a restarted plant, or the PLANT_TIME restart flag) starts a new time base: the reference
- * restarts with the plant, the controller's clock keeps increasing.
+ * one the safe output runs (ctl_safe_step: the command held for safe_hold_periods more ticks,
+ * then moved to u_safe at the slew limit; at once with safe_jump), FW_ACTUATOR says
+ * PROTO_STATUS_SAFE and PROTO_STATUS_STALE, the fault is counted, and the next fresh sample
+ * (any counter) clears it. Before the first sample the command is u_safe. A plant sample
+ * time that goes backwards (a restarted plant, or the PLANT_TIME restart flag) starts a new
+ * time base: the reference restarts with the plant, the controller's clock keeps increasing.
  * Not reentrant for one app_t: call app_on_frame() and app_tick() from one context, or guard.
  */
 #ifndef APP_H
@@ -51,7 +53,8 @@
 typedef enum {
     APP_RUNNING = 0, /**< fresh samples arrive */
     APP_WAITING = 1, /**< no sample yet since start */
-    APP_STALE = 2    /**< no fresh sample for stale_periods ticks: u = u_safe */
+    APP_STALE = 2    /**< no fresh sample for stale_periods ticks: the safe output runs
+                          (held, then to u_safe at the slew limit; see ctl_safe_step) */
 } app_state_t;
 
 /** The XCP slave's configuration (xcp.h). */

@@ -17,8 +17,8 @@
  *   flag (a new plant run). A restart takes effect only when its sample completes valid:
  *   until then the old counter history stands, so a lone restart frame cannot open the
  *   door to a replayed old sample;
- * - a NaN, infinite or out-of-range value (the DBC's ranges), or NStates != order, spoils
- *   the whole sample (bad_value);
+ * - a NaN, infinite or out-of-range value (the DBC's ranges), NStates != order, or a
+ *   reserved PLANT_TIME flag set, spoils the whole sample (bad_value);
  * - a sample whose frames did not all arrive before the next counter is counted incomplete.
  * Rejected frames never reach the controller. Not reentrant for one proto_rx_t; call from
  * one context (the receive loop or the CAN interrupt's deferred handler).
@@ -50,7 +50,8 @@
 #define PROTO_STATUS_SAFE 0x08U
 #define PROTO_STATUS_FROZEN 0x10U
 #define PROTO_STATUS_STALE 0x20U
-#define PROTO_STATUS_JUMP 0x40U /**< the safe output jumped to u_safe (emergency stop) */
+#define PROTO_STATUS_JUMP 0x40U /**< CTL_FLAG_SAFE_JUMP: with safe_jump, the safe output
+                                     moved the command to u_safe at once this period */
 
 /** A classic CAN frame. */
 typedef struct {
@@ -125,7 +126,7 @@ void proto_encode_tlm_bus(proto_frame_t *f, const proto_rx_stats_t *s);
 void proto_encode_tlm_time(proto_frame_t *f, uint8_t counter, uint32_t time_us);
 void proto_encode_tlm_health(proto_frame_t *f, uint8_t fault_state, uint32_t restarts,
                              uint32_t unknown_id, uint32_t error_frames, uint32_t tx_dropped);
-/* The plant's side, for tests and the target's self-checks. */
+/* The plant's side, for the C tests (nothing in the firmware or the HAL sends these). */
 void proto_encode_plant_time(proto_frame_t *f, uint8_t counter, uint32_t time_us,
                              uint8_t n_states, uint8_t flags);
 void proto_encode_plant_x(proto_frame_t *f, unsigned index, uint8_t counter, float value);

@@ -42,9 +42,10 @@
  * the most stuffing bits: 135 bits for 8 bytes), must stay within max_load_pct of the bitrate
  * (ERR_DAQ_CONFIG otherwise).
  *
- * Work per call is bounded: a command loops over the object table at most once per byte
- * range; an event writes at most XCP_MAX_ODT packets. Not reentrant for one xcp_t: call
- * xcp_command() and xcp_event() from one context (the application's).
+ * Work per call is bounded: a command loops over the object table once for each object its
+ * byte range (at most 7 bytes) spans; an event writes at most XCP_MAX_ODT packets. Not
+ * reentrant for one xcp_t: call xcp_command() and xcp_event() from one context (the
+ * application's).
  *
  * This header is the slave's whole manual; three files implement it. xcp.c: xcp_init(),
  * xcp_command() (the dispatch, CONNECT and the session commands, seed & key with xcp_key(),
@@ -203,16 +204,19 @@ typedef struct {
 } xcp_t;
 
 /** Configure the slave, disconnected, DAQ free, both pages 1 (working). Returns false (and
- *  leaves x) for a NULL pointer, a zero period or bitrate, a load limit outside 1..100, or a
- *  calibration region outside the memory. */
+ *  leaves x) for a NULL x, cfg or memory, objects NULL with n_objects > 0, a zero period or
+ *  bitrate, a load limit outside 1..100, a calibration region outside the memory, or one
+ *  (cal_size > 0) without the reference page and both hooks. */
 bool xcp_init(xcp_t *x, const xcp_config_t *cfg);
 
 /** One command frame (id_cmd). Returns true with the response in *res (on id_res), false
- *  when there is nothing to answer (not connected). */
+ *  when there is nothing to answer (not connected and not CONNECT, or len not 1..8). */
 bool xcp_command(xcp_t *x, const uint8_t data[], uint8_t len, proto_frame_t *res);
 
-/** The control period's event at time_us: the DAQ packets of the running lists that are due,
- *  at most max, into out; returns how many (the rest counted in daq_overload). */
+/** The control period's event at time_us: the DAQ packets of the running lists that are due
+ *  (while connected), at most max, into out; returns how many (the rest counted in
+ *  daq_overload). Also the session's clock: GET_DAQ_CLOCK and the seeds read time_us, and
+ *  the lock-out after a wrong key counts these events. */
 unsigned xcp_event(xcp_t *x, uint32_t time_us, proto_frame_t out[], unsigned max);
 
 /** Bus load in percent the traffic and the running lists take, worst case (see the file

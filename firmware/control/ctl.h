@@ -22,10 +22,11 @@
  * Anti-windup policy (CTL_ANTIWINDUP_FREEZE, the default): in a period where the magnitude or
  * slew limit changes the law's command, the estimates are not updated (conditional
  * integration). CTL_ANTIWINDUP_UC holds them only when u_c itself is beyond a limit: (17)
- * adapts on u_c, so a limit reached only because of u_sw leaves it adapting, also while
- * |S| > S_LIM. The paper's law assumes no actuator limits; with CTL_ANTIWINDUP_NONE the
- * estimates keep adapting to the unapplied command, as in the paper. CTL_FLAG_FROZEN and
- * the frozen_steps counter mean that the adaptation was held (never set when adapt is off).
+ * adapts on u_c, so a limit reached only because of u_sw leaves it adapting, also while the
+ * switching term is applied. The paper's law assumes no actuator limits; with
+ * CTL_ANTIWINDUP_NONE the estimates keep adapting to the unapplied command, as in the paper.
+ * CTL_FLAG_FROZEN and the frozen_steps counter mean that the adaptation was held (never set
+ * when adapt is off).
  *
  * Time is an unsigned count of microseconds (a float clock in seconds would lose millisecond
  * resolution after about 4.5 hours). Bad input: a sample with a NaN or infinite state or
@@ -35,7 +36,7 @@
  * is treated the same way. The safe output (ctl_safe_step) holds the last applied command
  * for safe_hold_periods periods, then moves it to u_safe by at most slew_per_s * Ts a period:
  * actuators are slew-limited for a reason. With safe_jump (an emergency stop) it goes to
- * u_safe at once and says so (CTL_FLAG_SAFE_JUMP).
+ * u_safe at once, and CTL_FLAG_SAFE_JUMP says so in the period it moves the command.
  *
  * Gaps: the step takes the period to be ts_s whatever the time since the last accepted
  * sample. After a gap the slew limit allows slew_per_s * ts_s, not slew_per_s times the gap
@@ -84,7 +85,9 @@ typedef enum {
                                         below FLT_MIN (a denormal, or 0) or overflows */
     CTL_ERR_REFERENCE = -34,       /**< app_init: the reference has a non-finite field, or
                                         it or one of its n derivatives can overflow */
-    CTL_ERR_APP_CONFIG = -35,      /**< app_init: stale_periods or telemetry_divider is 0 */
+    CTL_ERR_APP_CONFIG = -35,      /**< app_init: stale_periods or telemetry_divider is 0,
+                                        or the XCP settings cannot work
+                                        (app_xcp_config_valid) */
     CTL_ERR_SWITCH_MODE = -36,     /**< switching_mode is neither discrete nor paper */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
@@ -95,10 +98,13 @@ typedef enum {
 #define CTL_TS_MIN_S 1e-6f
 #define CTL_TS_MAX_S 3600.0f
 
-/** Which switching action the law applies above S_LIM. */
+/** Which switching action the law applies, and when (see CTL_FLAG_SWITCHING). */
 typedef enum {
-    CTL_SWITCHING_DISCRETE = 0, /**< default: the discrete-time action (discrete_switching) */
-    CTL_SWITCHING_PAPER = 1     /**< (16) and (19) as printed: the relay of the paper */
+    CTL_SWITCHING_DISCRETE = 0, /**< default: the discrete-time action (discrete_switching),
+                                     applied when the predicted |S| of the next sample
+                                     exceeds the aim S_LIM - (S_LIM - Phi) / 10 */
+    CTL_SWITCHING_PAPER = 1     /**< (16) and (19) as printed: the relay of the paper,
+                                     applied while |S| > S_LIM */
 } ctl_switching_mode_t;
 
 /** What the adaptation does while an actuator limit is active. */
@@ -126,17 +132,19 @@ typedef struct {
 /** Complete controller configuration. Entries past the used sizes are ignored. */
 typedef struct {
     uint8_t order;     /**< plant order n, 1..CTL_MAX_ORDER */
-    float ts_s;        /**< control period Ts, s, > 0 */
+    float ts_s;        /**< control period Ts, s, in [CTL_TS_MIN_S, CTL_TS_MAX_S] */
     float lambda;      /**< error filter pole, 1/s, >= 0 */
     float k_s;         /**< K_S, 1/s, > 0 */
     float phi;         /**< boundary layer Phi, units of S, > 0 */
-    float s_lim;       /**< switching threshold S_LIM > Phi */
+    float s_lim;       /**< switching threshold S_LIM > Phi (the discrete mode aims inside
+                            it) */
     float g_m;         /**< lower bound of g(x), > 0 (A1) */
     float d;           /**< D, disturbance bound used in u_c, >= 0 */
     float d_f;         /**< D_f, regressor error bound for f (A5), >= 0 */
     float d_g;         /**< D_g, regressor error bound for g (A6), >= 0 */
     bool adapt;        /**< run the adaptation (17); false keeps theta0 */
-    bool switching;    /**< apply u_sw above S_LIM (16); false gives u = u_c */
+    bool switching;    /**< apply u_sw when switching_mode says (CTL_FLAG_SWITCHING); false
+                            gives u = u_c */
     ctl_switching_mode_t switching_mode; /**< the paper's relay or the discrete-time action */
     float u_max;       /**< actuator magnitude limit, > 0 */
     float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
@@ -166,20 +174,31 @@ typedef struct {
 } ctl_counters_t;
 
 /** Output flags (ctl_output_t.flags). */
-#define CTL_FLAG_SWITCHING 0x01U   /**< u_sw applied, |S| > S_LIM */
+#define CTL_FLAG_SWITCHING 0x01U   /**< u_sw applied this step (switching on). Paper mode:
+                                        |S| > S_LIM, (16). Discrete mode: the predicted |S|
+                                        of the next sample exceeds the aim S_LIM - (S_LIM -
+                                        Phi) / 10 (discrete_switching, law.h), whatever |S|
+                                        is now */
 #define CTL_FLAG_MAG_LIMIT 0x02U   /**< magnitude limit active */
 #define CTL_FLAG_SLEW_LIMIT 0x04U  /**< slew-rate limit active */
 #define CTL_FLAG_FROZEN 0x08U      /**< adaptation held by the anti-windup policy */
-#define CTL_FLAG_SAFE 0x10U        /**< input rejected, u = u_safe */
+#define CTL_FLAG_SAFE 0x10U        /**< the safe output ran this period (ctl_safe_step): a
+                                        rejected sample (status CTL_REJECT_*), or the
+                                        application's stale fault; u is the held command,
+                                        a step of it towards u_safe, or u_safe */
 #define CTL_FLAG_CLAMPED 0x20U     /**< the Omega_delta safety clamp acted this step */
-#define CTL_FLAG_SAFE_JUMP 0x40U   /**< the safe output jumped to u_safe (safe_jump) */
+#define CTL_FLAG_SAFE_JUMP 0x40U   /**< with safe_jump on, the safe output moved the command
+                                        to u_safe at once this period (it was not already
+                                        u_safe); never without safe_jump */
 
-/** Everything one step computed. On a rejected step only u, flags and status are set. */
+/** Everything one step computed. On a rejected step u is the safe output, u_law = u, flags
+ *  and status are set and every other field is 0. */
 typedef struct {
     float u;        /**< command to apply, after the actuator limits */
-    float u_law;    /**< command of the law (16) before the limits */
+    float u_law;    /**< command of the law before the limits: u_c, or u_c + u_sw (16) */
     float u_c;      /**< adaptive term (18) */
-    float u_sw;     /**< switching term (19) as applied (0 when off) */
+    float u_sw;     /**< switching term as applied, 0 when not: (19) in paper mode, the
+                         discrete action (bounded by (19)'s amplitude) in discrete mode */
     float s;        /**< tracking error metric S */
     float s_delta;  /**< boundary-layer metric S_Delta */
     float f_hat;    /**< theta_f^T xi_f */
@@ -214,15 +233,17 @@ typedef struct {
     char net;          /**< 'f' or 'g' for a field of a network, 0 for any other field */
     const char *field; /**< field name ("lower", "sigma", "ts_s", "actuator.u_max"), never NULL;
                             "" when no field is at fault */
-    int index;         /**< element (the neuron, for centres and sigma), -1 for a scalar */
+    int index;         /**< element (the neuron, for centres and sigma), -1 for a scalar or
+                            a whole field ("g.centres" of CTL_ERR_NEURONS) */
     int col;           /**< state index within a centre or width, else -1 */
 } ctl_where_t;
 
 /**
  * Check every parameter, and the quantities the step derives from them (Omega_delta, the
  * metric's coefficients, the switching gain, the slew step), without touching any controller.
- * Checks run in this order: scalars, network sizes, finiteness, widths, f box, g box (each:
- * order, theta0 inside, delta, gamma, Omega_delta), g sign, actuator, derived quantities.
+ * Checks run in this order: scalars (order first), network sizes, finiteness, widths, f box,
+ * g box (each: order, theta0 inside, delta, gamma, Omega_delta), g sign, switching mode and
+ * actuator, derived quantities.
  * @param where  out, may be NULL: the field at fault
  * @return CTL_OK or the first CTL_ERR_* found
  */
@@ -254,7 +275,8 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
  * safe_hold_periods periods, then move it towards u_safe by at most slew_per_s * ts_s; with
  * safe_jump, u_safe at once. The command becomes the new last applied one, so the next
  * accepted step's slew limit starts from it. Safe from the control context only.
- * @param flags  out, may be NULL: CTL_FLAG_SAFE, and CTL_FLAG_SAFE_JUMP when it jumped
+ * @param flags  out, may be NULL: CTL_FLAG_SAFE, and CTL_FLAG_SAFE_JUMP when safe_jump
+ *               moved the command to u_safe (not when it already was u_safe)
  * @return the command to apply, within [-u_max, u_max]
  */
 float ctl_safe_step(ctl_t *c, uint32_t *flags);
@@ -263,7 +285,8 @@ float ctl_safe_step(ctl_t *c, uint32_t *flags);
 unsigned ctl_theta_f_size(const ctl_t *c);
 unsigned ctl_theta_g_size(const ctl_t *c);
 
-/** A short English name of a status code ("ok", "S_LIM <= Phi", ...). Never NULL. */
+/** A short English text of a status code ("ok", "s_lim must be > phi", ...); "unknown
+ *  status" for a value that is none of them. Never NULL. */
 const char *ctl_status_str(ctl_status_t status);
 
 #endif /* CTL_H */

@@ -1,8 +1,12 @@
 /**
  * @file law.h
- * @brief The control law of Theorem 1, eqs. (16)-(21), as pure functions.
+ * @brief The control law of Theorem 1, eqs. (16)-(21), and the discrete switching mode's
+ *        action (not in the paper), as pure functions.
  *
- * Each function computes one equation; ctl.c composes them once per period.
+ * Each function computes one equation, or one step of the discrete mode; ctl.c composes them
+ * once per period. The paper mode applies u_sw of (19) while |S| > S_LIM (switched_control);
+ * the discrete mode (the default) applies discrete_switching() when the predicted |S| of the
+ * next sample exceeds the aim (mismatch_estimate, predicted_metric).
  * All are pure, reentrant and safe to call from an interrupt.
  * Units: u in actuator units, S in units of y^(n-1), g_m in (units of y^(n)) per actuator unit.
  */
@@ -74,18 +78,22 @@ float predicted_metric(float s, float model, float delta, float ts_s);
 
 /**
  * Discrete-time switching action (the "discrete" switching mode): when the predicted |S| of
- * the next sample exceeds the aim (inside S_LIM), the command that brings it back to the aim
- * with the g bound G, limited to the amplitude of (19):
+ * the next sample exceeds the aim (ctl.c: S_LIM - (S_LIM - Phi) / 10, inside S_LIM), the
+ * command that brings it back to the aim with the g bound G, limited to the amplitude of (19):
  * u_sw = -sign(pred) min((|pred| - aim) / (Ts G), amplitude); else 0 (not active).
  * A one-step (discrete equivalent control) reaching action, bounded by the paper's term.
- * @param active  out: true when the term is applied this period
+ * There is no |S| > S_LIM gate: the term acts whenever |pred| > aim, whatever |S| is now.
+ * @param active  out: true exactly when |pred| > aim (ctl.c also needs switching on)
  */
 float discrete_switching(float pred, float aim, float ts_s, float g_hi, float amplitude,
                          bool *active);
 
 /**
- * Total law (16): u = u_c + [|S| > S_LIM] u_sw, where enabled is false forces the indicator off.
- * @param active  out: true when the switching term is applied this period
+ * Total law (16) of the paper switching mode (CTL_SWITCHING_PAPER) only:
+ * u = u_c + [|S| > S_LIM] u_sw, where enabled is false forces the indicator off. The discrete
+ * mode (the default) does not call it: ctl.c adds u_sw to u_c whenever discrete_switching()
+ * is active, with no |S| > S_LIM gate.
+ * @param active  out: true when |S| > S_LIM and enabled: the switching term is applied
  */
 float switched_control(float u_c, float u_sw, float s, float s_lim, bool enabled, bool *active);
 

@@ -46,10 +46,9 @@ float metric_kte(const metric_coeffs_t *m, const float e[])
     return kte;
 }
 
-/* S_Delta = S - Phi sat(S/Phi), (8) with the erratum applied */
-/* S_Delta = S - Phi sat(S/Phi), (8): exactly 0 inside the layer, S -+ Phi outside. Written
- * by cases: computed as s - phi * (s / phi), rounding left +-5e-10 inside the layer, and the
- * estimates moved by that noise where (8) says they must not. */
+/* S_Delta = S - Phi sat(S/Phi), (8) with the erratum applied: exactly 0 inside the layer,
+ * S -+ Phi outside. Written by cases: computed as s - phi * (s / phi), rounding left +-5e-10
+ * inside the layer, and the estimates moved by that noise where (8) says they must not. */
 float boundary_layer_metric(float s, float phi)
 {
     float sd = 0.0f;

@@ -29,7 +29,8 @@ unsigned rbf_size(const rbf_net_t *net);
 /**
  * Gaussian regressor vector (5).
  * @param x   input, n_inputs values
- * @param xi  out: rbf_size(net) values in (0, 1], the last one is the bias input 1
+ * @param xi  out: rbf_size(net) values in [0, 1] (a Gaussian far from its centre underflows
+ *            to 0 in single precision), the last one is the bias input 1
  */
 void rbf_regressor(const rbf_net_t *net, const float x[], float xi[]);
 

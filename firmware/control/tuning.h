@@ -5,10 +5,11 @@
  *
  * A ctl_tuning_t holds only what can change without restarting the controller: the law's
  * gains and bounds, the actuator limits, the safe output and the adaptation gains. The
- * structure (order, Ts, the networks' centres, widths and boxes, g_m) stays as ctl_init()
- * set it, so the estimates stay valid. A retune keeps the estimates, the last command, the
- * clock and the counters; it restarts the discrete switching action's history, which was
- * computed with the old gains.
+ * structure (order, Ts, the networks' centres, widths, boxes and bands, g_m) and the switches
+ * (adapt, switching and its mode, the anti-windup policy, safe_hold_periods, safe_jump) stay
+ * as ctl_init() set them, so the estimates stay valid. A retune keeps the estimates, the last
+ * command, the clock and the counters; it restarts the discrete switching action's history,
+ * which was computed with the old gains.
  * Call from the control context only (the one that runs ctl_step), never from an interrupt
  * that can preempt ctl_step: the check swaps the candidate in place and back.
  */
