@@ -3,7 +3,8 @@
  * @brief The lexical rules of RFC 8259 that cJSON does not enforce, checked before cJSON
  *        parses a file, so that the C loader and Python's json module accept the same texts.
  *
- * Host-side (tools/c), not firmware. Rejected, with the line of the first offence:
+ * Host-side (config/, under the Linux HAL and the host tools), not firmware. Rejected, with
+ * the line of the first offence:
  * - a UTF-8 byte-order mark at the start;
  * - a NUL byte anywhere (cJSON would stop reading there);
  * - bytes that are not UTF-8 (overlong forms, surrogates and values above U+10FFFF too);

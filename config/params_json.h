@@ -4,8 +4,8 @@
  *
  * Not firmware: uses the C library and cJSON, allocates while parsing. The loader checks the
  * file's structure (types, array sizes, known field names, single-precision range), then
- * runs ctl_validate() so that one call answers "is this a usable controller?". Every error
- * message names the field (for example "f.lower[3]").
+ * runs ctl_validate_at() and reference_valid() so that one call answers "is this a usable
+ * controller?". Every error message names the field (for example "f.lower[3]").
  */
 #ifndef PARAMS_JSON_H
 #define PARAMS_JSON_H
@@ -20,7 +20,8 @@
  * and the optional "app" settings (stale_periods 5, telemetry_divider 10).
  * The text must be strict RFC 8259 JSON (json_strict.h: no BOM, no NUL, UTF-8, JSON numbers
  * only) with no key twice in one object, the same rules as host_sim/params.py.
- * On failure returns false and writes a message to err; *cfg is then untouched.
+ * The XCP settings are not in the file: cfg->xcp is all zero (off) on success, for the HAL
+ * to fill in. On failure returns false and writes a message to err; *cfg is then untouched.
  */
 bool params_from_json(const char *text, size_t len, app_config_t *cfg, char *err, size_t errlen);
 

@@ -3,8 +3,11 @@
  * @brief HAL interface: one classic CAN channel. Implemented by hal/linux/hal_can.c
  *        (SocketCAN raw socket) and hal/stm32f4/hal_can.c (register-level bxCAN, CAN1).
  *
- * All calls are non-blocking except hal_can_wait(). Error frames and dropped frames are
- * counted, never returned as data. Not reentrant: one caller (the main loop).
+ * All calls are non-blocking except hal_can_wait() and, on the MCU, hal_can_open() (bounded
+ * waits of 10 ms). Error frames and dropped frames are counted, never returned as data. Not
+ * reentrant. Linux: one caller, the main loop (the tick runs in it). MCU: hal_can_open() and
+ * hal_can_close() from the main loop, receive and send from the control tick (the SysTick
+ * interrupt); hal_can_stats() from either (a snapshot of counters).
  */
 #ifndef HAL_CAN_H
 #define HAL_CAN_H
@@ -55,8 +58,9 @@ hal_status_t hal_can_open(const char *channel, const hal_can_filter_t filters[],
  *  (HAL_ERR_IO when the channel is not open). */
 int hal_can_receive(hal_can_frame_t *f);
 
-/** Queue one frame: HAL_OK, or HAL_ERR_TX_FULL, HAL_ERR_ARG (id > 0x7FF, len > 8), HAL_ERR_IO
- *  (not open); every failure is counted in tx_dropped. */
+/** Queue one frame: HAL_OK, or HAL_ERR_TX_FULL, HAL_ERR_ARG (MCU: id > 0x7FF or len > 8;
+ *  Linux keeps the low 11 bits of the id and at most 8 bytes), HAL_ERR_IO (not open, or the
+ *  write failed); every failure is counted in tx_dropped. */
 hal_status_t hal_can_send(const hal_can_frame_t *f);
 
 /** Wait until a frame can be read or timeout_us passes: HAL_OK or HAL_ERR_TIMEOUT. */

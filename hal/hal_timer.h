@@ -15,7 +15,9 @@
 /** Loop statistics (only increase, except the percentiles, which are computed on demand). */
 typedef struct {
     uint32_t periods;       /**< deadlines waited for */
-    uint32_t overruns;      /**< deadlines already past when waited for (missed periods) */
+    uint32_t overruns;      /**< missed periods: Linux, deadlines a whole period or more in
+                                 the past when waited for (skipped); MCU, ticks that outlasted
+                                 their period */
     uint32_t late_p50_us;   /**< wake-up lateness after the deadline, median */
     uint32_t late_p99_us;   /**< 99th percentile */
     uint32_t late_max_us;   /**< largest */
@@ -39,15 +41,17 @@ void hal_timer_on_tick(hal_tick_fn_t fn, void *ctx);
 
 /**
  * Start periodic deadlines every period_us from now.
- * @return HAL_OK, HAL_ERR_ARG (period_us 0, or beyond what the timer can count), or
- *         HAL_ERR_IO (MCU: the timer did not start)
+ * @return HAL_OK, HAL_ERR_ARG (period_us 0, or beyond what the timer can count; Linux: or a
+ *         spin of half the period or more, hal_linux.h), or HAL_ERR_IO (MCU: the timer did
+ *         not start)
  */
 hal_status_t hal_timer_start(uint32_t period_us);
 
 /**
- * Sleep until the next deadline (absolute: no drift). A deadline already past counts as an
- * overrun and the schedule skips ahead to the next future deadline (Linux; on the MCU the
- * interrupt does that bookkeeping and this waits for the next tick to have run).
+ * Sleep until the next deadline (absolute: no drift). Linux: each deadline a whole period or
+ * more in the past counts as an overrun and is skipped; the latest one, if already past,
+ * runs at once and its lateness is measured. On the MCU the interrupt does that bookkeeping
+ * and this waits for the next tick to have run.
  * @return HAL_OK; HAL_ERR_IO when interrupted by a signal (Linux: the caller checks its stop
  *         flag); HAL_ERR_TIMEOUT when the timer is not running (MCU: SysTick disabled)
  */

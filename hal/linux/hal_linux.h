@@ -18,8 +18,9 @@ void hal_set_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 void hal_linux_timer_spin(uint32_t spin_us);
 
 /**
- * Linux only: run the calling thread on CPU cpu alone. Returns HAL_OK, HAL_ERR_ARG (with
- * hal_last_error() naming the CPUs allowed) when this process may not use that CPU.
+ * Linux only: run the calling thread on CPU cpu alone. Returns HAL_OK, or HAL_ERR_ARG when
+ * this process may not use that CPU (hal_last_error() names the CPUs allowed) or the kernel
+ * refuses the affinity (hal_last_error() says why).
  */
 hal_status_t hal_linux_pin_cpu(unsigned cpu);
 

@@ -4,7 +4,9 @@
  *        [--lockstep] [--rate HZ] ...  (see usage()).
  *
  * Real time: a periodic loop on CLOCK_MONOTONIC (absolute deadlines); each period it reads
- * every waiting frame, runs app_tick() and sends the actuator and telemetry frames.
+ * the waiting frames (at most APP_BRIDGE_FRAMES_PER_TICK), waits up to 30 % of a period for
+ * a sample that is late, runs app_tick_sync() and sends the actuator, FW_SYNC, telemetry and
+ * XCP frames.
  * Lockstep: the tick is driven by the plant's samples: a complete sample runs app_tick() at
  * once; a lockstep time-out without one runs a tick that counts towards the stale fault.
  * SIGINT/SIGTERM stop the loop cleanly and print a summary (also as JSON with --summary).

@@ -5,10 +5,12 @@
  *        watchdog, prints a status line per second and brings the CAN back when it is down.
  *
  * Safe state: whenever no fresh plant sample arrives (CAN down, bus silent, bad frames) the
- * application commands u_safe (app.h); when the CAN controller does not come up at all the
- * tick still runs, the console says why, and the driver is retried once per second. A
- * configuration the controller rejects halts in a loop that keeps feeding the watchdog and
- * never sends. A stopped timer stops the feeding, and the watchdog resets the MCU.
+ * application's stale fault runs the safe output (app.h: the command held, then moved to
+ * u_safe at the slew limit); before the first sample it is u_safe. When the CAN controller
+ * does not come up at all the tick still runs, the console says why, and the driver is
+ * retried once per second. A configuration the controller rejects halts in a loop that keeps
+ * feeding the watchdog and never sends. A stopped timer stops the feeding, and the watchdog
+ * resets the MCU.
  */
 #include <stdbool.h>
 #include <stdint.h>
@@ -29,7 +31,8 @@ static app_t app;
 static clock_tree_t clk;
 
 /* The control tick, in the SysTick interrupt: frames in, one period of the application, frames
- * out, FW_SYNC behind the command (the firmware is the time master, see app.h). A closed CAN channel only means no frames: the application then goes to u_safe. */
+ * out, FW_SYNC behind the command (the firmware is the time master, see app.h). A closed CAN
+ * channel only means no frames: the application's stale fault then runs the safe output. */
 static void control_tick(void *ctx)
 {
     app_t *a = (app_t *)ctx;

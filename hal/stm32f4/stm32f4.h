@@ -3,8 +3,9 @@
  * @brief The STM32F405/407 registers this backend uses, written from the reference manual
  *        RM0090 (no vendor headers). Offsets are checked at compile time.
  *
- * Only the blocks the HAL touches are described: RCC, FLASH, PWR, GPIO, USART, TIM5, SysTick,
- * IWDG, bxCAN (CAN1) and the Cortex-M4 NVIC. Every register is volatile.
+ * Only the blocks the HAL touches are described: RCC, FLASH, PWR, GPIO, USART, TIM5, IWDG,
+ * bxCAN (CAN1), DBGMCU_APB1_FZ, and of the Cortex-M4 the NVIC, the SysTick and the system
+ * control block's SCB_ICSR and SCB_SHPR3. Every register is volatile.
  */
 #ifndef STM32F4_H
 #define STM32F4_H
