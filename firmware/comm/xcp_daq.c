@@ -27,16 +27,6 @@ void xcp_daq_stop_all(xcp_t *x)
     }
 }
 
-/* Any list running? See xcp_internal.h. */
-bool xcp_daq_running(const xcp_t *x)
-{
-    bool any = false;
-    for (unsigned i = 0U; i < x->n_daq; i++) {
-        any = any || x->daq[i].running;
-    }
-    return any;
-}
-
 static bool daq_ready(const xcp_daq_t *q)
 {
     return q->mode_set && (q->n_odt > 0U);

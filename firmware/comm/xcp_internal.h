@@ -98,8 +98,16 @@ void xcp_daq_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r);
 /* xcp_daq.c: stop every list and clear every selection (DISCONNECT, a wrong key). */
 void xcp_daq_stop_all(xcp_t *x);
 
-/* xcp_daq.c: is any list running (GET_STATUS)? */
-bool xcp_daq_running(const xcp_t *x);
+/* Is any list running (GET_STATUS)? Inline: only xcp.c asks, and out of line in xcp_daq.c it
+ * took 20 B more flash. */
+static inline bool xcp_daq_running(const xcp_t *x)
+{
+    bool any = false;
+    for (unsigned i = 0U; i < x->n_daq; i++) {
+        any = any || x->daq[i].running;
+    }
+    return any;
+}
 
 /* xcp_budget.c: would the bus carry the running lists, with list extra (or -1: none) and,
  * with selected, every selected list, within max_load_pct (worst case, see xcp.h)? */
