@@ -68,6 +68,18 @@ static bool in_cal(const xcp_t *x, uint32_t addr, uint32_t len)
            ((uint64_t)addr + len <= (uint64_t)x->cfg.cal_addr + x->cfg.cal_size);
 }
 
+/* The length of the GET_ID name: strlen's for any name shorter than 4 GiB. Not strlen itself:
+ * newlib-nano's is 220 B, placed on a 64-byte boundary, for this one use; the bound also keeps
+ * gcc from turning this loop back into a call of it. */
+static uint32_t name_length(const char *s)
+{
+    uint32_t n = 0U;
+    while ((n < UINT32_MAX) && (s[n] != '\0')) {
+        n++;
+    }
+    return n;
+}
+
 /* Copy len readable bytes at addr from the page selected for XCP access; false: denied. */
 static bool read_mem(xcp_t *x, uint32_t addr, uint8_t len, uint8_t *dst)
 {
@@ -90,7 +102,7 @@ static void upload(xcp_t *x, uint8_t n, xcp_reply_t *r)
         r->err = XCP_ERR_OUT_OF_RANGE;
     } else if (x->mta_name) {
         const char *name = (x->cfg.name != NULL) ? x->cfg.name : "";
-        const uint32_t size = (uint32_t)strlen(name);
+        const uint32_t size = name_length(name);
         if ((x->mta > size) || (n > size - x->mta)) {
             r->err = XCP_ERR_ACCESS_DENIED;
         } else {
@@ -297,7 +309,7 @@ static void session_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t
         ok(r, 8U);
         break;
     case CMD_GET_ID: {
-        const uint32_t n = (d[1] == 1U) && (x->cfg.name != NULL) ? (uint32_t)strlen(x->cfg.name)
+        const uint32_t n = (d[1] == 1U) && (x->cfg.name != NULL) ? name_length(x->cfg.name)
                                                                   : 0U;
         f->data[1] = 0U; /* mode 0: UPLOAD it from the MTA */
         f->data[2] = 0U;
