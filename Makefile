@@ -291,8 +291,8 @@ $(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/ta
 FORCE:
 # Code off the control path (XCP commands, seed & key, start-up, console) is optimised for
 # size, and so is the DAQ sampling (xcp_event, in xcp_daq.o with the DAQ commands): xcp_daq.o
-# at -O2 takes 192 B more flash, more than the budget has left. The rest of the control path
-# (the law, the protocol, the tick) stays at -O2.
+# at -O2 takes 220 B more flash, of the 312 B left. The rest of the control path (the law,
+# the protocol, the tick) stays at -O2.
 TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o siphash.o app_xcp.o tuning.o \
                 rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o iwdg.o startup.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
