@@ -119,8 +119,8 @@ def test_the_page_follows_a_live_hil_run(tmp_path) -> None:
         export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
         {sys.executable} -m host_sim monitor --port 0 2>{tmp_path}/mon.err & mon=$!
         sleep 3
-        {sys.executable} -m host_sim hil --mode realtime --rate 200 --steps 1200 --out {tmp_path}/hil \
-            -q --no-bus-log >/dev/null 2>{tmp_path}/hil.err &
+        {sys.executable} -m host_sim hil --mode realtime --rate 200 --steps 1200 \
+            --out {tmp_path}/hil -q --no-bus-log >/dev/null 2>{tmp_path}/hil.err &
         hilp=$!
         sleep 4
         env -u LD_PRELOAD {sys.executable} {Path(__file__).parent / 'browser.py'} \
