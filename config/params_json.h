@@ -1,6 +1,6 @@
 /**
  * @file params_json.h
- * @brief Host-side loader of PARAMS.json, the controller configuration file (see README).
+ * @brief Host-side loader of PARAMS.json, the controller configuration file (docs/params-json.md).
  *
  * Not firmware: uses the C library and cJSON, allocates while parsing. The loader checks the
  * file's structure (types, array sizes, known field names, single-precision range), then
@@ -19,7 +19,7 @@
  * Parse len bytes of JSON text into *cfg: the controller (cfg->ctl), the required "reference"
  * and the optional "app" settings (stale_periods 5, telemetry_divider 10).
  * The text must be strict RFC 8259 JSON (json_strict.h: no BOM, no NUL, UTF-8, JSON numbers
- * only) with no key twice in one object, the same rules as host_sim/params.py.
+ * only) with no key twice in one object, the same rules as host_sim/sil/params.py.
  * The XCP settings are not in the file: cfg->xcp is all zero (off) on success, for the HAL
  * to fill in. On failure returns false and writes a message to err; *cfg is then untouched.
  */

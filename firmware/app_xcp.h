@@ -5,7 +5,7 @@
  *        and calibratable objects, the slave's configuration, and the calibration pages.
  *
  * The XCP address space is the app_t itself: an address is a byte offset into it (the A2L
- * files are generated from the ELF's DWARF description of app_t, host_sim/a2l.py). The table
+ * files are generated from the ELF's DWARF description of app_t, host_sim/xcp/a2l.py). The table
  * lists what may be read (the controller's output, estimates, counters, the state and
  * reference) and what may be calibrated (the working page, a ctl_tuning_t).
  */

@@ -79,7 +79,7 @@ static void usage(FILE *to)
             "  -b, --bitrate N    bit/s, 10000..1000000; SocketCAN interfaces take theirs from\n"
             "                     'ip link set IF type can bitrate N', so this is only checked\n"
             "                     and reported (vcan has none)\n"
-            "  -p, --params FILE  controller configuration (PARAMS.json, see README)\n"
+            "  -p, --params FILE  controller configuration (PARAMS.json, docs/params-json.md)\n"
             "      --check        load and validate --params, print the verdict, exit\n"
             "      --lockstep     tick on each complete plant sample instead of a timer\n"
             "      --rate HZ      control rate in real-time mode, (0, 100000], whole\n"
