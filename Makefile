@@ -300,7 +300,8 @@ FORCE:
 TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o siphash.o app_xcp.o tuning.o \
                 rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o iwdg.o startup.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
-$(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h
+# Makefile too: which objects are -Os is decided here, and a change must rebuild them.
+$(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h Makefile
 	@mkdir -p $(TGT)/obj
 	$(ARM_CC) $(TGT_CFLAGS) $(TGT_OPT) -c $< -o $@
 $(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
