@@ -289,16 +289,17 @@ $(TGT)/fw_config.c: $(TGT)/fw_config.source tools/target/make_config.py tools/ta
 	  $(if $(TARGET_PARAMS_UNCHECKED),--unchecked) \
 	  $(if $(TARGET_XCP_SECRET),--xcp-secret-file $(TARGET_XCP_SECRET))
 FORCE:
-# Built -Os: the XCP slave (xcp.o, xcp_daq.o, xcp_budget.o), which includes the DAQ sampling
-# of every period, xcp_event (xcp_daq.o at -O2 takes 220 B more flash, of the 312 B left);
-# seed & key and calibration (siphash.o, app_xcp.o, tuning.o); the generated frame packing
-# that protocol.c calls for every frame (rbfctl_can.o); main.o (the boot and status loop, and
-# control_tick, the tick's glue); clock, console, bit timing, GPIO, watchdog and start-up
-# code (startup.o). Everything else stays at -O2: firmware/control but tuning.c (the law),
+# Built -Os: the XCP slave (xcp.o, xcp_daq.o, xcp_budget.o, xcp_memory.o), which includes the
+# DAQ sampling of every period, xcp_event (xcp_daq.o at -O2 takes 220 B more flash, of the
+# 316 B left); seed & key and calibration (siphash.o, app_xcp.o, tuning.o); the generated
+# frame packing that protocol.c calls for every frame (rbfctl_can.o); main.o (the boot and
+# status loop, and control_tick, the tick's glue); clock, console, bit timing, GPIO, watchdog
+# and start-up code (startup.o). Everything else stays at -O2: firmware/control but tuning.c (the law),
 # protocol.c and crc8.c, app.c, lateness.c and app_bridge.c, the STM32F4 timer, CAN driver,
 # frame queue and status code, and fw_config.c.
-TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o siphash.o app_xcp.o tuning.o \
-                rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o iwdg.o startup.o)
+TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o xcp_memory.o siphash.o \
+                app_xcp.o tuning.o rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o \
+                iwdg.o startup.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
 # Makefile too: which objects are -Os is decided here, and a change must rebuild them.
 $(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h Makefile

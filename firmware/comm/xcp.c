@@ -3,7 +3,7 @@
  * @brief XCP on CAN slave, see xcp.h: the session and memory access (xcp_init, the command
  *        dispatch, CONNECT and the session commands, seed & key, MTA, UPLOAD, SHORT_UPLOAD,
  *        DOWNLOAD, the calibration pages). The DAQ lists are in xcp_daq.c, the bus budget in
- *        xcp_budget.c (what the three share: xcp_internal.h).
+ *        xcp_budget.c, the access check in xcp_memory.c (what they share: xcp_internal.h).
  */
 #include "xcp.h"
 
@@ -12,14 +12,6 @@
 #include "xcp_internal.h"
 
 #define SESSION_DAQ_RUNNING 0x40U
-
-/* Intel byte order, see xcp_internal.h. */
-void xcp_put32(uint8_t *p, uint32_t v)
-{
-    for (unsigned i = 0U; i < 4U; i++) {
-        p[i] = (uint8_t)(v >> (8U * i));
-    }
-}
 
 bool xcp_init(xcp_t *x, const xcp_config_t *cfg)
 {
@@ -38,28 +30,6 @@ bool xcp_init(xcp_t *x, const xcp_config_t *cfg)
         x->xcp_page = 1U;
     }
     return good;
-}
-
-/* Are bytes [addr, addr + len) all inside objects with the given access? Contiguous objects
- * may be spanned; a zero length is never inside. WRITE_DAQ (xcp_daq.c) checks with it too. */
-bool xcp_inside(const xcp_t *x, uint32_t addr, uint32_t len, uint8_t access)
-{
-    uint32_t pos = addr;
-    const uint64_t end = (uint64_t)addr + len;
-    bool found = (len > 0U);
-    while (found && ((uint64_t)pos < end)) {
-        found = false;
-        for (uint16_t i = 0U; (i < x->cfg.n_objects) && !found; i++) {
-            const xcp_object_t *o = &x->cfg.objects[i];
-            const uint64_t o_end = (uint64_t)o->addr + o->size;
-            if (((o->access & access) != 0U) && (pos >= o->addr) && ((uint64_t)pos < o_end) &&
-                (o_end <= x->cfg.memory_size)) {
-                found = true;
-                pos = (o_end >= end) ? (uint32_t)end : (uint32_t)o_end;
-            }
-        }
-    }
-    return found && ((uint64_t)pos >= end);
 }
 
 static bool in_cal(const xcp_t *x, uint32_t addr, uint32_t len)

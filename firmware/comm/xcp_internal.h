@@ -1,14 +1,16 @@
 /**
  * @file xcp_internal.h
- * @brief What the three files of the XCP slave share. NOT part of the public interface:
- *        only xcp.c, xcp_daq.c and xcp_budget.c include it; everything else (the
- *        application, the HAL, the tests) uses xcp.h, the slave's manual, alone.
+ * @brief What the four files of the XCP slave share. NOT part of the public interface:
+ *        only xcp.c, xcp_daq.c, xcp_budget.c and xcp_memory.c include it; everything else
+ *        (the application, the HAL, the tests) uses xcp.h, the slave's manual, alone.
  *
- * The slave is one module in three files: xcp.c, the session and memory access (xcp_init,
- * the command dispatch, CONNECT and the session commands, seed & key, MTA, UPLOAD,
+ * The slave is one module in four files, whose calls run one way (xcp.c -> xcp_daq.c ->
+ * xcp_budget.c, and the first two -> xcp_memory.c): xcp.c, the session and memory access
+ * (xcp_init, the command dispatch, CONNECT and the session commands, seed & key, MTA, UPLOAD,
  * SHORT_UPLOAD, DOWNLOAD, the calibration pages); xcp_daq.c, the DAQ lists (their commands
  * and xcp_event, the sampling); xcp_budget.c, the bus budget (worst-case bits per ODT and
- * list, the load, whether a list fits). The rules of xcp.h hold here too: one context per
+ * list, the load, whether a list fits); xcp_memory.c, the access check every read and write
+ * goes through, and the byte order of packet fields. The rules of xcp.h hold here too: one context per
  * xcp_t, bounded work per call, nothing allocated.
  */
 #ifndef XCP_INTERNAL_H
@@ -74,7 +76,7 @@ static inline void put16(uint8_t *p, uint16_t v)
     p[1] = (uint8_t)(v >> 8U);
 }
 
-/* xcp.c. Not inline: one copy serves the session and the event's timestamp (inlined into
+/* xcp_memory.c. Not inline: one copy serves the session and the event's timestamp (inlined into
  * xcp_event at -Os it took 26 B more flash). */
 void xcp_put32(uint8_t *p, uint32_t v);
 
@@ -85,7 +87,7 @@ static inline void ok(xcp_reply_t *r, uint8_t len)
     r->f->len = len;
 }
 
-/* xcp.c: are bytes [addr, addr + len) all inside objects with the given access (XCP_ACCESS_*
+/* xcp_memory.c: are bytes [addr, addr + len) all inside objects with the given access (XCP_ACCESS_*
  * bits, any of them)? Contiguous objects may be spanned; a zero length is never inside. */
 bool xcp_inside(const xcp_t *x, uint32_t addr, uint32_t len, uint8_t access);
 
