@@ -15,6 +15,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO))
 
 from host_sim.bus import protocol  # noqa: E402
+from host_sim.bus.channel import open_bus  # noqa: E402
 from host_sim.bus.firmware import Firmware  # noqa: E402
 from host_sim.sil import scenario as scenario_mod  # noqa: E402
 from host_sim.sil.runner import case_params  # noqa: E402
@@ -54,7 +55,7 @@ class Rig:
         self.tmp = tmp
         self.p_path = tmp / "params.json"
         self.p_path.write_text(__import__("json").dumps(self.params))
-        self.bus = protocol.open_bus(CHANNEL)
+        self.bus = open_bus(CHANNEL)
         self.fw = Firmware(self.p_path, CHANNEL, lockstep, tmp / "fw.json", extra)
         self.counter = 0
         self.t_us = 0

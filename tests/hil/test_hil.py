@@ -14,6 +14,7 @@ import pytest
 
 from conftest import CHANNEL, REPO
 from host_sim.bus import hil, protocol
+from host_sim.bus.channel import open_bus
 from host_sim.bus.hil_result import summary
 from host_sim.sil import params as params_mod
 from host_sim.sil.native import SilController
@@ -183,7 +184,7 @@ def test_a_frame_flood_does_not_starve_the_firmware(rig) -> None:
     import threading
     assert rig.answer(rig.sample((0.1, 0.0))) is not None
     stop = threading.Event()
-    flood_bus = protocol.open_bus(CHANNEL)
+    flood_bus = open_bus(CHANNEL)
 
     def flood() -> None:
         import can
