@@ -131,9 +131,10 @@ def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
         s.unlock()
         col.policy.setup()
         col.policy.start()
-        ticks0 = s.read("ticks")
         xs = [(0.01 * k, -0.1 + 0.002 * k) for k in range(60)]
-        for x in xs:
+        _step(xrig, xs[0])
+        ticks0 = s.read("ticks")  # the first sample's tick, or a time-out tick after it
+        for x in xs[1:]:
             _step(xrig, x)
         ticks1 = s.read("ticks")
         time.sleep(0.3)
@@ -141,12 +142,13 @@ def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
         assert s.read("xcp_daq_overload") == 0
     tick = np.array(col.column("ticks"))
     assert col.lost == 0
-    assert set(range(ticks0 + 1, ticks1 + 1)) <= set(tick.astype(int).tolist())
+    assert set(range(ticks0, ticks1 + 1)) <= set(tick.astype(int).tolist())
     assert np.all(np.diff(tick) == 1)
-    # each sample's tick brings a new S; a lockstep time-out tick in between (a slow
-    # emulator) repeats the last one: as many distinct S as samples
+    # each sample's tick brings a new S; a lockstep time-out tick (a slow emulator) repeats
+    # the last one: from the first sample's S on, as many distinct S as samples. (Counted
+    # from before the first sample, a time-out tick there added the S of no sample: 61.)
     s_of = dict(zip(tick.astype(int).tolist(), col.column("S")))
-    got = {s_of[t] for t in range(ticks0 + 1, ticks1 + 1)}
+    got = {s_of[t] for t in range(ticks0, ticks1 + 1)}
     assert len(got) == len(xs)
 
 
