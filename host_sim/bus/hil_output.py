@@ -9,7 +9,6 @@ import numpy as np
 
 from host_sim.bus.channel import where_measured
 from host_sim.bus.hil_result import HilResult, summary
-from host_sim.report.plots import draw_s_lim
 from host_sim.support.atomic import savefig_atomic, savetxt_atomic, write_text_atomic
 
 
@@ -20,6 +19,8 @@ def plot_result(r: HilResult, out: Path) -> Path:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from host_sim.report.plots import draw_s_lim  # matplotlib: loaded when a figure is drawn
     s_lim = float(r.params["s_lim"])
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     realtime = r.fw_t is not None and r.controlled is not None
