@@ -317,7 +317,8 @@ def main(argv: list[str] | None = None) -> int:
     return 1 if failures else 0
 
 
-XCP_OBJECTS = ("xcp.o", "xcp_daq.o", "xcp_budget.o", "xcp_memory.o", "siphash.o", "app_xcp.o", "tuning.o")
+XCP_OBJECTS = ("xcp.o", "xcp_daq.o", "xcp_budget.o", "xcp_memory.o", "siphash.o", "app_xcp.o",
+               "tuning.o")
 _MAP_LINE = re.compile(r"^\s*(?:\S+)?\s+0x([0-9a-f]+)\s+0x([0-9a-f]+)\s+(\S+\.o)\s*$")
 
 
