@@ -138,7 +138,8 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
            workers: int, interrupted: str | None,
            engine: dict[str, Any] | None = None) -> dict[str, Any]:
     """metrics, the success rate and its bound, the failure region, figures and the worst
-    runs' scenarios. The rate counts the draws that are plants (see campaign.physical)."""
+    runs' scenarios. The rate counts the draws that are plants (see
+    host_sim.campaign.draws.physical)."""
     import matplotlib
     matplotlib.use("Agg")
     plants = [r for r in rows if r["not_a_plant"] is None]

@@ -12,8 +12,8 @@ class Sampling(Strict):
     """[sampling]: what varies from run to run (each run draws its own, from the seed)."""
 
     stress: Annotated[float, Field(ge=1.0)] = 1.0   # parameter ranges widened about their centre
-    # (a draw that is then no plant the law can control is counted, not run: campaign.physical)
-    # (a draw that is then no plant the law can control is counted, not run: campaign.physical)
+    # (a draw that is then no plant the law can control is counted, not run: see
+    # host_sim.campaign.draws.physical)
     x0_spread: list[Annotated[float, Field(ge=0)]] = []  # +- around the scenario's x0, per state
     disturbance_scale: Range = [1.0, 1.0]   # each run's bias, sines and pulses scaled by this
     noise_seeds: bool = True                # noise streams per run (else the scenario's)
