@@ -22,8 +22,27 @@ import numpy as np
 from host_sim.campaign.draws import physical, sample, setup
 from host_sim.support.atomic import output_dir
 
-COLUMNS = ("peak_S_over_S_LIM", "rms_e", "numeric_faults", "rejected", "clamps",
-           "limited_share", "passed")  # a run's metrics
+COLUMNS = ("peak_S_over_S_LIM", "rms_e", "target_met", "numeric_faults", "rejected", "clamps",
+           "limited_share", "passed", "failed_by")  # a run's metrics and verdict
+
+
+def judge(crit: dict[str, Any], rms_e_max: float, peak: float, rms_e: float, numeric: int,
+          clamps: int, limited: float) -> tuple[bool, str | None]:
+    """A run's verdict under the campaign's [criteria]: passed, and if not, the criteria it
+    failed, comma-separated ("peak |S|", "target", "numeric fault", "clamp", "saturation").
+    rms_e_max is the plant file's tracking target (RMS e after the transient)."""
+    failed = []
+    if not (math.isfinite(peak) and peak <= crit["s_factor"]):
+        failed.append("peak |S|")
+    if crit["tracking_target"] and not (math.isfinite(rms_e) and rms_e <= rms_e_max):
+        failed.append("target")
+    if crit["no_numeric_fault"] and numeric != 0:
+        failed.append("numeric fault")
+    if crit["no_clamp"] and clamps != 0:
+        failed.append("clamp")
+    if not limited <= crit["max_limited_share"]:
+        failed.append("saturation")
+    return not failed, ", ".join(failed) or None
 
 
 def _peak_rss_bytes() -> int:
@@ -57,6 +76,7 @@ def run_chunk(c: dict[str, Any], start: int, stop: int) -> dict[str, Any]:
     t2 = time.perf_counter()
     s_lim = float(params["s_lim"])
     crit = c["criteria"]
+    rms_e_max = float(model.spec.target.rms_e_max)
     metrics: dict[int, dict[str, Any]] = {}
     if b is not None:
         m = b.metrics
@@ -66,23 +86,23 @@ def run_chunk(c: dict[str, Any], start: int, stop: int) -> dict[str, Any]:
             limited = float(m.limited[j]) / m.steps
             clamps = cnt["clamps_f"] + cnt["clamps_g"]
             numeric = cnt["numeric_faults"]
-            ok = (peak <= crit["s_factor"] and math.isfinite(peak)
-                  and (numeric == 0 or not crit["no_numeric_fault"])
-                  and (clamps == 0 or not crit["no_clamp"])
-                  and limited <= crit["max_limited_share"])
+            rms_e = float(np.sqrt(m.sum_e2[j] / m.n_after)) if m.n_after else 0.0
+            ok, failed_by = judge(crit, rms_e_max, peak, rms_e, numeric, clamps, limited)
             metrics[i] = {
-                "peak_S_over_S_LIM": peak,
-                "rms_e": float(np.sqrt(m.sum_e2[j] / m.n_after)) if m.n_after else 0.0,
+                "peak_S_over_S_LIM": peak, "rms_e": rms_e,
+                "target_met": bool(math.isfinite(rms_e) and rms_e <= rms_e_max),
                 "numeric_faults": numeric,
                 "rejected": cnt["rejected_nonfinite"] + cnt["rejected_time"] + numeric,
-                "clamps": clamps, "limited_share": limited, "passed": bool(ok)}
+                "clamps": clamps, "limited_share": limited, "passed": ok,
+                "failed_by": failed_by}
     rows = []
     for i, d in enumerate(draws):
         rows.append({"run": d["run"], **{f"p_{k}": v for k, v in d["values"].items()},
                      **{f"x0_{j + 1}": v for j, v in enumerate(d["x0"])},
                      "dist_scale": d["scale"], "noise_seed": seeds[i],
                      "reference_scale": d["reference_scale"], "not_a_plant": why[i],
-                     **metrics.get(i, {**dict.fromkeys(COLUMNS), "passed": False})})
+                     **metrics.get(i, {**dict.fromkeys(COLUMNS), "passed": False,
+                                       "failed_by": "not a plant"})})
     t3 = time.perf_counter()
     seconds = {"setup": t1 - t0, **(b.seconds if b is not None else
                                     {"controller": 0.0, "plant": 0.0, "metrics": 0.0}),
@@ -165,8 +185,11 @@ def _local_cluster(local_cluster: Any, workers: int) -> Any:
 
 
 def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = None,
-        progress: bool = True, chunk: int | None = None) -> dict[str, Any]:
-    """Run a campaign on Dask (an embedded LocalCluster, or the scheduler at ADDRESS)."""
+        progress: bool = True, chunk: int | None = None,
+        require: float | None = None) -> dict[str, Any]:
+    """Run a campaign on Dask (an embedded LocalCluster, or the scheduler at ADDRESS).
+    require: the campaign is accepted (summary["accepted"]) when the lower end of the pass
+    rate's Clopper-Pearson 95% interval is at least this fraction (None: no requirement)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
     from dask.distributed import Client, LocalCluster, as_completed
@@ -234,7 +257,7 @@ def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = 
     rows.sort(key=lambda r: r["run"])
     if rows:
         pq.write_table(pa.Table.from_pylist(rows), out / "runs.parquet")
-    summary = report(c, rows, out, wall, n_workers, interrupted,
+    summary = report(c, rows, out, wall, n_workers, interrupted, require,
                      {"cost_s": cost, "peak_rss_bytes": peak,
                       "peak_rss_measured": "this process and its children" +
                       ("" if scheduler is None else " (not the external cluster's)"),

@@ -79,6 +79,10 @@ def metric_figure(c: dict[str, Any], rows: list[dict[str, Any]], model: Any,
     axes[0][0].set_ylabel("runs")
     axes[0][0].legend(fontsize=8)
     axes[0][1].hist(rms[np.isfinite(rms)], bins=30)
+    if c["criteria"]["tracking_target"]:
+        axes[0][1].axvline(model.spec.target.rms_e_max, color="r", ls="--",
+                           label=f"{model.name}'s target")
+        axes[0][1].legend(fontsize=8)
     axes[0][1].set_xlabel(f"RMS e after the transient [{y_unit}]")
     axes[0][1].set_ylabel("runs")
     for j, q in enumerate(qs, start=1):
@@ -94,7 +98,7 @@ def metric_figure(c: dict[str, Any], rows: list[dict[str, Any]], model: Any,
     if qs:
         axes[1][0].legend(fontsize=7)
     fig.suptitle(f"Campaign {c['name']}: {int(passed.sum())} of {len(rows)} runs passed")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.4 / fig.get_figheight()))  # title above
     savefig_atomic(fig, path, dpi=90)
     plt.close(fig)
 

@@ -134,12 +134,50 @@ def _not_plants_line(c: dict[str, Any], rows: list[dict[str, Any]]) -> str:
             f"{bad[0]['not_a_plant']}")
 
 
+def criteria_text(c: dict[str, Any], model: Any) -> str:
+    """The campaign's pass criteria in words, with the plant file's target and its unit."""
+    crit = c["criteria"]
+    unit = model.spec.states[0].unit
+    out = [f"peak |S| <= {crit['s_factor']:g} S_LIM after the transient"]
+    if crit["tracking_target"]:
+        out.append(f"RMS e <= {model.spec.target.rms_e_max:g}{' ' + unit if unit else ''} "
+                   f"after the transient ({model.name}'s target)")
+    if crit["no_numeric_fault"]:
+        out.append("no numeric fault")
+    if crit["no_clamp"]:
+        out.append("no Omega_delta clamp")
+    if crit["max_limited_share"] < 1.0:
+        out.append(f"|u| at a limit in at most {100 * crit['max_limited_share']:g}% of the "
+                   "periods")
+    return "; ".join(out)
+
+
+def acceptance(lo: float, require: float | None) -> tuple[bool, str]:
+    """Whether the campaign is accepted, and the sentence that says so."""
+    if require is None:
+        return True, "no pass rate required"
+    ok = lo >= require
+    return ok, (f"{'accepted' if ok else 'NOT accepted'}: the 95% lower bound of the pass rate, "
+                f"{100 * lo:.2f}%, is {'at least' if ok else 'below'} the "
+                f"{100 * require:g}% required")
+
+
+def failure_counts(plants: list[dict[str, Any]]) -> dict[str, int]:
+    """How many runs failed each criterion (a run may fail several)."""
+    counts: dict[str, int] = {}
+    for r in plants:
+        for why in (r.get("failed_by") or "").split(", "):
+            if why:
+                counts[why] = counts.get(why, 0) + 1
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
 def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float,
-           workers: int, interrupted: str | None,
+           workers: int, interrupted: str | None, require: float | None = None,
            engine: dict[str, Any] | None = None) -> dict[str, Any]:
-    """metrics, the success rate and its bound, the failure region, figures and the worst
-    runs' scenarios. The rate counts the draws that are plants (see
-    host_sim.campaign.draws.physical)."""
+    """metrics, the success rate and its bound, whether that meets require (a fraction; see
+    acceptance), the failure region, figures and the worst runs' scenarios. The rate counts
+    the draws that are plants (see host_sim.campaign.draws.physical)."""
     import matplotlib
     matplotlib.use("Agg")
     plants = [r for r in rows if r["not_a_plant"] is None]
@@ -156,8 +194,10 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
     if replays:
         worst_figure(c, replays, out / "worst.png")
     region = failure_region(plants)
+    model = setup(c)[2]
+    accepted, verdict = acceptance(lo, require)
+    failed_by = failure_counts(plants)
     if plants:
-        model = setup(c)[2]
         metric_figure(c, plants, model, out / "campaign.png")
         if region:
             failure_figure(c, plants, region, model, out / "failure_region.png")
@@ -165,6 +205,7 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
                "not_plants": len(rows) - n, "passed": k,
                "success_rate": k / n if n else None, "clopper_pearson_95": [lo, hi],
                "wall_s": wall, "workers": workers, "interrupted_by": interrupted,
+               "required_lower_bound": require, "accepted": accepted, "failed_by": failed_by,
                "worst": [r["run"] for r in worst], "failure_region": region}
     replayed = [{"run": r["run"], "campaign_peak": r["peak_S_over_S_LIM"], "replay_peak": pk,
                  "agrees": bool(math.isclose(pk, r["peak_S_over_S_LIM"], rel_tol=1e-9)
@@ -179,9 +220,13 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
           f"- {n} of {c['runs']} runs{stopped}, {k} passed: success rate "
           f"{100 * k / max(n, 1):.2f}%, Clopper-Pearson 95% "
           f"[{100 * lo:.2f}%, {100 * hi:.2f}%]",
+          f"- {verdict}",
           f"- {wall:.1f} s wall on {workers} workers",
-          f"- criteria: {c['criteria']}",
+          f"- a run passes with {criteria_text(c, model)}",
           f"- worst runs: {', '.join(str(r['run']) for r in worst)}"]
+    if failed_by:
+        md.append("- the failed runs, by the criterion they failed (a run may fail several): "
+                  + ", ".join(f"{k} {v}" for k, v in failed_by.items()))
     if len(rows) > n:
         md.append(_not_plants_line(c, rows))
     if replayed:

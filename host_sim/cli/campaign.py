@@ -8,7 +8,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from host_sim.cli.common import count
+from host_sim.cli.common import count, percent
+
+REQUIRE_PCT = 99.0  # the default lower bound of the pass rate a campaign must show
 
 
 def add_parser(sub: Any) -> None:
@@ -32,20 +34,26 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--chunk", type=count(1, 100_000), metavar="RUNS",
                    help="runs per chunk (default: up to 1000, at least two chunks per "
                         "worker); Ctrl-C loses at most the chunks in flight")
+    p.add_argument("--require", type=percent, default=REQUIRE_PCT / 100.0, metavar="PCT",
+                   help="accept the campaign only if the lower end of its pass rate's "
+                        "Clopper-Pearson 95%% interval is at least PCT %% (default "
+                        f"{REQUIRE_PCT:g}; 0 accepts any); exit 3 if not. 1,000 runs that "
+                        "all pass show 99.63 %%, 300 show 98.78 %%")
     p.add_argument("-o", "--out", help="output folder (default out/campaign/NAME)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
 
 def run(a: argparse.Namespace) -> int:
-    """Run the campaign; 128 + N when signal N stopped it (the finished chunks kept)."""
+    """Run the campaign; exit 3 when it is not accepted (--require), 128 + N when signal N
+    stopped it (the finished chunks kept)."""
     from host_sim.campaign import draws, engine
     c = draws.load(a.file)
     if a.runs is not None:
         c["runs"] = a.runs
     out = Path(a.out or f"out/campaign/{c['name']}")
     s = engine.run(c, out, workers=a.workers, scheduler=a.scheduler, progress=not a.quiet,
-                   chunk=a.chunk)
+                   chunk=a.chunk, require=a.require or None)
     lo, hi = s["clopper_pearson_95"]
     print(f"campaign {s['name']}: {s['passed']} of {s['runs']} runs passed "
           f"({100 * (s['success_rate'] or 0):.2f}%, 95% [{100 * lo:.2f}%, {100 * hi:.2f}%]) in "
@@ -54,6 +62,12 @@ def run(a: argparse.Namespace) -> int:
         print(f"campaign {s['name']}: {s['not_plants']} draws were not plants the law can "
               "control (g zero or of the other sign, or f or g not finite, in the operating "
               "region): not run, not in the rate; see the report", file=sys.stderr)
+    if s["failed_by"]:
+        print(f"campaign {s['name']}: the failed runs, by criterion: " + ", ".join(
+            f"{k} {v}" for k, v in s["failed_by"].items()), file=sys.stderr)
     if s["interrupted_by"]:
         return 128 + int(signal.Signals[s["interrupted_by"]])
-    return 0
+    if a.require:
+        from host_sim.campaign.report import acceptance
+        print(f"campaign {s['name']}: {acceptance(lo, a.require)[1]} (--require)")
+    return 0 if s["accepted"] else 3

@@ -40,6 +40,17 @@ def count(lo: int, hi: int) -> Callable[[str], int]:
     return parse
 
 
+def percent(text: str) -> float:
+    """An argparse type: a percentage 0..100 (a trailing % allowed), as a fraction."""
+    try:
+        v = float(text.strip().removesuffix("%"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a percentage") from None
+    if not 0.0 <= v <= 100.0:  # NaN fails too
+        raise argparse.ArgumentTypeError(f"{text} is outside 0..100 %")
+    return v / 100.0
+
+
 def cpu_or_none(text: str) -> str:
     """An argparse type: a CPU number 0..1023, or none."""
     if text == "none":

@@ -26,6 +26,7 @@ class Criteria(Strict):
     """[criteria]: when a run passes."""
 
     s_factor: Annotated[float, Field(gt=0)] = 1.0     # |S| <= s_factor S_LIM after transient
+    tracking_target: bool = True  # RMS e after the transient <= the plant file's [target]
     no_numeric_fault: bool = True
     no_clamp: bool = False
     max_limited_share: Annotated[float, Field(ge=0, le=1)] = 1.0  # of periods with |u| = u_max

@@ -4,6 +4,8 @@ replayed exactly, the success bound."""
 from __future__ import annotations
 
 import json
+import math
+import shutil
 import subprocess
 import sys
 import time
@@ -262,3 +264,75 @@ def test_every_shipped_campaign_loads_and_runs(path, tmp_path) -> None:
     res = engine.run_chunk(c, 0, 2)
     assert [r["run"] for r in res["rows"]] == [0, 1]
     assert c["name"] == path.stem
+
+
+def test_judge_names_every_criterion_a_run_fails() -> None:
+    crit = {"s_factor": 1.0, "tracking_target": True, "no_numeric_fault": True,
+            "no_clamp": True, "max_limited_share": 0.05}
+    assert engine.judge(crit, 1e-3, 0.9, 5e-4, 0, 0, 0.0) == (True, None)
+    assert engine.judge(crit, 1e-3, 1.2, 2e-3, 1, 3, 0.5) == (
+        False, "peak |S|, target, numeric fault, clamp, saturation")
+    assert engine.judge(crit, 1e-3, math.nan, 5e-4, 0, 0, 0.0) == (False, "peak |S|")
+    assert engine.judge({**crit, "tracking_target": False, "no_clamp": False}, 1e-3, 0.9,
+                        2e-3, 0, 3, 0.0) == (True, None)
+
+
+def _with_target(folder: Path, rms_e_max: float) -> str:
+    """A copy of the paper scenario in folder whose plant file (msd, otherwise unchanged)
+    asks for an RMS e of rms_e_max m."""
+    (folder / "scenarios").mkdir(parents=True)
+    (folder / "plants").mkdir()
+    src = REPO / "host_sim"
+    shutil.copy(src / "scenarios" / "paper.toml", folder / "scenarios")
+    shutil.copy(src / "scenarios" / "paper_params.json", folder / "scenarios")
+    text = (src / "plants" / "msd.toml").read_text()
+    assert "rms_e_max = 0.001\n" in text
+    (folder / "plants" / "msd.toml").write_text(text.replace("rms_e_max = 0.001\n",
+                                                             f"rms_e_max = {rms_e_max!r}\n"))
+    return str(folder / "scenarios" / "paper.toml")
+
+
+def test_the_plant_files_target_is_a_criterion(tmp_path) -> None:
+    """A run whose RMS e misses the plant file's [target] fails for that alone (the other
+    criteria made loose here: the short runs saturate at their start); with
+    tracking_target = false the same runs pass."""
+    c = _small(4)
+    c["criteria"].update(s_factor=1e6, max_limited_share=1.0)
+    c["scenario"] = _with_target(tmp_path / "loose", 1e3)
+    rows = engine.run_chunk(c, 0, 4)["rows"]
+    assert all(r["passed"] and r["target_met"] and r["failed_by"] is None for r in rows)
+    c["scenario"] = _with_target(tmp_path / "tight", 1e-9)
+    rows = engine.run_chunk(c, 0, 4)["rows"]
+    assert all(not r["passed"] and not r["target_met"] and r["failed_by"] == "target"
+               for r in rows)
+    c["criteria"]["tracking_target"] = False
+    rows = engine.run_chunk(c, 0, 4)["rows"]
+    assert all(r["passed"] and not r["target_met"] and r["failed_by"] is None for r in rows)
+
+
+def test_require_sets_the_exit_status(tmp_path) -> None:
+    """python -m host_sim campaign exits 3 when the lower end of the pass rate's 95%
+    interval is below --require (default 99 %: 20 runs that all pass show 83.16 %), 0 when
+    it is not, and the report says which."""
+    assert "max_limited_share = 0.05" in CAMPAIGN.read_text()
+    f = tmp_path / "small.toml"
+    f.write_text(CAMPAIGN.read_text().replace('scenario = "../scenarios/paper.toml"',
+                                              f'scenario = "{REPO}/host_sim/scenarios/paper.toml"')
+                 .replace("duration_s = 20.0", "duration_s = 0.4\ntransient_s = 0.1")
+                 .replace("worst = 3", "worst = 0").replace("s_factor = 1.0", "s_factor = 1e6")
+                 .replace("max_limited_share = 0.05", "max_limited_share = 1.0\n"
+                          "tracking_target = false"))  # short runs: every run passes
+    cmd = [sys.executable, "-m", "host_sim", "campaign", str(f), "--runs", "20", "--workers",
+           "1", "-q", "-o", str(tmp_path / "out")]
+    r = subprocess.run(cmd, cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 3, r.stderr
+    assert "NOT accepted: the 95% lower bound of the pass rate, 83.16%, is below the 99% " \
+        "required" in r.stdout
+    assert "NOT accepted" in (tmp_path / "out" / "report.md").read_text()
+    r = subprocess.run(cmd + ["--require", "80%"], cwd=REPO, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "accepted: the 95% lower bound of the pass rate, 83.16%, is at least the 80% " \
+        "required" in r.stdout
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["accepted"] and summary["required_lower_bound"] == 0.8
