@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,8 @@ def add_parser(sub: Any) -> None:
                                    "whether the plant's tracking target holds (exit 3 if not).")
     p.add_argument("plant", help="a plant file, or a library plant's name (host_sim plants)")
     p.add_argument("-o", "--out", help="output folder (default out/design/NAME)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress output (warnings and the verdict still print)")
     p.set_defaults(func=run)
 
 
@@ -25,8 +27,13 @@ def run(a: argparse.Namespace) -> int:
     from host_sim.plant.plantfile import find
     model = find(a.plant)
     s = design(model, Path(a.out or f"out/design/{model.name}"), progress=not a.quiet)
+    for w in s["warnings"]:
+        print(f"warning: {w}", file=sys.stderr)
     print(f"wrote {s['params']}, {s['scenario']} and the report "
           f"{Path(s['params']).parent / (model.name + '_design.md')}")
-    print(f"design {model.name}: target {'met' if s['target_met'] else 'missed'} "
-          f"({s['figure']})")
+    if not s["target_met"]:
+        print("why (the dominant cause first):")
+        for c in s["causes"]:
+            print(f"  - {c}")
+    print(s["line"])
     return 0 if s["target_met"] else 3

@@ -24,8 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from host_sim.design.design_report import report_markdown
 from host_sim.design.gain_check import gain_warnings
 from host_sim.design.training import fit_weights, grid_centres, regressor_matrix, weight_boxes
+from host_sim.design.verdict import causes, discrete_margin, last_line, layer_bound, run_figures
 from host_sim.plant.plantfile import PlantModel
 from host_sim.sil import params as params_mod
 from host_sim.support.atomic import output_dir, write_text_atomic
@@ -162,8 +164,8 @@ def scenario_text(model: PlantModel, params_name: str, folder: Path | None = Non
 
 def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any]:
     """Train, check, write PARAMS.json and a scenario, run SIL, report; returns the summary."""
+    from host_sim.design.design_figures import fig_g
     from host_sim.report import plots
-    from host_sim.report.metrics import run_metrics
     from host_sim.sil import scenario
     from host_sim.sil.native import SilController
     from host_sim.sil.runner import run_case
@@ -178,31 +180,36 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
     params_path = out / f"{model.name}_params.json"
     params_mod.save(tr.params, params_path)
     params_mod.load(params_path)  # the firmware's own loader accepts it
-    warnings = gain_warnings(tr.params)
-    for w in warnings:
-        say(f"warning: {w}")
+    warnings = gain_warnings(tr.params)  # printed by the command whatever -q says
     sc_path = out / f"{model.name}_scenario.toml"
     write_text_atomic(sc_path, scenario_text(model, params_path.name, out))
     sc = scenario.load(sc_path)
     say(f"design {model.name}: SIL run, {sc.duration_s:g} s")
     r = run_case(sc, sc.case("design"), SilController, params=tr.params, progress=progress)
     r.save(out)
-    fig = plots.fig_single(r, out)
-    m = run_metrics(r, sc.transient_s)
+    fig = plots.fig_single(r, out, names=plots.SignalNames(
+        y=model.spec.states[0].name, y_unit=model.spec.states[0].unit, u=model.spec.input.name,
+        u_unit=model.spec.input.unit, s_unit=model.spec.states[-1].unit))
     target = model.spec.target
-    met = bool(m["rms_e"] <= target.rms_e_max)
-    figure = f"RMS e = {m['rms_e']:.3g} {'<=' if met else '>'} {target.rms_e_max:g}"
+    figs = run_figures(r, sc.transient_s)
+    met = bool(figs.rms_e <= target.rms_e_max)
+    unit = model.spec.states[0].unit
+    u_max = float(tr.params["actuator"]["u_max"])
+    g_lo, g_hi = tr.params["meta"]["g_range"]
+    line = last_line(model.name, met, figs, target.rms_e_max, unit, (-u_max, u_max))
+    why = [] if met else causes(tr.params, figs, target.rms_e_max, g_hi, unit)
+    g_fig = fig_g(model, tr.params, _parameter_draws(model, 16), out)
+    margin = discrete_margin(tr.params, g_hi)
     summary = {"plant": model.name, "order": model.order, "target": target.text,
-               "target_met": met, "figure": figure, "rms_e": m["rms_e"], "rms_S": m["rms_S"],
+               "target_met": met, "line": line, "causes": why, "rms_e": figs.rms_e,
+               "peak_abs_S_over_s_lim": figs.peak_s_ratio,
+               "saturated_pct": figs.saturated_pct, "slew_limited_pct": figs.slew_limited_pct,
+               "tv_u_per_s": figs.tv_u_per_s, "u_range": [figs.u_lo, figs.u_hi],
+               "discrete_margin": margin, "layer_bound": layer_bound(tr.params),
                "fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error,
-               "warnings": warnings, "params": str(params_path), "scenario": str(sc_path),
-               "figure_png": str(fig)}
-    md = [f"# Design of {model.name} (order {model.order})\n", f"Source: {model.spec.source}\n",
-          f"- fit of f at {tr.params['meta']['train_at']}: RMS error {tr.rms_error:.3g}, max "
-          f"{tr.max_error:.3g} (largest |f| {tr.f_scale:.3g})",
-          f"- g in {tr.params['meta']['g_range']} over the region and the ranges",
-          f"- target: {target.text}: **{'met' if met else 'missed'}** ({figure})",
-          *[f"- warning: {w}" for w in warnings], "", f"![{model.name}]({fig.name})", ""]
-    write_text_atomic(out / f"{model.name}_design.md", "\n".join(md))
+               "f_scale": tr.f_scale, "warnings": warnings, "params": str(params_path),
+               "scenario": str(sc_path), "figure_png": str(fig), "g_png": str(g_fig)}
+    write_text_atomic(out / f"{model.name}_design.md",
+                      report_markdown(model, tr.params, summary, fig.name, g_fig.name))
     write_text_atomic(out / f"{model.name}_design.json", json.dumps(summary, indent=1) + "\n")
     return summary

@@ -4,6 +4,7 @@ limit lines and legends (the training figures, Figs. 1-2, are host_sim.design.tr
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
@@ -22,6 +23,21 @@ UNIT_U = "N"
 UNIT_F = "m/s²"
 UNIT_G = "1/kg"  # g = k/m: m/s² per N
 STYLES = ("-", "--", ":", "-.")
+
+
+@dataclass(frozen=True)
+class SignalNames:
+    """A plant's own names and units for one run's figure (default: the paper's plant)."""
+
+    y: str = "x1"
+    y_unit: str = "m"
+    u: str = "u"
+    u_unit: str = UNIT_U
+    s_unit: str = UNIT_S
+
+
+def _bracket(unit: str) -> str:
+    return f" [{unit}]" if unit else ""
 
 
 def draw_s_lim(ax, s_lim: float, phi: float | None = None) -> None:
@@ -142,19 +158,23 @@ def fig_pulse(runs: Sequence[RunResult], out: Path, window: tuple[float, float])
     return _save(fig, out, "fig5_disturbance_pulse.png")
 
 
-def fig_single(r: RunResult, out: Path) -> Path:
-    """Overview of one run: S, tracking, control, estimates."""
+def fig_single(r: RunResult, out: Path, names: SignalNames | None = None) -> Path:
+    """Overview of one run: S, tracking, control, estimates, in the plant's names and units."""
+    nm = names or SignalNames()
     fig, axes = plt.subplots(4, 1, figsize=(10, 10), sharex=True)
     s_lim = float(r.params["s_lim"])
-    axes[0].plot(r.t, r.col("S"), lw=0.9)
+    axes[0].plot(r.t, r.col("S"), lw=0.9, label="S")
     draw_s_lim(axes[0], s_lim)
-    axes[0].set_ylabel("S")
+    axes[0].set_ylabel(f"S{_bracket(nm.s_unit)}")
+    axes[0].legend(fontsize=8, loc="upper right")
     axes[0].set_title(f"{r.scenario} / {r.case}: {r.title}")
-    axes[1].plot(r.t, r.x[:, 0], lw=0.9, label="x1")
+    axes[1].plot(r.t, r.x[:, 0], lw=0.9, label=nm.y)
     axes[1].plot(r.t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
+    axes[1].set_ylabel(f"{nm.y}{_bracket(nm.y_unit)}")
     axes[1].legend(fontsize=8)
-    axes[2].plot(r.t, r.col("u"), lw=0.9, label="u")
+    axes[2].plot(r.t, r.col("u"), lw=0.9, label=nm.u)
     axes[2].plot(r.t, r.col("u_sw"), lw=0.7, label="u_sw")
+    axes[2].set_ylabel(f"{nm.u}{_bracket(nm.u_unit)}")
     axes[2].legend(fontsize=8)
     for i in range(r.theta("g").shape[1]):
         axes[3].plot(r.t, r.theta("g")[:, i], lw=0.9)

@@ -96,6 +96,7 @@ def test_design_command_line(tmp_path) -> None:
                           timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[-1].startswith("design msd: target met (RMS e = ")
+    assert "peak |S|/S_LIM" in proc.stdout.splitlines()[-1]
     assert (tmp_path / "msd_design.md").exists() and (tmp_path / "design.png").exists()
 
 
