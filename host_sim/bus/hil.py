@@ -76,6 +76,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
         raise ValueError(f"--cpu {cpu}: not a CPU this process may use (allowed: "
                          f"{','.join(str(c) for c in sorted(affinity))})")
     out = output_dir(out)
+    region = scenario.region()  # before anything starts: a bad plant file is an error here
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
     params_mod.save(p, p_path)
@@ -114,6 +115,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
                         f"busy-waits the last {spin_us} us before each tick" if spin_us
                         else "off (sleeps to each tick)")
                 res.bus_logs = recorder.paths if recorder is not None else []
+                res.region = region
                 save_result(res, out)
     assert res is not None
     return res

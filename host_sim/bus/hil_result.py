@@ -46,6 +46,7 @@ class HilResult:
     bus_logs: list[str] = field(default_factory=list)
     steps_planned: int = 0
     interrupted: str | None = None   # the signal's name when a signal ended the run early
+    region: list[tuple[str, float, float]] | None = None  # the plant file's (name, lo, hi)
 
     @property
     def stem(self) -> str:
@@ -103,8 +104,27 @@ class PeriodLog:
 
 
 
+def region_exit(r: HilResult, region: list[tuple[str, float, float]] | None
+                ) -> dict[str, Any] | None:
+    """The first period whose state is outside the plant's operating region (a (name, low,
+    high) per state; None: no region, no check), or None when it stayed inside."""
+    if region is None or not len(r.t):
+        return None
+    lo = np.array([v[1] for v in region])
+    hi = np.array([v[2] for v in region])
+    outside = (r.x < lo) | (r.x > hi)
+    rows = np.flatnonzero(np.any(outside, axis=1))
+    if not rows.size:
+        return None
+    k = int(rows[0])
+    i = int(np.flatnonzero(outside[k])[0])
+    return {"step": k, "t_s": float(r.t[k]), "state": f"x{i + 1}", "name": region[i][0],
+            "value": float(r.x[k, i]), "region": [region[i][1], region[i][2]],
+            "periods_outside": int(rows.size)}
+
+
 def summary(r: HilResult) -> dict[str, Any]:
-    """Figures of a HIL run."""
+    """Figures of a HIL run, with where the plant left its region (r.region) if it did."""
     lat = r.latency_s[np.isfinite(r.latency_s)]
     s = r.s()
     s_lim = float(r.params["s_lim"])
@@ -139,4 +159,5 @@ def summary(r: HilResult) -> dict[str, Any]:
         "telemetry_frames": len(r.telemetry),
         "firmware": {k: v for k, v in r.firmware.items() if k != "stderr"},
         "bus_logs": r.bus_logs,
+        "left_region": region_exit(r, r.region),
     }

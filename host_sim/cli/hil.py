@@ -90,8 +90,17 @@ def _line(mode: str, s: dict[str, Any]) -> str:
     return line
 
 
+def _left_line(left: dict[str, Any]) -> str:
+    """The line that says where the plant left its operating region."""
+    lo, hi = left["region"]
+    return (f"  PLANT LEFT ITS REGION: {left['state']} ({left['name']}) = {left['value']:.4g} "
+            f"outside [{lo:g}, {hi:g}] at t = {left['t_s']:.3f} s (period {left['step']}); "
+            f"{left['periods_outside']} periods outside in all")
+
+
 def run(a: argparse.Namespace) -> int:
-    """Each case in each mode; exit 4 when a run that should be the SIL run is not."""
+    """Each case in each mode; exit 4 when a run that should be the SIL run is not, 5 when
+    the plant left its operating region (a plant file's; built-in models have none)."""
     import numpy as np
 
     from host_sim.bus.channel import Bus, open_bus, where_measured
@@ -124,6 +133,9 @@ def run(a: argparse.Namespace) -> int:
                                                            out / f"{r.stem}.json"])
             s = summary(r)
             print(_line(mode, s))
+            if s["left_region"]:
+                print(_left_line(s["left_region"]))
+                status = status or 5
             if mode == "realtime" and not a.quiet:
                 print("  real-time settings: " + "; ".join(
                     f"{k}: {v}" for k, v in s["plant_rt_settings"].items()))

@@ -45,6 +45,15 @@ class Scenario:
         """The controller parameters the scenario names."""
         return params_mod.load(self.params_path)
 
+    def region(self) -> list[tuple[str, float, float]] | None:
+        """The plant's operating region, a (name, low, high) per state, from its plant file
+        (None for the built-in models, which have none)."""
+        if self.plant.get("model") != "file":
+            return None
+        from host_sim.plant.plantfile import find  # sympy: loaded only for a plant file
+        return [(st.name, float(st.region[0]), float(st.region[1]))
+                for st in find(str(self.plant["file"])).spec.states]
+
     def case(self, name: str) -> Case:
         """The case called name (ValueError listing the names otherwise)."""
         for c in self.cases:

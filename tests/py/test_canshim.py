@@ -129,3 +129,37 @@ def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
     assert "--cpu 1000: not a CPU this process may use" in (tmp_path / "err").read_text()
     # refused before anything starts: no bus recorder was left running, no log begun
     assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
+
+
+def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
+    """A plant file's region is checked on every period of a HIL run: the paper's plant with
+    a position region of +-0.3 m against a 0.5 m reference leaves it (exit 5, the JSON says
+    where); with its own +-0.75 m it stays inside (exit 0, left_region null)."""
+    py = REPO / ".venv" / "bin" / "python"
+    text = (REPO / "host_sim" / "plants" / "msd.toml").read_text()
+    narrow = text.replace('unit = "m", region = [-0.75, 0.75]', 'unit = "m", region = [-0.3, 0.3]')
+    assert narrow != text
+    (tmp_path / "narrow.toml").write_text(narrow)
+    (tmp_path / "wide.toml").write_text(text)
+    scenario = (REPO / "host_sim" / "plants" / "designs" / "msd_scenario.toml").read_text()
+    params = REPO / "host_sim" / "plants" / "designs" / "msd_params.json"
+    for name in ("narrow", "wide"):
+        (tmp_path / f"{name}_sc.toml").write_text(
+            scenario.replace('file = "../msd.toml"', f'file = "{name}.toml"')
+            .replace('params = "msd_params.json"', f'params = "{params}"'))
+    hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil --mode lockstep "
+           "--case design --steps 300 -q --no-bus-log")
+    sh = (f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; "
+          f"{hil} {tmp_path}/narrow_sc.toml --out {tmp_path}/narrow; echo narrow=$?; "
+          f"{hil} {tmp_path}/wide_sc.toml --out {tmp_path}/wide; echo wide=$?; "
+          "kill $hub; wait $hub")
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=180, cwd=REPO)
+    assert "narrow=5" in proc.stdout and "wide=0" in proc.stdout, proc.stdout + proc.stderr
+    assert ("  PLANT LEFT ITS REGION: x1 (position) = -0.5 outside [-0.3, 0.3] at t = 0.000 s "
+            "(period 0)") in proc.stdout
+    left = json.loads((tmp_path / "narrow" / "design_lockstep.json").read_text())["left_region"]
+    assert left["state"] == "x1" and left["region"] == [-0.3, 0.3] and left["step"] == 0
+    assert 0 < left["periods_outside"] <= 300
+    wide = json.loads((tmp_path / "wide" / "design_lockstep.json").read_text())
+    assert wide["left_region"] is None and wide["steps"] == 300
