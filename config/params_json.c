@@ -242,7 +242,7 @@ static bool get_count(errctx_t *ec, const cJSON *obj, const char *where, const c
 
 static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
 {
-    static const char *const allowed[] = {"u_max",     "slew_per_s", "antiwindup",
+    static const char *const allowed[] = {"u_min", "u_max", "slew_per_s", "antiwindup",
                                           "safe_hold_periods", "safe_jump", "comment"};
     const cJSON *act = require(ec, root, "", "actuator");
     if (act == NULL) {
@@ -255,6 +255,11 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
     if (!check_keys(ec, act, "actuator.", allowed, sizeof allowed / sizeof allowed[0]) ||
         !get_float(ec, act, "actuator.", "u_max", &p->u_max) ||
         !get_float(ec, act, "actuator.", "slew_per_s", &p->slew_per_s)) {
+        return false;
+    }
+    p->u_min = -p->u_max; /* absent: the symmetric range */
+    if ((cJSON_GetObjectItemCaseSensitive(act, "u_min") != NULL) &&
+        !get_float(ec, act, "actuator.", "u_min", &p->u_min)) {
         return false;
     }
     const cJSON *jump = cJSON_GetObjectItemCaseSensitive(act, "safe_jump");

@@ -13,8 +13,8 @@ actuator_output_t actuator_limit(const actuator_limits_t *lim, float u_cmd, floa
     if (u > lim->u_max) {
         u = lim->u_max;
         out.mag_limited = true;
-    } else if (u < -lim->u_max) {
-        u = -lim->u_max;
+    } else if (u < lim->u_min) {
+        u = lim->u_min;
         out.mag_limited = true;
     } else {
         /* within the magnitude limit */

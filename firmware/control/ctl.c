@@ -155,7 +155,7 @@ static bool adaptation_held(const ctl_t *c, const actuator_output_t *act, float 
     if (c->p.antiwindup == CTL_ANTIWINDUP_FREEZE) {
         held = act->mag_limited || act->slew_limited;
     } else if (c->p.antiwindup == CTL_ANTIWINDUP_UC) {
-        const actuator_limits_t limits = {c->p.u_max, c->p.slew_per_s};
+        const actuator_limits_t limits = {c->p.u_min, c->p.u_max, c->p.slew_per_s};
         const actuator_output_t alone = actuator_limit(&limits, u_c, c->u_prev, c->p.ts_s);
         held = alone.mag_limited || alone.slew_limited;
     } else {
@@ -201,7 +201,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     float corr[CTL_MAX_THETA];
     bool sw_active = false;
     actuator_output_t act;
-    const actuator_limits_t limits = {c->p.u_max, c->p.slew_per_s};
+    const actuator_limits_t limits = {c->p.u_min, c->p.u_max, c->p.slew_per_s};
     uint32_t flags = 0U;
 
     if (!inputs_finite(c, x, yd)) {

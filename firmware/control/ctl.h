@@ -75,7 +75,7 @@ typedef enum {
     CTL_ERR_GAMMA = -14,       /**< an adaptation gain <= 0 */
     CTL_ERR_G_BOX_ZERO = -15,  /**< a g-box whose Omega_delta contains zero (A7) */
     CTL_ERR_ACTUATOR = -16,    /**< u_max <= 0, slew_per_s <= 0 or unknown anti-windup */
-    CTL_ERR_SAFE_OUTPUT = -17, /**< |u_safe| > u_max */
+    CTL_ERR_SAFE_OUTPUT = -17, /**< u_safe outside [u_min, u_max] */
     CTL_ERR_OMEGA_OVERFLOW = -30,  /**< lower - delta or upper + delta is not a finite float */
     CTL_ERR_SWITCH_OVERFLOW = -31, /**< sum M_i, or D_f sum M_f / g_m, or D_g sum M_g / g_m of
                                         (19) is not a finite float */
@@ -89,6 +89,7 @@ typedef enum {
                                         or the XCP settings cannot work
                                         (app_xcp_config_valid) */
     CTL_ERR_SWITCH_MODE = -36,     /**< switching_mode is neither discrete nor paper */
+    CTL_ERR_ACTUATOR_RANGE = -37,  /**< u_min >= u_max: the actuator range is empty */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
     CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
@@ -146,10 +147,12 @@ typedef struct {
     bool switching;    /**< apply u_sw when switching_mode says (CTL_FLAG_SWITCHING); false
                             gives u = u_c */
     ctl_switching_mode_t switching_mode; /**< the paper's relay or the discrete-time action */
-    float u_max;       /**< actuator magnitude limit, > 0 */
+    float u_min;       /**< actuator lower limit, < u_max (PARAMS.json: actuator.u_min,
+                            default -u_max, the symmetric range) */
+    float u_max;       /**< actuator upper limit, > 0 */
     float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
     ctl_antiwindup_t antiwindup; /**< adaptation policy while limited */
-    float u_safe;      /**< command the safe output moves to, |u_safe| <= u_max */
+    float u_safe;      /**< command the safe output moves to, in [u_min, u_max] */
     uint16_t safe_hold_periods; /**< periods the last applied command is held after a
                                      rejected sample (or a stale fault), before the move to
                                      u_safe at the slew limit; 0..65535 */

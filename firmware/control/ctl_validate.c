@@ -68,15 +68,16 @@ static ctl_status_t net_params_finite(const ctl_net_params_t *np, char net, unsi
     return CTL_OK;
 }
 
-#define CTL_N_SCALARS 12U
+#define CTL_N_SCALARS 13U
 
 static ctl_status_t scalars_finite(const ctl_params_t *p, ctl_where_t *w)
 {
     const float v[CTL_N_SCALARS] = {p->ts_s, p->lambda, p->k_s, p->phi,  p->s_lim,      p->g_m,
-                       p->d,    p->d_f,    p->d_g, p->u_max, p->slew_per_s, p->u_safe};
+                       p->d,    p->d_f,    p->d_g, p->u_max, p->slew_per_s, p->u_safe,
+                       p->u_min};
     static const char *const names[CTL_N_SCALARS] = {"ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d",
                                         "d_f", "d_g", "actuator.u_max", "actuator.slew_per_s",
-                                        "u_safe"};
+                                        "u_safe", "actuator.u_min"};
     const int at = first_nonfinite(v, CTL_N_SCALARS);
     return (at < 0) ? CTL_OK : found(w, CTL_ERR_NONFINITE, 0, names[at], -1, -1);
 }
@@ -184,13 +185,15 @@ static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
                        (p->antiwindup == CTL_ANTIWINDUP_UC);
     if (!(p->u_max > 0.0f)) {
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.u_max", -1, -1);
+    } else if (!(p->u_min < p->u_max)) {
+        st = found(w, CTL_ERR_ACTUATOR_RANGE, 0, "actuator.u_min", -1, -1);
     } else if (!(p->slew_per_s > 0.0f)) {
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.slew_per_s", -1, -1);
     } else if (!known) {
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.antiwindup", -1, -1);
     } else if (!(p->slew_per_s * p->ts_s >= FLT_MIN) || !ctl_is_finite(p->slew_per_s * p->ts_s)) {
         st = found(w, CTL_ERR_SLEW_STEP, 0, "actuator.slew_per_s", -1, -1);
-    } else if (fabsf(p->u_safe) > p->u_max) {
+    } else if ((p->u_safe < p->u_min) || (p->u_safe > p->u_max)) {
         st = found(w, CTL_ERR_SAFE_OUTPUT, 0, "u_safe", -1, -1);
     } else {
         /* actuator fine */
@@ -292,7 +295,8 @@ const char *ctl_status_str(ctl_status_t status)
     case CTL_ERR_GAMMA: s = "adaptation gains gamma must be > 0"; break;
     case CTL_ERR_G_BOX_ZERO: s = "a g box widened by delta contains zero"; break;
     case CTL_ERR_ACTUATOR: s = "actuator u_max and slew_per_s must be > 0"; break;
-    case CTL_ERR_SAFE_OUTPUT: s = "|u_safe| must be <= u_max"; break;
+    case CTL_ERR_SAFE_OUTPUT: s = "u_safe must be in [u_min, u_max]"; break;
+    case CTL_ERR_ACTUATOR_RANGE: s = "actuator u_min must be < u_max"; break;
     case CTL_ERR_OMEGA_OVERFLOW: s = "a box widened by delta overflows single precision"; break;
     case CTL_ERR_SWITCH_OVERFLOW:
         s = "the switching gain (19), D_f sum M_f / g_m or D_g sum M_g / g_m, overflows";

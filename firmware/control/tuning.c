@@ -12,6 +12,7 @@ void ctl_tuning_get(const ctl_params_t *p, ctl_tuning_t *t)
     t->d = p->d;
     t->d_f = p->d_f;
     t->d_g = p->d_g;
+    t->u_min = p->u_min;
     t->u_max = p->u_max;
     t->slew_per_s = p->slew_per_s;
     t->u_safe = p->u_safe;
@@ -28,6 +29,7 @@ static void tuning_put(ctl_params_t *p, const ctl_tuning_t *t)
     p->d = t->d;
     p->d_f = t->d_f;
     p->d_g = t->d_g;
+    p->u_min = t->u_min;
     p->u_max = t->u_max;
     p->slew_per_s = t->slew_per_s;
     p->u_safe = t->u_safe;

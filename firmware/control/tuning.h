@@ -27,9 +27,10 @@ typedef struct {
     float d;            /**< >= 0 */
     float d_f;          /**< >= 0 */
     float d_g;          /**< >= 0 */
+    float u_min;        /**< actuator units, < u_max */
     float u_max;        /**< actuator units, > 0 */
     float slew_per_s;   /**< actuator units/s, > 0 */
-    float u_safe;       /**< |u_safe| <= u_max */
+    float u_safe;       /**< in [u_min, u_max] */
     float gamma_f[CTL_MAX_THETA]; /**< > 0 for the used entries */
     float gamma_g[CTL_MAX_THETA];
 } ctl_tuning_t;

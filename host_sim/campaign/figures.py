@@ -9,6 +9,7 @@ import numpy as np
 
 from host_sim.campaign.analysis import sampled_quantities
 from host_sim.campaign.draws import setup
+from host_sim.sil.params import actuator_range
 from host_sim.support.atomic import savefig_atomic
 
 
@@ -32,10 +33,9 @@ def worst_figure(c: dict[str, Any], replays: list[Any], path: Path) -> None:
                         label="criterion" if sign > 0 else None)
     live = [res for _, res, _ in replays if res is not None]
     if live:
-        u_max = float(live[0].params["actuator"]["u_max"])
-        for sign in (1, -1):
-            axes[1].axhline(sign * u_max, color="k", ls=":", lw=0.8,
-                            label="u_max" if sign > 0 else None)
+        for i, v in enumerate(actuator_range(live[0].params)):
+            axes[1].axhline(v, color="k", ls=":", lw=0.8,
+                            label="u_min, u_max" if i == 0 else None)
     lim = 1.3 * max(max(s_after), float(c["criteria"]["s_factor"]))
     axes[0].set_ylim(-lim, lim)  # the judged part; the transient may leave the axes
     for ax in axes:

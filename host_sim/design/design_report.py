@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
+from host_sim.sil.params import actuator_range
+
 if TYPE_CHECKING:
     from host_sim.plant.plantfile import PlantModel
 
@@ -32,7 +34,7 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
     """The report's Markdown from the design's PARAMS.json p and summary s (designer.design)."""
     y = model.spec.states[0]
     u = model.spec.input
-    u_max = float(p["actuator"]["u_max"])
+    u_min, u_max = actuator_range(p)
     met = s["target_met"]
     meta = p["meta"]
     md = [f"# Design of {model.name} (order {model.order})", "",
@@ -47,7 +49,7 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
           f"| slew limited | {s['slew_limited_pct']:.1f} % of the periods |",
           f"| TV(u) | {s['tv_u_per_s']:.4g}{_unit(u.unit)} per s |",
           f"| {u.name} over the whole run | [{s['u_range'][0]:.4g}, {s['u_range'][1]:.4g}]"
-          f"{_unit(u.unit)} of [{-u_max:g}, {u_max:g}] |", ""]
+          f"{_unit(u.unit)} of [{u_min:g}, {u_max:g}] |", ""]
     if not met:
         md += ["## Why the target was missed (the dominant cause first)", "",
                *[f"{i + 1}. {c}" for i, c in enumerate(s["causes"])], ""]
@@ -58,7 +60,8 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
            f"| S_LIM | {p['s_lim']:g} |", f"| g_m | {p['g_m']:.4g} |",
            f"| D, D_f, D_g | {p['d']:g}, {p['d_f']:g}, {p['d_g']:g} |",
            f"| switching mode | {p['switching_mode']} |",
-           f"| u_max, slew | {u_max:g}{_unit(u.unit)}, {p['actuator']['slew_per_s']:g}"
+           f"| u range, slew | [{u_min:g}, {u_max:g}]{_unit(u.unit)}, "
+           f"{p['actuator']['slew_per_s']:g}"
            f"{_unit(u.unit)}/s |", "",
            *_box_rows(p), "",
            "## Checks", "",

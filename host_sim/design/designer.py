@@ -120,7 +120,8 @@ def train(model: PlantModel) -> Trained:
         "s_lim": d.s_lim, "g_m": d.g_m if d.g_m is not None else 0.5 * g_lo, "d": d.d,
         "d_f": d.d_f, "d_g": d.d_g, "adapt": True, "switching": True,
         "switching_mode": d.switching_mode, "u_safe": 0.0,
-        "actuator": {"u_max": d.u_max, "slew_per_s": d.slew_per_s, "antiwindup": "freeze"},
+        "actuator": ({"u_min": d.u_min} if d.u_min is not None else {})
+        | {"u_max": d.u_max, "slew_per_s": d.slew_per_s, "antiwindup": "freeze"},
         "f": {"centres": centres.round(9).tolist(), "sigma": widths.round(9).tolist(),
               "theta0": theta0.round(9).tolist(), "lower": lower_f.round(9).tolist(),
               "upper": upper_f.round(9).tolist(), "gamma": d.gamma_f,
@@ -194,9 +195,9 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
     figs = run_figures(r, sc.transient_s)
     met = bool(figs.rms_e <= target.rms_e_max)
     unit = model.spec.states[0].unit
-    u_max = float(tr.params["actuator"]["u_max"])
-    g_lo, g_hi = tr.params["meta"]["g_range"]
-    line = last_line(model.name, met, figs, target.rms_e_max, unit, (-u_max, u_max))
+    g_hi = float(tr.params["meta"]["g_range"][1])
+    line = last_line(model.name, met, figs, target.rms_e_max, unit,
+                     params_mod.actuator_range(tr.params))
     why = [] if met else causes(tr.params, figs, target.rms_e_max, g_hi, unit)
     g_fig = fig_g(model, tr.params, _parameter_draws(model, 16), out)
     margin = discrete_margin(tr.params, g_hi)

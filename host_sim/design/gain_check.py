@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from host_sim.sil.params import actuator_range
+
 FRACTION = 0.1  # a step above this share of Omega_delta's width is flagged
 
 
@@ -28,7 +30,7 @@ def gain_warnings(params: dict[str, Any], fraction: float = FRACTION) -> list[st
     """One line per estimate whose worst one-period step exceeds fraction of its band."""
     ts = float(params["ts_s"])
     s_delta = float(params["s_lim"]) - float(params["phi"])
-    u_max = float(params["actuator"]["u_max"])
+    u_max = max(abs(v) for v in actuator_range(params))  # the largest |u_c| the range lets by
     g_m = float(params["g_m"])
     out = []
     for name in ("f", "g"):

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from host_sim.report.metrics import chatter
+from host_sim.sil.params import actuator_range
 from host_sim.sil.runner import RunResult
 
 MAG_LIMIT = 0x02         # CTL_FLAG_MAG_LIMIT (firmware/control/ctl.h)
@@ -88,9 +89,9 @@ def causes(params: dict[str, Any], fig: RunFigures, target: float, g_max: float,
            unit: str = "") -> list[str]:
     """Why a target was missed, the dominant cause first, each with what to change."""
     out: list[str] = []
-    u_max = float(params["actuator"]["u_max"])
+    u_min, u_max = actuator_range(params)
     if fig.saturated_pct > SATURATED_PCT:
-        out.append(f"actuator saturation: u was at its limit {u_max:g} in "
+        out.append(f"actuator saturation: u was at a limit of [{u_min:g}, {u_max:g}] in "
                    f"{fig.saturated_pct:.1f} % of the periods after the transient; the "
                    "reference asks for more than the actuator gives: lower the reference's "
                    "amplitude or frequency, or raise u_max if the actuator allows it")

@@ -25,8 +25,8 @@ from .common import Reference, Strict
 FLT_MAX = 3.4028234663852886e38
 # What a scenario's case may change in the controller file (host_sim.sil.params.with_overrides)
 OVERRIDABLE = ("adapt", "switching", "switching_mode", "k_s", "lambda", "phi", "s_lim", "g_m",
-               "d", "d_f", "d_g", "ts_s", "u_safe", "actuator.u_max", "actuator.slew_per_s",
-               "actuator.antiwindup")
+               "d", "d_f", "d_g", "ts_s", "u_safe", "actuator.u_min", "actuator.u_max",
+               "actuator.slew_per_s", "actuator.antiwindup")
 FORMAT = "rbfctl-params/1"
 MAX_ORDER = 4
 MAX_NEURONS = 16
@@ -53,6 +53,7 @@ Vector = list[F32]
 class Actuator(Strict):
     """"actuator"."""
 
+    u_min: F32 | None = None  # the lower limit, < u_max [-u_max: the symmetric range]
     u_max: F32
     slew_per_s: F32
     antiwindup: Literal["freeze", "uc", "none"] = "freeze"

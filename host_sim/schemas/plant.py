@@ -77,6 +77,7 @@ class Design(Strict):
     d_g: Annotated[float, Field(ge=0)] = 1e-4
     gamma_f: Annotated[float, Field(gt=0)] = 2000.0
     gamma_g: Annotated[float, Field(gt=0)] = 2000.0
+    u_min: float | None = None                         # the actuator's lower limit [-u_max]
     u_max: Annotated[float, Field(gt=0)]
     slew_per_s: Annotated[float, Field(gt=0)]
     switching_mode: Literal["discrete", "paper"] = "discrete"

@@ -28,6 +28,7 @@ import numpy as np
 
 from host_sim.plant.disturbance import make_disturbance
 from host_sim.plant.plantfile import PlantModel
+from host_sim.sil import params as params_mod
 from host_sim.sil.native import COUNTER_NAMES, NativeHandle, load_library
 from host_sim.sil.runner import case_params
 from host_sim.sil.scenario import Case, Scenario
@@ -112,7 +113,7 @@ class BatchMetrics:
     peak_s: np.ndarray      # max |S| at t >= transient (NaN once the run went non-finite)
     sum_e2: np.ndarray      # sum of e^2 = (x1 - y_d)^2 at t >= transient
     n_after: int            # periods at t >= transient
-    limited: np.ndarray     # periods with |u| >= u_max (all periods)
+    limited: np.ndarray     # periods with u at u_min or u_max (all periods)
     steps: int
 
 
@@ -297,7 +298,7 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
 
     plant = _VectorPlant(model, par, runs, ts, sub, bias, sines, pulses)
     transient = float(scenario.transient_s)
-    u_max = float(p["actuator"]["u_max"])
+    u_min, u_max = params_mod.actuator_range(p)
     m = out.metrics
     t_ctl = t_plant = t_met = 0.0
     clock = time.perf_counter
@@ -323,7 +324,7 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
                 e = X[0] - ctl.yd[0]
                 m.sum_e2 += e * e
                 m.n_after += 1
-            m.limited += np.abs(u) >= u_max
+            m.limited += (u >= u_max) | (u <= u_min)
             c2 = clock()
             xs = plant.period(list(X), u, t, nk)
             X = np.stack(xs)

@@ -74,6 +74,7 @@ class NumpyController:
         self.sum_mg = float(np.sum(np.maximum(np.abs(self.g.lower), np.abs(self.g.upper))))
         act = p["actuator"]
         self.u_max = float(act["u_max"])
+        self.u_min = float(act["u_min"]) if act.get("u_min") is not None else -self.u_max
         self.slew = float(act["slew_per_s"])
         self.antiwindup = act.get("antiwindup", "freeze")
         self.u_prev = float(p["u_safe"])
@@ -177,7 +178,7 @@ class NumpyController:
         u_law = u_c + u_sw if active else u_c                         # (16)
         if not (math.isfinite(u_law) and math.isfinite(s)):
             return self._reject(t_us, REJECT_NUMERIC, "numeric_faults")
-        u = min(max(u_law, -self.u_max), self.u_max)
+        u = min(max(u_law, self.u_min), self.u_max)
         mag = u != u_law
         step = self.slew * self.ts
         u_slewed = min(max(u, self.u_prev - step), self.u_prev + step)
@@ -188,8 +189,8 @@ class NumpyController:
         if self.antiwindup == "freeze":
             held = mag or slew
         elif self.antiwindup == "uc":  # u_c alone beyond a limit
-            held = abs(u_c) > self.u_max or abs(
-                min(max(u_c, -self.u_max), self.u_max) - self.u_prev) > step
+            held = not self.u_min <= u_c <= self.u_max or abs(
+                min(max(u_c, self.u_min), self.u_max) - self.u_prev) > step
         else:
             held = False
         frozen = bool(p["adapt"]) and held

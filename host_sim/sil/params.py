@@ -75,6 +75,13 @@ def with_overrides(params: dict[str, Any], overrides: dict[str, Any]) -> dict[st
     return out
 
 
+def actuator_range(params: dict[str, Any]) -> tuple[float, float]:
+    """(u_min, u_max) of a PARAMS.json: actuator.u_min, or -u_max when it is absent."""
+    act = params["actuator"]
+    u_max = float(act["u_max"])
+    return (float(act["u_min"]) if act.get("u_min") is not None else -u_max), u_max
+
+
 def bound_sum(net: dict[str, Any]) -> float:
     """sum_i max(|a_i|, |b_i|) of one network's box, as in (19)."""
     return float(sum(max(abs(a), abs(b)) for a, b in zip(net["lower"], net["upper"])))

@@ -117,9 +117,10 @@ CHARACTERISTICS: list[tuple[str, str, str, str, float, float]] = [
     ("d", "cal.d", "N", "disturbance bound D of u_c", 0.0, 1e6),
     ("d_f", "cal.d_f", "", "regressor error bound D_f (A5)", 0.0, 1e6),
     ("d_g", "cal.d_g", "", "regressor error bound D_g (A6)", 0.0, 1e6),
-    ("u_max", "cal.u_max", "N", "actuator magnitude limit", 0.0, 1e6),
+    ("u_min", "cal.u_min", "N", "actuator lower limit, < u_max", -1e6, 1e6),
+    ("u_max", "cal.u_max", "N", "actuator upper limit, > 0", 0.0, 1e6),
     ("slew_per_s", "cal.slew_per_s", "N/s", "actuator slew-rate limit", 0.0, 1e9),
-    ("u_safe", "cal.u_safe", "N", "safe output, |u_safe| <= u_max", -1e6, 1e6),
+    ("u_safe", "cal.u_safe", "N", "safe output, in [u_min, u_max]", -1e6, 1e6),
     ("gamma_f", "cal.gamma_f[]", "", "adaptation gains of theta_f (17)", 0.0, 1e9),
     ("gamma_g", "cal.gamma_g[]", "", "adaptation gains of theta_g (17)", 0.0, 1e9),
 ]

@@ -1,9 +1,10 @@
-/** @file test_actuator.c @brief Magnitude and slew limits at, just below and above, both signs. */
+/** @file test_actuator.c @brief Magnitude and slew limits at, just below and above, both signs;
+ *  a one-sided range [0, u_max] and an offset one. */
 #include "test_common.h"
 
 #include "actuator.h"
 
-static const actuator_limits_t lim = {5.0f, 1000.0f}; /* slew: 1 unit per 1 ms period */
+static const actuator_limits_t lim = {-5.0f, 5.0f, 1000.0f}; /* slew: 1 unit per 1 ms period */
 static const float ts = 0.001f;
 
 static void magnitude_limit(void **state)
@@ -77,6 +78,42 @@ static void both_limits_together(void **state)
         u = r.u;
     }
 }
+static void one_sided_and_offset_ranges(void **state)
+{
+    (void)state;
+    /* a heater or a coil: [0, 8]; a negative command stops at 0, with the flag */
+    const actuator_limits_t heater = {0.0f, 8.0f, 1000.0f};
+    actuator_output_t o = actuator_limit(&heater, -3.0f, 0.0f, ts);
+    assert_near(o.u, 0.0f, 0.0f);
+    assert_true(o.mag_limited);
+    assert_false(o.slew_limited);
+    o = actuator_limit(&heater, nextafterf(0.0f, 1.0f), 0.0f, ts);
+    assert_false(o.mag_limited);
+    o = actuator_limit(&heater, 9.0f, 8.0f, ts);
+    assert_near(o.u, 8.0f, 0.0f);
+    assert_true(o.mag_limited);
+    /* an offset range [2, 6]: both edges hold, and a command between passes untouched */
+    const actuator_limits_t offset = {2.0f, 6.0f, 1000.0f};
+    o = actuator_limit(&offset, 1.0f, 2.5f, ts);
+    assert_near(o.u, 2.0f, 0.0f);
+    assert_true(o.mag_limited);
+    o = actuator_limit(&offset, 3.0f, 2.5f, ts);
+    assert_near(o.u, 3.0f, 0.0f);
+    assert_false(o.mag_limited || o.slew_limited);
+    /* from the range's bottom the slew still limits the way up */
+    o = actuator_limit(&heater, 100.0f, 0.0f, ts);
+    assert_near(o.u, 1.0f, 0.0f);
+    assert_true(o.mag_limited && o.slew_limited);
+    /* never outside the range over a random sequence */
+    uint32_t rng = 11U;
+    float u = 0.0f;
+    for (unsigned k = 0U; k < 100000U; k++) {
+        const actuator_output_t r =
+            actuator_limit(&heater, test_rand_uniform(&rng, -50.0f, 50.0f), u, ts);
+        assert_true((r.u >= 0.0f) && (r.u <= 8.0f));
+        u = r.u;
+    }
+}
 
 int main(void)
 {
@@ -84,6 +121,7 @@ int main(void)
         cmocka_unit_test(magnitude_limit),
         cmocka_unit_test(slew_limit),
         cmocka_unit_test(both_limits_together),
+        cmocka_unit_test(one_sided_and_offset_ranges),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -208,6 +208,7 @@ static void run_saturating_pair(ctl_antiwindup_t policy, float *dth_sat, float *
     const float yd[3] = {0.0f, 0.0f, 0.0f};
     p.antiwindup = policy;
     p.switching = false;
+    p.u_min = -1.0f;
     p.u_max = 1.0f;
     assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
     const float x_big[2] = {0.0f, -0.3f}; /* S = -0.3: u_c = 6 > u_max */
@@ -407,6 +408,7 @@ static void large_adaptation_steps_are_clamped_and_counted(void **state)
     ctl_output_t o;
     const float yd[3] = {0.0f, 0.0f, 0.0f};
     p.g.gamma[0] = 1e6f; /* far beyond the design check Ts gamma |tau| <= delta */
+    p.u_min = -1000.0f;
     p.u_max = 1000.0f;
     p.switching = false;
     assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
@@ -453,6 +455,7 @@ static void random_params(ctl_params_t *p, uint32_t *rng)
     p->d_f = powf(10.0f, test_rand_uniform(rng, -6.0f, 1.0f));
     p->d_g = powf(10.0f, test_rand_uniform(rng, -8.0f, 0.0f));
     p->u_max = powf(10.0f, test_rand_uniform(rng, -3.0f, 4.0f));
+    p->u_min = -p->u_max;
     p->slew_per_s = powf(10.0f, test_rand_uniform(rng, -1.0f, 7.0f));
     p->antiwindup = (test_rand_uniform(rng, 0.0f, 1.0f) < 0.5f) ? CTL_ANTIWINDUP_NONE
                                                                : CTL_ANTIWINDUP_FREEZE;

@@ -58,6 +58,10 @@ static void m_umax0(ctl_params_t *p) { p->u_max = 0.0f; }
 static void m_slew_neg(ctl_params_t *p) { p->slew_per_s = -1.0f; }
 static void m_antiwindup(ctl_params_t *p) { p->antiwindup = (ctl_antiwindup_t)7; }
 static void m_safe(ctl_params_t *p) { p->u_safe = 11.0f; }
+static void m_umin_eq(ctl_params_t *p) { p->u_min = p->u_max; }
+static void m_umin_above(ctl_params_t *p) { p->u_min = 12.0f; }
+static void m_umin_nan(ctl_params_t *p) { p->u_min = NAN; }
+static void m_safe_below(ctl_params_t *p) { p->u_min = 0.0f; p->u_safe = -0.5f; }
 static void m_ts_sub_us(ctl_params_t *p) { p->ts_s = 4e-7f; }
 static void m_ts_huge(ctl_params_t *p) { p->ts_s = 1e30f; }
 static void m_omega_low(ctl_params_t *p) { p->f.lower[4] = -3.4e38f; p->f.delta = 1e38f; }
@@ -117,6 +121,10 @@ static void each_rejected_configuration(void **state)
         {"g Omega_delta touches 0", m_gbox_zero, CTL_ERR_G_BOX_ZERO, "g.lower[0]"},
         {"g box straddles 0", m_gbox_straddle, CTL_ERR_G_BOX_ZERO, NULL},
         {"u_max 0", m_umax0, CTL_ERR_ACTUATOR, "actuator.u_max"},
+        {"u_min = u_max", m_umin_eq, CTL_ERR_ACTUATOR_RANGE, "actuator.u_min"},
+        {"u_min > u_max", m_umin_above, CTL_ERR_ACTUATOR_RANGE, "actuator.u_min"},
+        {"NaN u_min", m_umin_nan, CTL_ERR_NONFINITE, "actuator.u_min"},
+        {"u_safe below a one-sided range", m_safe_below, CTL_ERR_SAFE_OUTPUT, "u_safe"},
         {"slew < 0", m_slew_neg, CTL_ERR_ACTUATOR, "actuator.slew_per_s"},
         {"unknown anti-windup", m_antiwindup, CTL_ERR_ACTUATOR, "actuator.antiwindup"},
         {"|u_safe| > u_max", m_safe, CTL_ERR_SAFE_OUTPUT, "u_safe"},

@@ -37,6 +37,8 @@ static void good_text_loads(void **state)
     assert_near(p.f.gamma[2], 100.0f, 0.0f);  /* scalar gain applies to every weight */
     assert_int_equal(p.g.n_neurons, 0);
     assert_int_equal(p.antiwindup, CTL_ANTIWINDUP_FREEZE);
+    assert_near(p.u_min, -10.0f, 0.0f); /* no u_min: the symmetric range [-u_max, u_max] */
+    assert_near(p.u_max, 10.0f, 0.0f);
     assert_int_equal(cfg.ref.n_sines, 0); /* defaults when absent */
     assert_int_equal(cfg.stale_periods, 5);
     assert_int_equal(cfg.telemetry_divider, 10);
@@ -64,6 +66,29 @@ static void expect_error(const char *text, const char *needle)
     if (strstr(err, needle) == NULL) {
         fail_msg("error '%s' does not mention '%s'", err, needle);
     }
+}
+
+#define ONE_SIDED(u_min)                                                                         \
+    "{\"format\": \"rbfctl-params/1\", \"order\": 2, \"ts_s\": 0.001, \"lambda\": 10,"            \
+    " \"k_s\": 20, \"phi\": 0.01, \"s_lim\": 0.1, \"g_m\": 0.05, \"d\": 0.01, \"d_f\": 0.01,"     \
+    " \"d_g\": 1e-4, \"adapt\": true, \"switching\": true, \"u_safe\": 0,"                        \
+    " \"actuator\": {\"u_min\": " u_min ", \"u_max\": 10, \"slew_per_s\": 1000},"                 \
+    GOOD_REF GOOD_F GOOD_G
+
+static void actuator_range_loads_and_is_checked(void **state)
+{
+    (void)state;
+    static app_config_t cfg;
+    char err[256] = "";
+    const char *text = ONE_SIDED("0");
+    if (!params_from_json(text, strlen(text), &cfg, err, sizeof err)) {
+        fail_msg("rejected: %s", err);
+    }
+    assert_near(cfg.ctl.u_min, 0.0f, 0.0f);
+    assert_near(cfg.ctl.u_max, 10.0f, 0.0f);
+    expect_error(ONE_SIDED("\"low\""), "actuator.u_min");
+    expect_error(ONE_SIDED("10"), "actuator.u_min");
+    expect_error(ONE_SIDED("0.5"), "u_safe");
 }
 
 static void reference_and_app_sections(void **state)
@@ -214,6 +239,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(good_text_loads),
         cmocka_unit_test(shipped_paper_params_load),
+        cmocka_unit_test(actuator_range_loads_and_is_checked),
         cmocka_unit_test(reference_and_app_sections),
         cmocka_unit_test(bad_texts_name_the_field),
         cmocka_unit_test(strict_json_rules),

@@ -77,7 +77,8 @@ def test_a_saturated_design_misses_and_says_saturation_dominates(tmp_path) -> No
     assert float(m.group(8)) > 50.0
     assert (m.group(9), m.group(10)) == ("-0.002", "0.002")
     why = lines.index("why (the dominant cause first):")
-    assert lines[why + 1].startswith("  - actuator saturation: u was at its limit 0.002")
+    assert lines[why + 1].startswith(
+        "  - actuator saturation: u was at a limit of [-0.002, 0.002]")
     summary = json.loads((tmp_path / "out" / "mm_design.json").read_text())
     assert summary["causes"][0].startswith("actuator saturation")
     assert "## Why the target was missed" in (tmp_path / "out" / "mm_design.md").read_text()
@@ -128,3 +129,25 @@ def test_last_line_prints_the_units_and_the_comparison() -> None:
         "design x: target met (RMS e = 0.001 rad <= 0.002), peak |S|/S_LIM 0.5, saturated "
         "0.0 %, u in [-1, 1] of [-3, 3]")
     assert "(RMS e = 0.001 > 0.0005)" in last_line("x", False, fig, 0.0005, "", (-3.0, 3.0))
+
+
+def test_a_one_way_heater_never_commands_negative_power(tmp_path) -> None:
+    """The library's heater has u in [0, 400] W. Its own reference is met inside the range;
+    a reference that cools faster than the losses can is not, and the command stays at 0
+    (never a negative power) while the verdict names the saturation."""
+    text = (REPO / "host_sim" / "plants" / "heater.toml").read_text()
+    proc = _design(tmp_path, text)
+    assert proc.returncode == 0, proc.stderr
+    m = LINE.match(proc.stdout.splitlines()[-1])
+    assert m and m.group(2) == "met" and (m.group(11), m.group(12)) == ("0", "400")
+    assert float(m.group(9)) >= 0.0
+    p = json.loads((tmp_path / "out" / "heater_params.json").read_text())
+    assert p["actuator"]["u_min"] == 0.0 and p["u_safe"] == 0.0
+    fast = text.replace("amplitude = [5.0], omega_rad_s = [0.2]",
+                        "amplitude = [10.0], omega_rad_s = [0.5]")
+    assert fast != text
+    proc = _design(tmp_path, fast)
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    m = LINE.match(proc.stdout.splitlines()[-1])
+    assert m and m.group(2) == "missed" and m.group(9) == "0", proc.stdout
+    assert "  - actuator saturation: u was at a limit of [0, 400]" in proc.stdout

@@ -52,6 +52,45 @@ def test_firmware_agrees_with_numpy_law(paper_scenario, paper_params, case_name,
     assert r.counters == ref.counters()
 
 
+@pytest.mark.parametrize("antiwindup", ["freeze", "uc"])
+def test_a_one_sided_actuator_range_holds_and_agrees_with_the_numpy_law(
+        paper_scenario, paper_params, antiwindup: str) -> None:
+    """actuator.u_min = 0 (a heater's or a coil's range [0, u_max]): the command never goes
+    below 0, the lower limit is flagged where the law asked for less, and the C core and the
+    numpy law still agree as in the symmetric case."""
+    params = copy.deepcopy(paper_params)
+    params["actuator"]["u_min"] = 0.0
+    params["actuator"]["antiwindup"] = antiwindup
+    r = run_case(paper_scenario, paper_scenario.case("pulse_step_adapt_sw"), SilController,
+                 params=params)
+    u, u_law, flags = r.col("u"), r.col("u_law"), r.col("flags").astype(int)
+    assert np.min(u) >= 0.0 and np.max(u) <= 10.0
+    below = u_law < 0.0
+    assert np.sum(below) > 100  # the paper's run asks for negative forces
+    assert np.all(flags[below] & 0x02)  # CTL_FLAG_MAG_LIMIT
+    ref = NumpyController(r.params)
+    out = np.empty_like(r.record)
+    for k in range(len(r.t)):
+        ref.step(k * 1000, r.x[k], r.yd[k])
+        out[k] = ref.record
+    for name in ("u", "u_c", "S", "theta_f_0", "theta_g_0"):
+        i = r.columns.index(name)
+        scale = max(np.max(np.abs(out[:, i])), 1e-3)
+        assert np.max(np.abs(r.record[:, i] - out[:, i])) < 1e-3 * scale, name
+    assert np.array_equal(r.col("flags"), out[:, r.columns.index("flags")])
+    assert r.counters == ref.counters()
+
+
+def test_the_symmetric_default_is_the_range_written_out(paper_scenario, paper_params) -> None:
+    """No actuator.u_min is u_min = -u_max, bit for bit."""
+    case = paper_scenario.case("pulse_step_adapt_sw")
+    a = run_case(paper_scenario, case, SilController, params=paper_params)
+    params = copy.deepcopy(paper_params)
+    params["actuator"]["u_min"] = -params["actuator"]["u_max"]
+    b = run_case(paper_scenario, case, SilController, params=params)
+    assert np.array_equal(a.record, b.record) and np.array_equal(a.x, b.x)
+
+
 def test_rejected_inputs_are_counted_and_safe(paper_params) -> None:
     """NaN/Inf and repeated times give the safe output and counters, never a crash."""
     c = SilController(paper_params)
@@ -75,6 +114,13 @@ def test_bad_parameters_are_rejected_with_the_reason(paper_params) -> None:
     p = copy.deepcopy(paper_params)
     p["s_lim"] = 0.005
     with pytest.raises(ValueError, match="s_lim must be > phi"):
+        SilController(p)
+    p = copy.deepcopy(paper_params)
+    p["actuator"]["u_min"] = 10.0
+    with pytest.raises(ValueError, match="u_min must be < u_max"):
+        SilController(p)
+    p["actuator"]["u_min"] = 1.0
+    with pytest.raises(ValueError, match=r"u_safe must be in \[u_min, u_max\]"):
         SilController(p)
     p = copy.deepcopy(paper_params)
     p["g"]["lower"] = [0.1]

@@ -55,10 +55,11 @@ def test_a_configuration_the_firmware_rejects_builds_no_image(tmp_path: Path) ->
         assert not (tgt / "rbfctl.elf").exists() and not (tgt / "fw_config.c").exists()
 
 
-@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass"])
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass", "heater"])
 def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: str) -> None:
-    """make target with a controller designed for a library plant of each order 1..4: the
-    report (which fails the build over a budget) passes."""
+    """make target with a controller designed for a library plant of each order 1..4, and
+    the one-sided heater: the report (which fails the build over a budget) passes, and the
+    image's configuration has the design's actuator range."""
     import sys
     sys.path.insert(0, str(REPO))
     from host_sim.design.designer import train
@@ -73,4 +74,9 @@ def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: st
     assert proc.returncode == 0, proc.stdout + proc.stderr
     report = json.loads((tgt / "report.json").read_text())
     assert report["flash_bytes"] < 32768 and report["tick_stack_bytes"] < 1024
-    assert f".order = {params['order']}U" in (tgt / "fw_config.c").read_text()
+    config = (tgt / "fw_config.c").read_text()
+    assert f".order = {params['order']}U" in config
+    sys.path.insert(0, str(REPO / "tools" / "target"))
+    from cinit import f32
+    assert f".u_min = {f32(params['actuator'].get('u_min', -params['actuator']['u_max']))}" \
+        in config
