@@ -242,8 +242,9 @@ static bool get_count(errctx_t *ec, const cJSON *obj, const char *where, const c
 
 static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
 {
-    static const char *const allowed[] = {"u_min", "u_max", "slew_per_s", "antiwindup",
-                                          "safe_hold_periods", "safe_jump", "comment"};
+    static const char *const allowed[] = {"u_min",      "u_max",     "slew_per_s",
+                                          "antiwindup", "input_sign", "safe_hold_periods",
+                                          "safe_jump",  "comment"};
     const cJSON *act = require(ec, root, "", "actuator");
     if (act == NULL) {
         return false;
@@ -255,6 +256,11 @@ static bool parse_actuator(errctx_t *ec, const cJSON *root, ctl_params_t *p)
     if (!check_keys(ec, act, "actuator.", allowed, sizeof allowed / sizeof allowed[0]) ||
         !get_float(ec, act, "actuator.", "u_max", &p->u_max) ||
         !get_float(ec, act, "actuator.", "slew_per_s", &p->slew_per_s)) {
+        return false;
+    }
+    p->input_sign = 1.0f; /* absent: g > 0 */
+    if ((cJSON_GetObjectItemCaseSensitive(act, "input_sign") != NULL) &&
+        !get_float(ec, act, "actuator.", "input_sign", &p->input_sign)) {
         return false;
     }
     p->u_min = -p->u_max; /* absent: the symmetric range */

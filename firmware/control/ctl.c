@@ -156,7 +156,8 @@ static bool adaptation_held(const ctl_t *c, const actuator_output_t *act, float 
         held = act->mag_limited || act->slew_limited;
     } else if (c->p.antiwindup == CTL_ANTIWINDUP_UC) {
         const actuator_limits_t limits = {c->p.u_min, c->p.u_max, c->p.slew_per_s};
-        const actuator_output_t alone = actuator_limit(&limits, u_c, c->u_prev, c->p.ts_s);
+        const actuator_output_t alone =
+            actuator_limit(&limits, c->p.input_sign * u_c, c->u_prev, c->p.ts_s);
         held = alone.mag_limited || alone.slew_limited;
     } else {
         /* CTL_ANTIWINDUP_NONE: adapt as the paper does */
@@ -233,6 +234,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
         out->u_law = sw_active ? (out->u_c + u_sw) : out->u_c;
     }
     out->u_sw = sw_active ? u_sw : 0.0f;
+    out->u_law *= c->p.input_sign; /* the law's input sign*u has the gain sign*g > 0 */
     if (!ctl_is_finite(out->u_law) || !ctl_is_finite(out->s)) {
         return reject(c, CTL_REJECT_NUMERIC, out);
     }
@@ -260,7 +262,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     c->safe_periods = 0U;
     c->sw_s_prev = out->s;
     c->sw_model_prev = model;
-    c->sw_v_prev = act.u - out->u_c;
+    c->sw_v_prev = (c->p.input_sign * act.u) - out->u_c; /* in the law's input */
     c->sw_valid = true;
     c->t_prev_us = t_us;
     c->started = true;

@@ -90,6 +90,7 @@ typedef enum {
                                         (app_xcp_config_valid) */
     CTL_ERR_SWITCH_MODE = -36,     /**< switching_mode is neither discrete nor paper */
     CTL_ERR_ACTUATOR_RANGE = -37,  /**< u_min >= u_max: the actuator range is empty */
+    CTL_ERR_INPUT_SIGN = -38,      /**< input_sign is neither +1 nor -1 */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
     CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
@@ -147,6 +148,10 @@ typedef struct {
     bool switching;    /**< apply u_sw when switching_mode says (CTL_FLAG_SWITCHING); false
                             gives u = u_c */
     ctl_switching_mode_t switching_mode; /**< the paper's relay or the discrete-time action */
+    float input_sign;  /**< +1 or -1, the sign of g over the region: the law is designed for
+                            the input v = input_sign * u, whose gain input_sign * g is > 0,
+                            and the command u = input_sign * v is limited to [u_min, u_max]
+                            (PARAMS.json: actuator.input_sign, default +1) */
     float u_min;       /**< actuator lower limit, < u_max (PARAMS.json: actuator.u_min,
                             default -u_max, the symmetric range) */
     float u_max;       /**< actuator upper limit, > 0 */

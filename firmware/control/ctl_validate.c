@@ -185,6 +185,8 @@ static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
                        (p->antiwindup == CTL_ANTIWINDUP_UC);
     if (!(p->u_max > 0.0f)) {
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.u_max", -1, -1);
+    } else if (!((fabsf(p->input_sign) >= 1.0f) && (fabsf(p->input_sign) <= 1.0f))) {
+        st = found(w, CTL_ERR_INPUT_SIGN, 0, "actuator.input_sign", -1, -1);
     } else if (!(p->u_min < p->u_max)) {
         st = found(w, CTL_ERR_ACTUATOR_RANGE, 0, "actuator.u_min", -1, -1);
     } else if (!(p->slew_per_s > 0.0f)) {
@@ -297,6 +299,7 @@ const char *ctl_status_str(ctl_status_t status)
     case CTL_ERR_ACTUATOR: s = "actuator u_max and slew_per_s must be > 0"; break;
     case CTL_ERR_SAFE_OUTPUT: s = "u_safe must be in [u_min, u_max]"; break;
     case CTL_ERR_ACTUATOR_RANGE: s = "actuator u_min must be < u_max"; break;
+    case CTL_ERR_INPUT_SIGN: s = "actuator input_sign must be 1 or -1"; break;
     case CTL_ERR_OMEGA_OVERFLOW: s = "a box widened by delta overflows single precision"; break;
     case CTL_ERR_SWITCH_OVERFLOW:
         s = "the switching gain (19), D_f sum M_f / g_m or D_g sum M_g / g_m, overflows";

@@ -54,14 +54,17 @@ def fig_g(model: PlantModel, params: dict[str, Any], draws: list[dict[str, float
     x[:, axis] = np.linspace(states[axis].region[0], states[axis].region[1], POINTS)
     xs = [x[:, i] for i in range(model.order)]
 
-    def g_at(p: dict[str, float]) -> np.ndarray:
-        return np.broadcast_to(np.asarray(model.g(xs, p), dtype=float), (POINTS,))
+    sign = float(params["actuator"].get("input_sign", 1))
 
+    def g_at(p: dict[str, float]) -> np.ndarray:  # the gain the law sees: sign * g
+        return sign * np.broadcast_to(np.asarray(model.g(xs, p), dtype=float), (POINTS,))
+
+    g_name = "g" if sign > 0 else "-g"
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i, values in enumerate(draws):
         ax.plot(x[:, axis], g_at(values), color="0.75", lw=0.6,
-                label="true g, parameter draws" if i == 0 else None)
-    ax.plot(x[:, axis], g_at(model.nominal()), color="k", lw=1.4, label="true g, nominal")
+                label=f"true {g_name}, parameter draws" if i == 0 else None)
+    ax.plot(x[:, axis], g_at(model.nominal()), color="k", lw=1.4, label=f"true {g_name}, nominal")
     g0, lo, hi = g_hat_band(params, x)
     ax.fill_between(x[:, axis], lo, hi, color="tab:blue", alpha=0.15,
                     label="g_hat over Omega_delta")
@@ -70,8 +73,9 @@ def fig_g(model: PlantModel, params: dict[str, Any], draws: list[dict[str, float
     unit_u = model.spec.input.unit or "unit of u"
     unit_x = states[-1].unit or "unit of x_n"
     ax.set_xlabel(f"{states[axis].name} [{states[axis].unit or '-'}]")
-    ax.set_ylabel(f"g [({unit_x})/s per {unit_u}]")
-    ax.set_title(f"{model.name}: input gain g and its estimate over the region")
+    ax.set_ylabel(f"{g_name} [({unit_x})/s per {unit_u}]")
+    ax.set_title(f"{model.name}: input gain {g_name} and its estimate over the region"
+                 + ("" if sign > 0 else " (input_sign = -1)"))
     ax.legend(fontsize=8, loc="best")
     fig.tight_layout()
     p = out / "g_estimate.png"

@@ -67,8 +67,11 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
            "## Checks", "",
            f"- fit of f at {meta['train_at']}: RMS error {s['fit_rms_error']:.3g}, max "
            f"{s['fit_max_error']:.3g} (largest |f| {s['f_scale']:.3g})",
-           f"- g in [{meta['g_range'][0]:.4g}, {meta['g_range'][1]:.4g}] over the region and "
-           "the ranges",
+           (f"- g in [{meta['g_range'][0]:.4g}, {meta['g_range'][1]:.4g}] over the region and "
+            "the ranges" if meta.get("input_sign", 1) > 0 else
+            f"- g < 0 over the region and the ranges: -g in [{meta['g_range'][0]:.4g}, "
+            f"{meta['g_range'][1]:.4g}]; the design is for v = -u (actuator.input_sign = -1): "
+            "the firmware sends u = -v, u_c and u_sw are in v, u and its range in u"),
            f"- discrete-time margin Ts k_s g_max/g_hat_min = {s['discrete_margin']:.3g} "
            "(below 1: the continuous term does not overshoot a sample)",
            f"- boundary-layer bound S_LIM/lambda^(n-1) = {s['layer_bound']:.3g}"

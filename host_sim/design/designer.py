@@ -7,7 +7,9 @@
    span (a weight that the ranges move by less than 1/1000 of the most moved one gets the
    median span of the others, centred on its value);
 3. g: a bias-only network (as in the paper's example), its box the extremes of g over the
-   region and the ranges, widened, with Omega_delta kept away from zero (A7); g must be > 0;
+   region and the ranges, widened, with Omega_delta kept away from zero (A7); g must keep one
+   sign there: where it is negative the design is made for v = -u (actuator.input_sign = -1,
+   the firmware negates the command at the actuator) and the boxes hold -g;
 4. the design check (host_sim.design.gain_check), a complete PARAMS.json (the reference included), a
    scenario, a SIL run on the nominal plant, and a report (markdown and a figure) that says
    whether the plant file's tracking target holds.
@@ -58,6 +60,20 @@ def _parameter_draws(model: PlantModel, draws: int, seed: int = 0) -> list[dict[
     return out
 
 
+def input_sign(g_values: np.ndarray, model: PlantModel) -> float:
+    """+1 when g > 0 over the region and the ranges, -1 when g < 0 there (the firmware then
+    applies u = -v at the actuator, actuator.input_sign); g of both signs, or zero, cannot be
+    controlled by this law (A1 needs |g| >= g_m > 0)."""
+    if np.all(g_values > 0):
+        return 1.0
+    if np.all(g_values < 0):
+        return -1.0
+    raise ValueError(f"{model.path}: g changes sign or reaches 0 over the region and the "
+                     f"ranges (from {float(g_values.min()):.4g} to {float(g_values.max()):.4g}); "
+                     "the law needs |g| >= g_m > 0 everywhere (A1): narrow the region or the "
+                     "ranges to where the input acts one way")
+
+
 def training_samples(model: PlantModel) -> np.ndarray:
     """The (N, n) grid of states the f network is fitted on: samples per state over the
     operating region ([design] samples, default by order)."""
@@ -102,11 +118,10 @@ def train(model: PlantModel) -> Trained:
 
     g_values = np.concatenate([np.broadcast_to(np.asarray(model.g(xs, p), dtype=float),
                                                (len(x),)) for p in draws])
-    if not np.all(g_values > 0):
-        raise ValueError(f"{model.path}: g must be > 0 over the region and the ranges (the "
-                         "law needs g >= g_m > 0, A1); write the plant with -u as its input")
+    sign = input_sign(g_values, model)
+    g_values = sign * g_values  # the gain of the law's input v = sign * u: > 0
     g_lo, g_hi = float(g_values.min()), float(g_values.max())
-    g0 = float(np.mean(np.asarray(model.g(xs, train_at), dtype=float) + np.zeros(len(x))))
+    g0 = sign * float(np.mean(np.asarray(model.g(xs, train_at), dtype=float) + np.zeros(len(x))))
     lower_g, upper_g = g_lo * (1.0 - d.box_margin), g_hi * (1.0 + d.box_margin)
     delta_g = min(d.delta_fraction * (upper_g - lower_g), 0.5 * lower_g)
     if delta_g <= 0.0:
@@ -120,7 +135,8 @@ def train(model: PlantModel) -> Trained:
         "s_lim": d.s_lim, "g_m": d.g_m if d.g_m is not None else 0.5 * g_lo, "d": d.d,
         "d_f": d.d_f, "d_g": d.d_g, "adapt": True, "switching": True,
         "switching_mode": d.switching_mode, "u_safe": 0.0,
-        "actuator": ({"u_min": d.u_min} if d.u_min is not None else {})
+        "actuator": ({"input_sign": -1} if sign < 0 else {})
+        | ({"u_min": d.u_min} if d.u_min is not None else {})
         | {"u_max": d.u_max, "slew_per_s": d.slew_per_s, "antiwindup": "freeze"},
         "f": {"centres": centres.round(9).tolist(), "sigma": widths.round(9).tolist(),
               "theta0": theta0.round(9).tolist(), "lower": lower_f.round(9).tolist(),
@@ -135,7 +151,7 @@ def train(model: PlantModel) -> Trained:
                  "grid": grid, "samples_per_state": per_axis,
                  "fit_rms_error": float(np.sqrt(np.mean(err**2))),
                  "fit_max_error": float(np.max(np.abs(err))),
-                 "g_range": [g_lo, g_hi]},
+                 "g_range": [g_lo, g_hi], "input_sign": int(sign)},
     }
     return Trained(params, params["meta"]["fit_rms_error"], params["meta"]["fit_max_error"],
                    float(np.max(np.abs(y))))

@@ -46,6 +46,12 @@ def _whole(lo: int, hi: int) -> Callable[[float], int]:
     return check
 
 
+def _sign(v: float) -> float:
+    if v not in (1.0, -1.0):
+        raise ValueError("expected 1 or -1 (the sign of g over the region)")
+    return v
+
+
 F32 = Annotated[float, AfterValidator(_f32)]
 Vector = list[F32]
 
@@ -53,6 +59,7 @@ Vector = list[F32]
 class Actuator(Strict):
     """"actuator"."""
 
+    input_sign: Annotated[float, AfterValidator(_sign)] = 1.0  # u = input_sign * the law's v
     u_min: F32 | None = None  # the lower limit, < u_max [-u_max: the symmetric range]
     u_max: F32
     slew_per_s: F32

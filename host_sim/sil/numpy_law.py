@@ -75,6 +75,7 @@ class NumpyController:
         act = p["actuator"]
         self.u_max = float(act["u_max"])
         self.u_min = float(act["u_min"]) if act.get("u_min") is not None else -self.u_max
+        self.sign = float(act.get("input_sign", 1.0))  # the law's input is sign * u
         self.slew = float(act["slew_per_s"])
         self.antiwindup = act.get("antiwindup", "freeze")
         self.u_prev = float(p["u_safe"])
@@ -175,7 +176,7 @@ class NumpyController:
             u_sw, active = self._discrete_switching(s, u_c, model, amplitude)
         else:
             active = bool(p["switching"]) and abs(s) > p["s_lim"]
-        u_law = u_c + u_sw if active else u_c                         # (16)
+        u_law = self.sign * (u_c + u_sw if active else u_c)          # (16), then u = sign v
         if not (math.isfinite(u_law) and math.isfinite(s)):
             return self._reject(t_us, REJECT_NUMERIC, "numeric_faults")
         u = min(max(u_law, self.u_min), self.u_max)
@@ -188,9 +189,10 @@ class NumpyController:
             (FLAG_SLEW if slew else 0)
         if self.antiwindup == "freeze":
             held = mag or slew
-        elif self.antiwindup == "uc":  # u_c alone beyond a limit
-            held = not self.u_min <= u_c <= self.u_max or abs(
-                min(max(u_c, self.u_min), self.u_max) - self.u_prev) > step
+        elif self.antiwindup == "uc":  # u_c alone (as a command, sign u_c) beyond a limit
+            u_c_cmd = self.sign * u_c
+            held = not self.u_min <= u_c_cmd <= self.u_max or abs(
+                min(max(u_c_cmd, self.u_min), self.u_max) - self.u_prev) > step
         else:
             held = False
         frozen = bool(p["adapt"]) and held
@@ -208,7 +210,8 @@ class NumpyController:
         self.count["switching_steps"] += int(active)
         self.count["mag_limited_steps"] += int(mag)
         self.count["slew_limited_steps"] += int(slew)
-        self.s_prev, self.model_prev, self.v_prev, self.sw_valid = s, model, u - u_c, True
+        self.s_prev, self.model_prev, self.v_prev, self.sw_valid = (s, model,
+                                                                    self.sign * u - u_c, True)
         self.u_prev = u
         self.safe_periods = 0
         self.t_prev = t_us

@@ -53,6 +53,7 @@ static inline void test_params_paper(ctl_params_t *p)
     p->d_g = 1e-4f;
     p->adapt = true;
     p->switching = true;
+    p->input_sign = 1.0f;
     p->u_min = -10.0f;
     p->u_max = 10.0f;
     p->slew_per_s = 20000.0f;

@@ -59,6 +59,9 @@ static void m_slew_neg(ctl_params_t *p) { p->slew_per_s = -1.0f; }
 static void m_antiwindup(ctl_params_t *p) { p->antiwindup = (ctl_antiwindup_t)7; }
 static void m_safe(ctl_params_t *p) { p->u_safe = 11.0f; }
 static void m_umin_eq(ctl_params_t *p) { p->u_min = p->u_max; }
+static void m_sign_half(ctl_params_t *p) { p->input_sign = 0.5f; }
+static void m_sign_nan(ctl_params_t *p) { p->input_sign = NAN; }
+static void m_sign_zero(ctl_params_t *p) { p->input_sign = 0.0f; }
 static void m_umin_above(ctl_params_t *p) { p->u_min = 12.0f; }
 static void m_umin_nan(ctl_params_t *p) { p->u_min = NAN; }
 static void m_safe_below(ctl_params_t *p) { p->u_min = 0.0f; p->u_safe = -0.5f; }
@@ -122,6 +125,9 @@ static void each_rejected_configuration(void **state)
         {"g box straddles 0", m_gbox_straddle, CTL_ERR_G_BOX_ZERO, NULL},
         {"u_max 0", m_umax0, CTL_ERR_ACTUATOR, "actuator.u_max"},
         {"u_min = u_max", m_umin_eq, CTL_ERR_ACTUATOR_RANGE, "actuator.u_min"},
+        {"input_sign 0.5", m_sign_half, CTL_ERR_INPUT_SIGN, "actuator.input_sign"},
+        {"input_sign NaN", m_sign_nan, CTL_ERR_INPUT_SIGN, "actuator.input_sign"},
+        {"input_sign 0", m_sign_zero, CTL_ERR_INPUT_SIGN, "actuator.input_sign"},
         {"u_min > u_max", m_umin_above, CTL_ERR_ACTUATOR_RANGE, "actuator.u_min"},
         {"NaN u_min", m_umin_nan, CTL_ERR_NONFINITE, "actuator.u_min"},
         {"u_safe below a one-sided range", m_safe_below, CTL_ERR_SAFE_OUTPUT, "u_safe"},

@@ -75,6 +75,13 @@ static void expect_error(const char *text, const char *needle)
     " \"actuator\": {\"u_min\": " u_min ", \"u_max\": 10, \"slew_per_s\": 1000},"                 \
     GOOD_REF GOOD_F GOOD_G
 
+#define SIGNED(sign)                                                                             \
+    "{\"format\": \"rbfctl-params/1\", \"order\": 2, \"ts_s\": 0.001, \"lambda\": 10,"            \
+    " \"k_s\": 20, \"phi\": 0.01, \"s_lim\": 0.1, \"g_m\": 0.05, \"d\": 0.01, \"d_f\": 0.01,"     \
+    " \"d_g\": 1e-4, \"adapt\": true, \"switching\": true, \"u_safe\": 0,"                        \
+    " \"actuator\": {\"input_sign\": " sign ", \"u_max\": 10, \"slew_per_s\": 1000},"             \
+    GOOD_REF GOOD_F GOOD_G
+
 static void actuator_range_loads_and_is_checked(void **state)
 {
     (void)state;
@@ -89,6 +96,15 @@ static void actuator_range_loads_and_is_checked(void **state)
     expect_error(ONE_SIDED("\"low\""), "actuator.u_min");
     expect_error(ONE_SIDED("10"), "actuator.u_min");
     expect_error(ONE_SIDED("0.5"), "u_safe");
+    /* the input sign: +1 when absent, -1 accepted, anything else named */
+    assert_near(cfg.ctl.input_sign, 1.0f, 0.0f);
+    const char *neg = SIGNED("-1");
+    if (!params_from_json(neg, strlen(neg), &cfg, err, sizeof err)) {
+        fail_msg("rejected: %s", err);
+    }
+    assert_near(cfg.ctl.input_sign, -1.0f, 0.0f);
+    expect_error(SIGNED("2"), "actuator.input_sign");
+    expect_error(SIGNED("true"), "actuator.input_sign");
 }
 
 static void reference_and_app_sections(void **state)

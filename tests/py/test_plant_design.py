@@ -146,3 +146,37 @@ def test_the_shipped_designs_are_what_design_makes(name: str) -> None:
     assert shipped == json.loads(json.dumps(train(model).params))
     text = (folder / f"{name}_scenario.toml").read_text()
     assert text == scenario_text(model, f"{name}_params.json", folder)
+
+
+def test_a_plant_with_negative_g_designs_with_input_sign_minus_one(tmp_path) -> None:
+    """g < 0 written as physics: the design is made for v = -u (actuator.input_sign = -1, the
+    boxes hold -g > 0), meets the target, and its run is the mirror of the same plant written
+    with g > 0: the same motion, u negated."""
+    text = _chain(2)
+    neg = text.replace('name = "chain2"', 'name = "neg2"').replace('g = "b"', 'g = "-b"')
+    (tmp_path / "neg2.toml").write_text(neg)
+    (tmp_path / "chain2.toml").write_text(text)
+    s_neg = design(plantfile.load(tmp_path / "neg2.toml"), tmp_path / "neg", progress=False)
+    s_pos = design(plantfile.load(tmp_path / "chain2.toml"), tmp_path / "pos", progress=False)
+    assert s_neg["target_met"] and s_pos["target_met"], (s_neg, s_pos)
+    p_neg = json.loads((tmp_path / "neg" / "neg2_params.json").read_text())
+    p_pos = json.loads((tmp_path / "pos" / "chain2_params.json").read_text())
+    assert p_neg["actuator"]["input_sign"] == -1 and "input_sign" not in p_pos["actuator"]
+    assert p_neg["g"] == p_pos["g"] and p_neg["meta"]["g_range"] == p_pos["meta"]["g_range"]
+    assert min(p_neg["g"]["lower"]) > 0
+    run_neg = np.loadtxt(tmp_path / "neg" / "design.csv", delimiter=",", skiprows=1)
+    run_pos = np.loadtxt(tmp_path / "pos" / "design.csv", delimiter=",", skiprows=1)
+    header = (tmp_path / "pos" / "design.csv").read_text().splitlines()[0].split(",")
+    u, x1 = header.index("u"), header.index("x1")
+    assert np.array_equal(run_neg[:, x1], run_pos[:, x1])
+    assert np.array_equal(run_neg[:, u], -run_pos[:, u])
+    assert "actuator.input_sign = -1" in (tmp_path / "neg" / "neg2_design.md").read_text()
+
+
+def test_a_g_that_changes_sign_is_refused_with_the_reason(tmp_path) -> None:
+    """g = b (1 - 8 x^2 + 8 x^4) is b at the region's corners and centre (the plant file's
+    load check) but -b/2 at x = +-0.5: the designer's samples find it."""
+    text = _chain(1).replace('g = "b"', 'g = "b*(1 - 8*x1**2 + 8*x1**4)"')
+    (tmp_path / "both.toml").write_text(text)
+    with pytest.raises(ValueError, match="g changes sign or reaches 0"):
+        train(plantfile.load(tmp_path / "both.toml"))

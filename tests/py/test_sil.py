@@ -81,6 +81,34 @@ def test_a_one_sided_actuator_range_holds_and_agrees_with_the_numpy_law(
     assert r.counters == ref.counters()
 
 
+def test_a_negative_g_with_input_sign_minus_one_is_the_mirror_image(
+        paper_scenario, paper_params) -> None:
+    """The paper's plant written with k = -1 (g < 0) and controlled with actuator.input_sign =
+    -1 moves exactly as the k = +1 plant under the plain controller, with u negated; the numpy
+    law agrees with the C core on it."""
+    case = paper_scenario.case("pulse_step_adapt_sw")
+    a = run_case(paper_scenario, case, SilController, params=paper_params)
+    sc = copy.deepcopy(paper_scenario)
+    sc.plant["parameters"] = dict(sc.plant["parameters"], k=-1.0)
+    params = copy.deepcopy(paper_params)
+    params["actuator"]["input_sign"] = -1
+    b = run_case(sc, case, SilController, params=params)
+    assert np.array_equal(a.x, b.x)
+    assert np.array_equal(b.col("u"), -a.col("u"))
+    assert np.array_equal(b.col("u_c"), a.col("u_c"))
+    assert np.array_equal(b.col("flags"), a.col("flags"))
+    ref = NumpyController(b.params)
+    out = np.empty_like(b.record)
+    for k in range(len(b.t)):
+        ref.step(k * 1000, b.x[k], b.yd[k])
+        out[k] = ref.record
+    for name in ("u", "u_c", "S", "theta_g_0"):
+        i = b.columns.index(name)
+        scale = max(np.max(np.abs(out[:, i])), 1e-3)
+        assert np.max(np.abs(b.record[:, i] - out[:, i])) < 1e-3 * scale, name
+    assert np.array_equal(b.col("flags"), out[:, b.columns.index("flags")])
+
+
 def test_the_symmetric_default_is_the_range_written_out(paper_scenario, paper_params) -> None:
     """No actuator.u_min is u_min = -u_max, bit for bit."""
     case = paper_scenario.case("pulse_step_adapt_sw")
@@ -121,6 +149,10 @@ def test_bad_parameters_are_rejected_with_the_reason(paper_params) -> None:
         SilController(p)
     p["actuator"]["u_min"] = 1.0
     with pytest.raises(ValueError, match=r"u_safe must be in \[u_min, u_max\]"):
+        SilController(p)
+    p = copy.deepcopy(paper_params)
+    p["actuator"]["input_sign"] = 0.5
+    with pytest.raises(ValueError, match="input_sign"):
         SilController(p)
     p = copy.deepcopy(paper_params)
     p["g"]["lower"] = [0.1]

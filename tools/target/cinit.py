@@ -56,6 +56,7 @@ def ctl_params_fields(p: dict[str, Any]) -> list[str]:
               ("ts_s", "lambda", "k_s", "phi", "s_lim", "g_m", "d", "d_f", "d_g")]
     fields += [f".adapt = {'true' if p['adapt'] else 'false'}",
                f".switching = {'true' if p['switching'] else 'false'}",
+               f".input_sign = {f32(a.get('input_sign', 1))}",
                f".u_min = {f32(a.get('u_min', -a['u_max']))}", f".u_max = {f32(a['u_max'])}",
                f".slew_per_s = {f32(a['slew_per_s'])}",
                f".antiwindup = {aw}", f".u_safe = {f32(p['u_safe'])}",
