@@ -72,7 +72,7 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
             f"- g < 0 over the region and the ranges: -g in [{meta['g_range'][0]:.4g}, "
             f"{meta['g_range'][1]:.4g}]; the design is for v = -u (actuator.input_sign = -1): "
             "the firmware sends u = -v, u_c and u_sw are in v, u and its range in u"),
-           f"- discrete-time margin Ts k_s g_max/g_hat_min = {s['discrete_margin']:.3g} "
+           f"- discrete-time margin Ts k_s max(g/g_hat_min) = {s['discrete_margin']:.3g} "
            "(below 1: the continuous term does not overshoot a sample)",
            f"- boundary-layer bound S_LIM/lambda^(n-1) = {s['layer_bound']:.3g}"
            f"{_unit(y.unit)} against the target {model.spec.target.rms_e_max:g}",

@@ -6,7 +6,7 @@ The causes, each tested on the nominal SIL run after the transient (docs/your-pl
 
 - actuator saturation: the magnitude limit held u in more than SATURATED_PCT % of the periods;
 - Ts too slow for k_s: the discrete reaching step S(k+1) = (1 - Ts k_s g/g_hat) S(k) of the
-  continuous term is stable only while Ts k_s g_max / g_hat_min < 2 and monotone below 1;
+  continuous term is stable only while Ts k_s max(g / g_hat_min) < 2 and monotone below 1;
   above MARGIN_MAX the law overshoots every sample;
 - adaptation too slow: the error was still falling (the RMS e of the window's last quarter is
   below CONVERGING of its first quarter's), so the run ended before the estimates settled;
@@ -28,7 +28,7 @@ from host_sim.sil.runner import RunResult
 MAG_LIMIT = 0x02         # CTL_FLAG_MAG_LIMIT (firmware/control/ctl.h)
 SLEW_LIMIT = 0x04        # CTL_FLAG_SLEW_LIMIT
 SATURATED_PCT = 5.0      # a saturated share above this is a cause
-MARGIN_MAX = 1.0         # Ts k_s g_max / g_hat_min above this is a cause
+MARGIN_MAX = 1.0         # Ts k_s max(g / g_hat_min) above this is a cause
 CONVERGING = 0.5         # last quarter's RMS e below this share of the first's: still adapting
 
 
@@ -69,13 +69,12 @@ def run_figures(r: RunResult, transient_s: float) -> RunFigures:
         rms_e_last_quarter=float(np.sqrt(np.mean(e[-quarter:] ** 2))))
 
 
-def discrete_margin(params: dict[str, Any], g_max: float) -> float:
-    """Ts k_s g_max / g_hat_min: the continuous term's reaching factor per sample at the
-    largest true g against the smallest estimate Omega_delta allows (its lower edge, kept
-    at least g_m by the law's (20)-(21))."""
-    g = params["g"]
-    g_hat_min = max(float(min(g["lower"])) - float(g["delta"]), float(params["g_m"]))
-    return float(params["ts_s"]) * float(params["k_s"]) * g_max / g_hat_min
+def discrete_margin(params: dict[str, Any], g_ratio: float) -> float:
+    """Ts k_s max(g / g_hat_min): the continuous term's reaching factor per sample, g_ratio
+    the largest true g over the smallest estimate Omega_delta allows at the same state
+    (designer.g_ratio_max; for a bias-only g, g_max over the band's lower edge, kept at
+    least g_m by the law's (20)-(21))."""
+    return float(params["ts_s"]) * float(params["k_s"]) * g_ratio
 
 
 def layer_bound(params: dict[str, Any]) -> float:
@@ -85,7 +84,7 @@ def layer_bound(params: dict[str, Any]) -> float:
     return float(params["s_lim"]) / lam ** (n - 1) if n > 1 else float(params["s_lim"])
 
 
-def causes(params: dict[str, Any], fig: RunFigures, target: float, g_max: float,
+def causes(params: dict[str, Any], fig: RunFigures, target: float, g_ratio: float,
            unit: str = "") -> list[str]:
     """Why a target was missed, the dominant cause first, each with what to change."""
     out: list[str] = []
@@ -95,10 +94,10 @@ def causes(params: dict[str, Any], fig: RunFigures, target: float, g_max: float,
                    f"{fig.saturated_pct:.1f} % of the periods after the transient; the "
                    "reference asks for more than the actuator gives: lower the reference's "
                    "amplitude or frequency, or raise u_max if the actuator allows it")
-    margin = discrete_margin(params, g_max)
+    margin = discrete_margin(params, g_ratio)
     if margin > MARGIN_MAX:
         k_s = float(params["k_s"])
-        out.append(f"Ts too slow for k_s: Ts k_s g_max/g_hat_min = {margin:.3g} > "
+        out.append(f"Ts too slow for k_s: Ts k_s max(g/g_hat_min) = {margin:.3g} > "
                    f"{MARGIN_MAX:g}, so the continuous term overshoots every sample: "
                    f"k_s <= {k_s * MARGIN_MAX / margin * 0.5:.3g} (half the limit) or a "
                    f"shorter ts_s")

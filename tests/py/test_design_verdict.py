@@ -99,25 +99,23 @@ def _figures(first: float = 1e-3, last: float = 1e-3, saturated: float = 0.0) ->
 
 
 def test_the_margin_and_the_layer_bound_follow_their_equations() -> None:
-    # g_hat_min = lower - delta = 0.3 (above g_m): 0.001 * 20 * 12.5 / 0.3
-    assert discrete_margin(_params(), 12.5) == pytest.approx(0.8333333)
-    # g_m wins when the band reaches below it
-    assert discrete_margin(_params(g_m=0.5), 12.5) == pytest.approx(0.5)
+    # Ts k_s times the ratio g / g_hat_min: 0.001 * 20 * 12.5 / 0.3
+    assert discrete_margin(_params(), 12.5 / 0.3) == pytest.approx(0.8333333)
     assert layer_bound(_params()) == pytest.approx(0.01)
     assert layer_bound(_params(order=3)) == pytest.approx(0.001)
     assert layer_bound(_params(order=1)) == pytest.approx(0.1)
 
 
 def test_each_cause_is_named_with_its_remedy() -> None:
-    slow = causes(_params(k_s=100.0), _figures(), 0.1, 12.5)
-    assert len(slow) == 1 and slow[0].startswith("Ts too slow for k_s: Ts k_s g_max/g_hat_min "
+    slow = causes(_params(k_s=100.0), _figures(), 0.1, 12.5 / 0.3)
+    assert len(slow) == 1 and slow[0].startswith("Ts too slow for k_s: Ts k_s max(g/g_hat_min) "
                                                  "= 4.17 > 1")
     assert "k_s <= 12" in slow[0]
     adapting = causes(_params(), _figures(first=4e-3, last=1e-3), 0.1, 1.0)
     assert len(adapting) == 1 and adapting[0].startswith("adaptation too slow")
     layer = causes(_params(), _figures(), 1e-4, 1.0, "m")
     assert len(layer) == 1 and "S_LIM/lambda^(n-1) = 0.01 m > 0.0001: s_lim <= 0.001" in layer[0]
-    first = causes(_params(k_s=100.0), _figures(saturated=40.0), 1e-4, 12.5)
+    first = causes(_params(k_s=100.0), _figures(saturated=40.0), 1e-4, 12.5 / 0.3)
     assert [c.split(":")[0] for c in first] == ["actuator saturation", "Ts too slow for k_s",
                                                "boundary layer too wide for the target"]
     assert causes(_params(), _figures(), 0.1, 1.0)[0].startswith("no single cause stands out")

@@ -14,6 +14,8 @@ from host_sim.design.designer import design, train, training_samples
 from host_sim.design.training import fit_weights, regressor_matrix
 from host_sim.plant import plantfile
 
+LIBRARY = ["cruise", "msd", "dcmotor2", "dcmotor3", "twomass", "heater", "maglev"]
+
 
 def _chain(order: int) -> str:
     """x^(n) = c + b u: f and g known exactly, parameters with ranges."""
@@ -100,7 +102,7 @@ def test_design_command_line(tmp_path) -> None:
     assert (tmp_path / "msd_design.md").exists() and (tmp_path / "design.png").exists()
 
 
-@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor2", "dcmotor3", "twomass", "heater"])
+@pytest.mark.parametrize("name", LIBRARY)
 def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -> None:
     model = plantfile.find(name)
     s = design(model, tmp_path, progress=False)
@@ -109,7 +111,7 @@ def test_every_library_plant_designs_and_meets_its_target(tmp_path, name: str) -
 
 
 def test_the_library_covers_orders_1_to_4() -> None:
-    assert sorted(m.order for m in plantfile.library()) == [1, 1, 2, 2, 3, 4]
+    assert sorted(m.order for m in plantfile.library()) == [1, 1, 2, 2, 2, 3, 4]
 
 
 @pytest.mark.parametrize("name", ["cruise", "twomass"])
@@ -135,7 +137,7 @@ def test_ctl_replay_reproduces_a_designed_run(tmp_path, name: str) -> None:
     assert np.allclose(out, r.record, rtol=2e-8, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor2", "dcmotor3", "twomass", "heater"])
+@pytest.mark.parametrize("name", LIBRARY)
 def test_the_shipped_designs_are_what_design_makes(name: str) -> None:
     """host_sim/plants/designs/ holds each plant's PARAMS.json and scenario (make designs
     writes them); they must be what the plant file gives today."""

@@ -55,7 +55,7 @@ def test_a_configuration_the_firmware_rejects_builds_no_image(tmp_path: Path) ->
         assert not (tgt / "rbfctl.elf").exists() and not (tgt / "fw_config.c").exists()
 
 
-@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass", "heater"])
+@pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass", "heater", "maglev"])
 def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: str) -> None:
     """make target with a controller designed for a library plant of each order 1..4, and
     the one-sided heater: the report (which fails the build over a budget) passes, and the
