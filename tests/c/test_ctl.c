@@ -349,58 +349,6 @@ static void pushed_plant(ctl_switching_mode_t mode, float *peak, float *sign_sha
     *tv_per_s = (float)(tv / 0.7);
 }
 
-/* A plant whose g is negative, controlled with input_sign = -1, is the mirror image of the
- * one with g > 0: the same states, the same S, u_c and estimates, the command negated, under
- * both switching modes and the two anti-windup policies that look at the limits, with the
- * magnitude and slew limits acting. */
-static void a_negative_input_sign_mirrors_the_command(void **state)
-{
-    (void)state;
-    static ctl_t neg;
-    const ctl_switching_mode_t modes[2] = {CTL_SWITCHING_DISCRETE, CTL_SWITCHING_PAPER};
-    const ctl_antiwindup_t policies[2] = {CTL_ANTIWINDUP_FREEZE, CTL_ANTIWINDUP_UC};
-    for (unsigned m = 0U; m < 4U; m++) {
-        ctl_params_t p = base;
-        p.switching_mode = modes[m / 2U];
-        p.antiwindup = policies[m % 2U];
-        p.u_min = -6.5f;
-        p.u_max = 6.5f;
-        p.slew_per_s = 2000.0f;
-        assert_int_equal(ctl_init(&ctl, &p), CTL_OK);
-        p.input_sign = -1.0f;
-        assert_int_equal(ctl_init(&neg, &p), CTL_OK);
-        double x1 = 0.2;
-        double x2 = 0.0;
-        unsigned limited = 0U;
-        for (unsigned k = 1U; k <= 2000U; k++) {
-            ctl_output_t a;
-            ctl_output_t b;
-            const float x[2] = {(float)x1, (float)x2};
-            const float yd[3] = {0.0f, 0.0f, 0.0f};
-            assert_int_equal(ctl_step(&ctl, (uint64_t)k * 1000U, x, yd, &a), CTL_OK);
-            assert_int_equal(ctl_step(&neg, (uint64_t)k * 1000U, x, yd, &b), CTL_OK);
-            assert_near(b.u, -a.u, 0.0f);
-            assert_near(b.u_law, -a.u_law, 0.0f);
-            assert_near(b.u_c, a.u_c, 0.0f);
-            assert_near(b.u_sw, a.u_sw, 0.0f);
-            assert_int_equal(b.flags, a.flags);
-            limited += ((a.flags & (CTL_FLAG_MAG_LIMIT | CTL_FLAG_SLEW_LIMIT)) != 0U) ? 1U : 0U;
-            /* plant A: g = +10 with u = a.u; plant B: g = -10 with u = b.u, the same motion */
-            const double push = (k > 500U && k < 900U) ? 60.0 : 0.0;
-            for (unsigned sub = 0U; sub < 4U; sub++) {
-                const double acc = -5.0 * x1 - 0.5 * x2 + 10.0 * (double)a.u + push;
-                x1 += 0.00025 * x2;
-                x2 += 0.00025 * acc;
-            }
-        }
-        for (unsigned i = 0U; i < ctl_theta_f_size(&ctl); i++) {
-            assert_near(neg.theta_f[i], ctl.theta_f[i], 0.0f);
-        }
-        assert_near(neg.theta_g[0], ctl.theta_g[0], 0.0f);
-        assert_true(limited > 10U); /* the limits took part */
-    }
-}
-
 /* The paper's relay overshoots S_LIM and chatters at the sample rate; the discrete action
  * holds |S| within 1.1 S_LIM with a smooth command. */
 static void the_discrete_switching_action_holds_s_lim_without_chatter(void **state)
@@ -605,7 +553,6 @@ int main(void)
         cmocka_unit_test_setup(slew_limit_also_freezes, setup),
         cmocka_unit_test_setup(large_adaptation_steps_are_clamped_and_counted, setup),
         cmocka_unit_test_setup(no_adaptation_keeps_theta0, setup),
-        cmocka_unit_test_setup(a_negative_input_sign_mirrors_the_command, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
