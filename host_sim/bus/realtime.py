@@ -34,7 +34,9 @@ def run(node: PlantNode, steps: int | None = None, progress: bool = False,
     enc = node.encoder
     send, recv = node.io()
     u, status, echo = float(node.params["u_safe"]), 0, -1
-    k, sent_counter, act_at = 0, -1, math.nan
+    # The first sample goes out under counter 1: a firmware that has seen no sample yet
+    # echoes 0 in its waiting commands (u_safe), which must not pass for sample 0's answer.
+    k, sent_counter, act_at = 0, 0, math.nan
     sent_at = [math.nan] * 256   # when each counter's sample went out
     started = False              # the firmware has answered the first sample
     attempts, max_attempts = 0, max(100, int(round(1.0 / ts)))  # start-up: up to ~1 s
@@ -44,12 +46,15 @@ def run(node: PlantNode, steps: int | None = None, progress: bool = False,
     raw_tlm: list[tuple[float, int, bytes]] = []
     node.plant.step(list(x), 0.0, 0.0, ts, node.scenario.substeps)  # warm the paths up
     node.ref.derivatives(0.0, n)
-    while recv(False) is not None:  # SYNCs queued while the plant started are stale
-        pass
     start, cpu0 = time.perf_counter(), time.process_time()
     every = max(steps // 10, 1)
     with (rt_settings.realtime() if plant_rt else rt_settings.none()) as got:
         node.rt_settings = got
+        # SYNCs queued while the plant started (mlockall alone can take 100 ms) are stale:
+        # answered, each would be a period run at u_safe in a burst
+        while recv(False) is not None:
+            pass
+        start = time.perf_counter()
         try:
             while k <= steps:
                 item = recv(True)

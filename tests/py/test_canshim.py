@@ -163,3 +163,29 @@ def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     assert 0 < left["periods_outside"] <= 300
     wide = json.loads((tmp_path / "wide" / "design_lockstep.json").read_text())
     assert wide["left_region"] is None and wide["steps"] == 300
+
+
+def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
+    """The levitated ball (unstable: uncontrolled, it leaves its region in tens of ms) in
+    real time over the stand-in: the first period already carries the law's answer to sample
+    0, and no period carries the waiting firmware's u_safe (status SAFE without STALE).
+    Before the fix the first 100 to 230 periods ran at u = 0: the plant took the waiting
+    firmware's echo 0 for sample 0's answer and then ran the SYNCs queued while it locked
+    its memory in a burst."""
+    py = REPO / ".venv" / "bin" / "python"
+    scenario = REPO / "host_sim" / "plants" / "designs" / "maglev_scenario.toml"
+    hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil {scenario} "
+           f"--case design --mode realtime --steps 400 -q --no-bus-log --out {tmp_path}")
+    sh = f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; {hil}; rc=$?; " \
+         "kill $hub; wait $hub; exit $rc"
+    proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=180, cwd=REPO)
+    import numpy as np
+    data = np.genfromtxt(tmp_path / "design_realtime.csv", delimiter=",", names=True)
+    status = data["status"].astype(int)
+    waiting = (status & 0x08 != 0) & (status & 0x20 == 0)  # SAFE, not STALE
+    assert not np.any(waiting), np.flatnonzero(waiting)[:10]
+    assert data["controlled"][0] == 1 and data["u"][0] != 0.0
+    summary = json.loads((tmp_path / "design_realtime.json").read_text())
+    assert summary["left_region"] is None, summary["left_region"]
+    assert proc.returncode == 0, proc.stdout + proc.stderr
