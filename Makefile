@@ -267,7 +267,7 @@ $(TGT)/pil_%.elf: $(PIL_SRC) $(TGT)/pil_vectors_%.c $(wildcard $(FW_HDR) hal/stm
 	  $(TGT)/pil_vectors_$*.c -lm -o $@
 # and one per library plant of orders 1, 3 and 4, from its host_sim design, 2 s from the start
 $(TGT)/pil_vectors_plant_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so \
-                            host_sim/plants/%.toml host_sim/design/designer.py
+                            host_sim/plants/%.toml $(wildcard host_sim/design/*.py)
 	@mkdir -p $(TGT)
 	$(PY) tools/pil/make_vectors.py $@ --plant $* --switching-mode discrete --start 0
 pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS))))

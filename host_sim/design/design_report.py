@@ -29,6 +29,17 @@ def _box_rows(params: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _rule_rows(params: dict[str, Any]) -> list[str]:
+    """The values the design rules chose (host_sim.design.rules), with the rule."""
+    rules = params["meta"].get("rules") or {}
+    if not rules:
+        return []
+    rows = ["What the design rules chose (the plant file did not say):", "",
+            "| value | rule |", "|---|---|"]
+    rows += [f"| {k} | {v} |" for k, v in rules.items()]
+    return rows + [""]
+
+
 def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run_png: str,
                     g_png: str) -> str:
     """The report's Markdown from the design's PARAMS.json p and summary s (designer.design)."""
@@ -64,7 +75,7 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
            f"{p['actuator']['slew_per_s']:g}"
            f"{_unit(u.unit)}/s |", "",
            *_box_rows(p), "",
-           "## Checks", "",
+           *_rule_rows(p), "## Checks", "",
            f"- fit of f at {meta['train_at']}: RMS error {s['fit_rms_error']:.3g}, max "
            f"{s['fit_max_error']:.3g} (largest |f| {s['f_scale']:.3g})",
            (f"- g in [{meta['g_range'][0]:.4g}, {meta['g_range'][1]:.4g}] over the region and "

@@ -31,6 +31,7 @@ import numpy as np
 from host_sim.design.design_report import report_markdown
 from host_sim.design.g_network import design_g, smallest_estimate
 from host_sim.design.gain_check import gain_warnings
+from host_sim.design.rules import resolve, tune
 from host_sim.design.training import fit_weights, grid_centres, regressor_matrix, weight_boxes
 from host_sim.design.verdict import causes, discrete_margin, last_line, layer_bound, run_figures
 from host_sim.plant.plantfile import PlantModel
@@ -88,19 +89,18 @@ def input_sign(g_values: np.ndarray, model: PlantModel) -> float:
 def training_samples(model: PlantModel) -> np.ndarray:
     """The (N, n) grid of states the f network is fitted on: samples per state over the
     operating region ([design] samples, default by order)."""
-    assert model.spec.design is not None
-    per_axis = model.spec.design.samples or DEFAULT_SAMPLES[model.order]
+    d = model.spec.design
+    per_axis = (d.samples if d is not None else None) or DEFAULT_SAMPLES[model.order]
     axes = [np.linspace(s.region[0], s.region[1], per_axis) for s in model.spec.states]
     return np.stack([m.ravel() for m in np.meshgrid(*axes, indexing="ij")], axis=1)
 
 
 def train(model: PlantModel) -> Trained:
-    """The controller's networks and boxes for a plant file with a [design] table."""
+    """The controller's networks, boxes and gains for a plant file: its [design] values where
+    it has them, the design rules (host_sim.design.rules) for the rest."""
     spec = model.spec
-    if spec.design is None:
-        raise ValueError(f"{model.path}: no [design] table: host_sim design needs at least "
-                         "u_max, slew_per_s and a reference there")
-    d = spec.design
+    d, why = resolve(model)
+    assert d.u_max is not None and d.slew_per_s is not None and d.reference is not None
     n = model.order
     domain = np.array([s.region for s in spec.states], dtype=float)
     grid = d.grid or DEFAULT_GRID[n]
@@ -170,6 +170,8 @@ def train(model: PlantModel) -> Trained:
                  "g_region_ratio": gd.ratio, "g_fit_rms_error": gd.fit_rms,
                  "g_fit_max_relative_error": gd.fit_max_rel},
     }
+    tune(model, params, g_ratio_max(model, params), why)
+    params["meta"]["rules"] = why
     return Trained(params, params["meta"]["fit_rms_error"], params["meta"]["fit_max_error"],
                    float(np.max(np.abs(y))))
 
@@ -189,8 +191,8 @@ def g_ratio_max(model: PlantModel, params: dict[str, Any], draws: int = 16) -> f
 def scenario_text(model: PlantModel, params_name: str, folder: Path | None = None) -> str:
     """A scenario for the designed controller: the nominal plant, starting on the reference.
     The plant file is named relative to folder (where the scenario goes), else absolutely."""
-    d = model.spec.design
-    assert d is not None
+    d, _ = resolve(model)
+    assert d.reference is not None
     from host_sim.sil.reference_signal import MultiSine
     ref = MultiSine(tuple(d.reference.amplitude), tuple(d.reference.omega_rad_s),
                     tuple(d.reference.phase_rad), d.reference.offset)

@@ -26,9 +26,9 @@ def _gammas(net: dict[str, Any]) -> list[float]:
     return [float(v) for v in g] if isinstance(g, list) else [float(g)] * size
 
 
-def gain_warnings(params: dict[str, Any], fraction: float = FRACTION) -> list[str]:
-    """One line per estimate whose worst one-period step exceeds fraction of its band."""
-    ts = float(params["ts_s"])
+def _bands(params: dict[str, Any]) -> list[tuple[str, int, float, float, float, float, str]]:
+    """Per estimate: (network, index, gamma, Omega_delta's lo and hi, the regressor factor
+    of its step, the assumption in words)."""
     s_delta = float(params["s_lim"]) - float(params["phi"])
     u_max = max(abs(v) for v in actuator_range(params))  # the largest |u_c| the range lets by
     g_m = float(params["g_m"])
@@ -38,22 +38,43 @@ def gain_warnings(params: dict[str, Any], fraction: float = FRACTION) -> list[st
         delta = float(net["delta"])
         for i, (a, b, gamma) in enumerate(zip(net["lower"], net["upper"], _gammas(net))):
             lo, hi = float(a) - delta, float(b) + delta
-            width = hi - lo
             if name == "f":
-                factor = 1.0
-                what = f"|S_Delta| = S_LIM - Phi = {s_delta:g}"
+                factor, what = 1.0, f"|S_Delta| = S_LIM - Phi = {s_delta:g}"
             else:
-                smallest = min(abs(lo), abs(hi))
-                factor = max(1.0, g_m / smallest) * u_max
+                factor = max(1.0, g_m / min(abs(lo), abs(hi))) * u_max
                 what = (f"|S_Delta| = S_LIM - Phi = {s_delta:g} and |u_c| = u_max = "
                         f"{u_max:g}")
-            step = ts * gamma * s_delta * factor
-            if width > 0 and step > fraction * width:
-                limit = fraction * width / (ts * s_delta * factor)
-                out.append(
-                    f"{name}.gamma[{i}] = {gamma:g}: one period can move {name}.theta[{i}] by "
-                    f"{step:.3g}, {100 * step / width:.0f}% of its Omega_delta "
-                    f"[{lo:.4g}, {hi:.4g}] (at {what}); an abrupt disturbance will throw it "
-                    f"from edge to edge (clamps). gamma <= {limit:.3g} keeps the step under "
-                    f"{100 * fraction:.0f}%.")
+            out.append((name, i, gamma, lo, hi, factor, what))
+    return out
+
+
+def gamma_limits(params: dict[str, Any], fraction: float = FRACTION) -> dict[str, list[float]]:
+    """Per network, each estimate's largest gamma whose one-period step stays within
+    fraction of its Omega_delta (inf for a band of no width)."""
+    ts = float(params["ts_s"])
+    s_delta = float(params["s_lim"]) - float(params["phi"])
+    out: dict[str, list[float]] = {"f": [], "g": []}
+    for name, _, _, lo, hi, factor, _ in _bands(params):
+        width = hi - lo
+        out[name].append(fraction * width / (ts * s_delta * factor) if width > 0
+                         else float("inf"))
+    return out
+
+
+def gain_warnings(params: dict[str, Any], fraction: float = FRACTION) -> list[str]:
+    """One line per estimate whose worst one-period step exceeds fraction of its band."""
+    ts = float(params["ts_s"])
+    s_delta = float(params["s_lim"]) - float(params["phi"])
+    out = []
+    for name, i, gamma, lo, hi, factor, what in _bands(params):
+        width = hi - lo
+        step = ts * gamma * s_delta * factor
+        if width > 0 and step > fraction * width:
+            limit = fraction * width / (ts * s_delta * factor)
+            out.append(
+                f"{name}.gamma[{i}] = {gamma:g}: one period can move {name}.theta[{i}] by "
+                f"{step:.3g}, {100 * step / width:.0f}% of its Omega_delta "
+                f"[{lo:.4g}, {hi:.4g}] (at {what}); an abrupt disturbance will throw it "
+                f"from edge to edge (clamps). gamma <= {limit:.3g} keeps the step under "
+                f"{100 * fraction:.0f}%.")
     return out

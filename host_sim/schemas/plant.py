@@ -20,10 +20,21 @@ class State(Strict):
 
 
 class Input(Strict):
-    """The input u: its name and unit."""
+    """The input u: its name, unit and the actuator's range and slew rate (what host_sim
+    design limits the command to where [design] does not say u_min, u_max, slew_per_s)."""
 
     name: str = "u"
     unit: str = ""
+    range: Range | None = None                          # [u_min, u_max], u_max > 0
+    slew_per_s: Annotated[float, Field(gt=0)] | None = None
+
+    @model_validator(mode="after")
+    def _range(self) -> Input:
+        if self.range is not None and not self.range[1] > 0:
+            raise ValueError(f"range {list(self.range)}: u_max must be > 0 (an actuator "
+                             "that only pushes the other way is written with its own sign: "
+                             "u in [0, u_max], and g as the physics has it)")
+        return self
 
 
 class Parameter(Strict):
@@ -78,12 +89,12 @@ class Design(Strict):
     gamma_f: Annotated[float, Field(gt=0)] = 2000.0
     gamma_g: Annotated[float, Field(gt=0)] = 2000.0
     u_min: float | None = None                         # the actuator's lower limit [-u_max]
-    u_max: Annotated[float, Field(gt=0)]
-    slew_per_s: Annotated[float, Field(gt=0)]
+    u_max: Annotated[float, Field(gt=0)] | None = None  # [input.range]
+    slew_per_s: Annotated[float, Field(gt=0)] | None = None  # [input.slew_per_s, rules]
     switching_mode: Literal["discrete", "paper"] = "discrete"
     duration_s: Annotated[float, Field(gt=0)] = 10.0
     transient_s: Annotated[float, Field(ge=0)] = 2.0
-    reference: Reference  # y_d = offset + sum A_j sin(w_j t + p_j), at most 4 sines
+    reference: Reference | None = None  # y_d = offset + sum A_j sin(w_j t + p_j) [rules]
 
 
 class PlantFile(Strict):

@@ -36,6 +36,9 @@ text = "RMS e <= 0.1 mm"
 rms_e_max = 0.0001
 [design]
 u_max = {u_max}
+gamma_f = 2000.0
+phi = 0.01
+s_lim = 0.1
 slew_per_s = 1e5
 duration_s = 6.0
 transient_s = 2.0
@@ -64,7 +67,8 @@ def test_the_last_line_has_the_documented_form_and_the_report_the_units(tmp_path
     report = (tmp_path / "out" / "mm_design.md").read_text()
     assert "| RMS e (position) |" in report and " N of [-5, 5] |" in report
     assert "g_estimate.png" in report and (tmp_path / "out" / "g_estimate.png").stat().st_size
-    # the gain check's warnings print whatever -q says (this plant's f box is narrow)
+    # the gain check's warnings print whatever -q says (this plant's f box is narrow for the
+    # gamma_f of 2000 and the S_LIM of 0.1 its [design] asks for, above the rules')
     assert "warning: f.gamma[0] = 2000" in proc.stderr
 
 
