@@ -29,6 +29,15 @@ def _box_rows(params: dict[str, Any]) -> list[str]:
     return rows
 
 
+def _operating_point(op: dict[str, Any], u_unit: str) -> str:
+    """The linearised check's line."""
+    how = "sympy's derivatives" if op["exact"] else "a secant (f or g has no derivative there)"
+    return (f"- linearised at x = {[float(f'{v:.4g}') for v in op['x']]} (x1's centre, at rest) "
+            f"held by u = {op['u']:.4g}{_unit(u_unit)}: open-loop poles {op['poles_1_per_s']} "
+            f"1/s ({how}); fastest pole x Ts = {op['fastest_pole_ts']:.3g}, lambda Ts = "
+            f"{op['lambda_ts']:.3g}")
+
+
 def _rule_rows(params: dict[str, Any]) -> list[str]:
     """The values the design rules chose (host_sim.design.rules), with the rule."""
     rules = params["meta"].get("rules") or {}
@@ -83,6 +92,7 @@ def report_markdown(model: PlantModel, p: dict[str, Any], s: dict[str, Any], run
             f"- g < 0 over the region and the ranges: -g in [{meta['g_range'][0]:.4g}, "
             f"{meta['g_range'][1]:.4g}]; the design is for v = -u (actuator.input_sign = -1): "
             "the firmware sends u = -v, u_c and u_sw are in v, u and its range in u"),
+           _operating_point(s["operating_point"], model.spec.input.unit),
            f"- discrete-time margin Ts k_s max(g/g_hat_min) = {s['discrete_margin']:.3g} "
            "(below 1: the continuous term does not overshoot a sample)",
            f"- boundary-layer bound S_LIM/lambda^(n-1) = {s['layer_bound']:.3g}"

@@ -213,6 +213,7 @@ def scenario_text(model: PlantModel, params_name: str, folder: Path | None = Non
 def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any]:
     """Train, check, write PARAMS.json and a scenario, run SIL, report; returns the summary."""
     from host_sim.design.design_figures import fig_g
+    from host_sim.design.linear_check import linear_check
     from host_sim.report import plots
     from host_sim.sil import scenario
     from host_sim.sil.native import SilController
@@ -248,12 +249,18 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
     why = [] if met else causes(tr.params, figs, target.rms_e_max, g_ratio, unit)
     g_fig = fig_g(model, tr.params, _parameter_draws(model, 16), out)
     margin = discrete_margin(tr.params, g_ratio)
+    lin = linear_check(model, tr.params, margin)
+    warnings = warnings + lin.warnings
     summary = {"plant": model.name, "order": model.order, "target": target.text,
                "target_met": met, "line": line, "causes": why, "rms_e": figs.rms_e,
                "peak_abs_S_over_s_lim": figs.peak_s_ratio,
                "saturated_pct": figs.saturated_pct, "slew_limited_pct": figs.slew_limited_pct,
                "tv_u_per_s": figs.tv_u_per_s, "u_range": [figs.u_lo, figs.u_hi],
                "discrete_margin": margin, "layer_bound": layer_bound(tr.params),
+               "operating_point": {"x": lin.x_op, "u": lin.u_op,
+                                   "poles_1_per_s": lin.poles_text(),
+                                   "fastest_pole_ts": lin.fastest_pole_ts,
+                                   "lambda_ts": lin.lambda_ts, "exact": lin.exact},
                "fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error,
                "f_scale": tr.f_scale, "warnings": warnings, "params": str(params_path),
                "scenario": str(sc_path), "figure_png": str(fig), "g_png": str(g_fig)}
