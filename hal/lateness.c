@@ -28,8 +28,14 @@ void lateness_add(lateness_hist_t *h, int64_t late_us)
 
 uint32_t lateness_percentile(const lateness_hist_t *h, uint32_t per_mille)
 {
-    /* want = ceil(total * q), at least 1 sample */
-    const uint64_t want = ((uint64_t)h->total * per_mille + 999U) / 1000U;
+    /* want = ceil(total * q), at least 1 sample; total = 1000 a + b splits it into 32-bit
+     * divisions (a 64-bit one links 700 B of __udivmoddi4 on the MCU). Above 1000 per mille
+     * no bin holds that many samples: 0, as the 64-bit form gave. */
+    if (per_mille > 1000U) {
+        return 0U;
+    }
+    const uint64_t want = ((uint64_t)(h->total / 1000U) * per_mille) +
+                          ((((h->total % 1000U) * per_mille) + 999U) / 1000U);
     uint64_t acc = 0U;
     for (uint32_t i = 0U; i < h->n_bins; i++) {
         acc += h->bins[i];

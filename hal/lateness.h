@@ -25,7 +25,8 @@ void lateness_init(lateness_hist_t *h, uint32_t bins[], uint32_t n_bins);
 /** Count one wake-up late_us after its deadline; early (negative) counts as 0. */
 void lateness_add(lateness_hist_t *h, int64_t late_us);
 
-/** The smallest lateness that per_mille/1000 of the samples do not exceed; 0 when empty. */
+/** The smallest lateness that per_mille/1000 of the samples do not exceed; 0 when empty or
+ *  when per_mille > 1000. */
 uint32_t lateness_percentile(const lateness_hist_t *h, uint32_t per_mille);
 
 #endif /* LATENESS_H */

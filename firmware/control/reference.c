@@ -7,10 +7,29 @@
 
 #define HALF_PI_F 1.57079632679489662f
 
+/* (uint32_t)(t_us / 1000000) and t_us % 1000000 by long division a byte at a time in 32 bits:
+ * the same numbers, without the 64-bit division (on the Cortex-M4 it links 700 B of
+ * __udivmoddi4). The remainder stays below 10^6 < 2^20, so (r << 8) | byte fits. */
+static void split_seconds(uint64_t t_us, uint32_t *s, uint32_t *us)
+{
+    uint32_t q = 0U;
+    uint32_t r = 0U;
+    for (unsigned i = 0U; i < 8U; i++) {
+        const uint32_t d = (r << 8) | (uint32_t)((t_us >> (56U - (8U * i))) & 0xFFU);
+        q = (q << 8) | (d / 1000000U);
+        r = d % 1000000U;
+    }
+    *s = q;
+    *us = r;
+}
+
 void reference_derivatives(const reference_t *r, uint64_t t_us, unsigned order, float yd[])
 {
     /* 32-bit conversions are single instructions on the FPU (whole seconds fit for 136 years) */
-    const float t = (float)(uint32_t)(t_us / 1000000U) + (float)(uint32_t)(t_us % 1000000U) * 1e-6f;
+    uint32_t whole_s = 0U;
+    uint32_t rest_us = 0U;
+    split_seconds(t_us, &whole_s, &rest_us);
+    const float t = (float)whole_s + (float)rest_us * 1e-6f;
     for (unsigned k = 0U; k <= order; k++) {
         yd[k] = (k == 0U) ? r->offset : 0.0f;
     }

@@ -11,11 +11,16 @@ hal_status_t bxcan_timing(uint32_t pclk1_hz, uint32_t bitrate_bps, bxcan_timing_
     }
     /* Most quanta first: on a tie the finer resolution wins. */
     for (uint32_t tq = 25U; tq >= 8U; tq--) {
-        const uint64_t per_bit = (uint64_t)bitrate_bps * tq;
+        /* bitrate tq > pclk1 leaves no prescaler; below it the product fits 32 bits (no
+         * 64-bit division, which links 700 B of __udivmoddi4) */
+        if (bitrate_bps > (pclk1_hz / tq)) {
+            continue;
+        }
+        const uint32_t per_bit = bitrate_bps * tq;
         if ((pclk1_hz % per_bit) != 0U) {
             continue;
         }
-        const uint64_t brp = pclk1_hz / per_bit;
+        const uint32_t brp = pclk1_hz / per_bit;
         if ((brp < 1U) || (brp > 1024U)) {
             continue;
         }

@@ -16,6 +16,7 @@ static void percentiles_of_a_known_distribution(void **state)
     assert_int_equal(h.total, 100);
     assert_int_equal(lateness_percentile(&h, 500U), 50);
     assert_int_equal(lateness_percentile(&h, 990U), 99);
+    assert_int_equal(lateness_percentile(&h, 1001U), 0); /* no bin holds more than all */
     assert_int_equal(h.max_us, 100); /* the true maximum; only its bin is clipped */
 }
 

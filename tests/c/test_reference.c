@@ -52,6 +52,33 @@ static void long_times_keep_their_fraction(void **state)
     assert_near(yd[0], sin(t), 2e-3); /* w * ulp(10800 s) ~ 1e-3 rad */
 }
 
+/* The time's split into whole seconds and microseconds, done in 32-bit steps, gives the
+ * numbers the 64-bit division gives, for times up to 2^64 - 1 us (a phase of exactly t). */
+static void the_split_of_the_time_is_the_64_bit_divisions(void **state)
+{
+    (void)state;
+    reference_t r;
+    float yd[1];
+    memset(&r, 0, sizeof r);
+    r.n_sines = 1U;
+    r.amplitude[0] = 1.0f;
+    r.omega_rad_s[0] = 1.0f;
+    uint64_t t_us = 1U;
+    uint32_t rng = 5U;
+    for (unsigned k = 0U; k < 4000U; k++) {
+        /* every magnitude: the low bits random, the high ones doubling */
+        t_us = (k < 64U) ? ((uint64_t)1U << k) - 1U
+                         : ((t_us * 6364136223846793005ULL) +
+                            (uint64_t)test_rand_uniform(&rng, 0.0f, 1e6f));
+        const uint64_t t = (k % 3U == 0U) ? (t_us >> (k % 61U)) : t_us;
+        reference_derivatives(&r, t, 0U, yd);
+        const float expect_t =
+            (float)(uint32_t)(t / 1000000U) + (float)(uint32_t)(t % 1000000U) * 1e-6f;
+        const float expect = sinf(1.0f * expect_t + 0.0f);
+        assert_memory_equal(&yd[0], &expect, sizeof expect);
+    }
+}
+
 static void validity(void **state)
 {
     (void)state;
@@ -84,6 +111,7 @@ int main(void)
         cmocka_unit_test(values_and_derivatives),
         cmocka_unit_test(no_sines_is_the_offset),
         cmocka_unit_test(long_times_keep_their_fraction),
+        cmocka_unit_test(the_split_of_the_time_is_the_64_bit_divisions),
         cmocka_unit_test(validity),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
