@@ -294,12 +294,13 @@ FORCE:
 # 316 B left); seed & key and calibration (siphash.o, app_xcp.o, tuning.o); the generated
 # frame packing that protocol.c calls for every frame (rbfctl_can.o); main.o (the boot and
 # status loop, and control_tick, the tick's glue); clock, console, bit timing, GPIO, watchdog
-# and start-up code (startup.o). Everything else stays at -O2: firmware/control but tuning.c (the law),
+# and start-up code (startup.o); the re-entry blend after a stale fault (reentry.o). Everything
+# else stays at -O2: firmware/control but tuning.c and reentry.c (the law),
 # protocol.c and crc8.c, app.c, lateness.c and app_bridge.c, the STM32F4 timer, CAN driver,
 # frame queue and status code, and fw_config.c.
 TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o xcp_memory.o siphash.o \
                 app_xcp.o tuning.o rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o \
-                iwdg.o startup.o)
+                iwdg.o startup.o reentry.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
 # Makefile too: which objects are -Os is decided here, and a change must rebuild them.
 $(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h Makefile

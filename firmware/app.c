@@ -100,6 +100,16 @@ static void control_fresh_sample(app_t *a)
     uint64_t t_plant = 0U;
     const uint64_t t_ctl = sample_time(a, &a->latest, &t_plant);
     reference_derivatives(&a->ref, t_plant, n, a->yd);
+    if (a->rejoin) { /* the first sample after a stale fault: start from where the plant is */
+        float e[CTL_MAX_ORDER];
+        for (unsigned i = 0U; i < n; i++) {
+            e[i] = a->latest.x[i] - a->yd[i];
+        }
+        reentry_start(&a->reentry, n, a->ctl.p.lambda, t_plant, e);
+        a->ctl.sw_valid = false; /* the switching action's last period was before the gap */
+        a->rejoin = false;
+    }
+    reentry_apply(&a->reentry, t_plant, n, a->yd);
     (void)ctl_step(&a->ctl, t_ctl, a->latest.x, a->yd, &a->out);
     a->t_ctl_us = t_ctl;
     a->u = a->out.u;
@@ -157,6 +167,7 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
         a->missing = 0U;
         if (a->state == APP_STALE) {
             a->recoveries++;
+            a->rejoin = true;
         }
         a->state = APP_RUNNING;
         control_fresh_sample(a);

@@ -23,7 +23,10 @@
  * one the safe output runs (ctl_safe_step: the command held for safe_hold_periods more ticks,
  * then moved to u_safe at the slew limit; at once with safe_jump), FW_ACTUATOR says
  * PROTO_STATUS_SAFE and PROTO_STATUS_STALE, the fault is counted, and the next fresh sample
- * (any counter) clears it. Before the first sample the command is u_safe. A plant sample
+ * (any counter) clears it. That sample re-enters without a jump (reentry.h): the reference
+ * becomes y_d plus a blend that starts at the plant's own state (e = 0, S = 0 there) and
+ * decays at lambda, the estimates are kept, the discrete switching action's history starts
+ * again, and the command moves from the safe output's at the slew limit. Before the first sample the command is u_safe. A plant sample
  * time that goes backwards (a restarted plant, or the PLANT_TIME restart flag) starts a new
  * time base: the reference restarts with the plant, the controller's clock keeps increasing.
  * Not reentrant for one app_t: call app_on_frame() and app_tick() from one context, or guard.
@@ -36,6 +39,7 @@
 
 #include "ctl.h"
 #include "protocol.h"
+#include "reentry.h"
 #include "reference.h"
 #include "tuning.h"
 #include "xcp.h"
@@ -116,7 +120,10 @@ typedef struct {
     uint32_t tlm_count;
     uint8_t theta_cursor;
     app_hal_stats_t hal;     /**< written by the HAL */
-    float yd[CTL_MAX_ORDER + 1]; /**< the reference y_d^(0..n) of the last controlled sample */
+    float yd[CTL_MAX_ORDER + 1]; /**< the reference y_d^(0..n) of the last controlled sample
+                                      (with the re-entry blend while one runs) */
+    bool rejoin;             /**< the next controlled sample ends a stale fault */
+    reentry_t reentry;       /**< the bumpless re-entry blend (reentry.h) */
     bool xcp_on;             /**< the XCP slave answers */
     xcp_t xcp;
     ctl_tuning_t cal;        /**< calibration working page (XCP page 1) */
