@@ -23,7 +23,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             app_tick(&app);
             proto_frame_t out[APP_MAX_TX];
             (void)app_take_tx(&app, out, APP_MAX_TX);
-            FUZZ_CHECK(isfinite(app.u) && (fabsf(app.u) <= app.ctl.p.u_max));
+            FUZZ_CHECK(isfinite(app.u) && (app.u >= app.ctl.p.u_min) &&
+                       (app.u <= app.ctl.p.u_max));
         }
     }
     const proto_rx_stats_t *s = &app.rx.stats;

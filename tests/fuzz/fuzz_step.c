@@ -68,6 +68,11 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     p.g.theta0[0] = 0.5f * (p.g.lower[0] + p.g.upper[0]);
     p.g.delta = glo * take(data, size, &at, 1e-3f, 0.99f);
     p.g.gamma[0] = take(data, size, &at, 1e-2f, 1e6f);
+    /* the actuator as it is: a range from [-u_max, u_max] to one-sided [0, u_max], and
+     * either input sign (taken last, so the corpus's earlier bytes keep their meaning) */
+    p.u_min = -p.u_max * take(data, size, &at, 0.0f, 1.0f);
+    p.input_sign = ((at < size) && ((data[at] & 1U) != 0U)) ? -1.0f : 1.0f;
+    at++;
     if (ctl_init(&c, &p) != CTL_OK) {
         return 0; /* rejected configurations are the validator's business (fuzz_params) */
     }

@@ -1,7 +1,7 @@
 /**
  * @file props.h
  * @brief Properties that hold for any accepted configuration, whatever the inputs: the
- *        command is finite with |u| <= u_max, den >= g_m, and every estimate stays in
+ *        command is finite within [u_min, u_max], den >= g_m, and every estimate stays in
  *        Omega_delta = [a - delta, b + delta].
  */
 #ifndef FUZZ_PROPS_H
@@ -14,7 +14,7 @@
 
 static inline void check_step(const ctl_t *c, const ctl_output_t *o)
 {
-    FUZZ_CHECK(isfinite(o->u) && (fabsf(o->u) <= c->p.u_max));
+    FUZZ_CHECK(isfinite(o->u) && (o->u >= c->p.u_min) && (o->u <= c->p.u_max));
     if (o->status == CTL_OK) {
         FUZZ_CHECK(o->den >= c->p.g_m);
     }
