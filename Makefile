@@ -105,6 +105,7 @@ help:
 	@echo "                as the firmware checks it; TARGET_PARAMS_UNCHECKED=1 skips that, for"
 	@echo "                the boot test of the image's own rejection)"
 	@echo "make pil        the control core on an emulated Cortex-M4F over recorded vectors"
+	@echo "                (PLANT=my_plant.toml: that plant file's design only)"
 	@echo "make target-boot  boot the image in qemu: safe state without a bxCAN model"
 	@echo "make bench      benchmarks: controller step (ctl_bench, callgrind), SIL run, numpy"
 	@echo "                comparison; it also builds the MCU image (make target), runs the PIL"
@@ -270,8 +271,18 @@ $(TGT)/pil_vectors_plant_%.c: tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BU
                             host_sim/plants/%.toml $(wildcard host_sim/design/*.py)
 	@mkdir -p $(TGT)
 	$(PY) tools/pil/make_vectors.py $@ --plant $* --switching-mode discrete --start 0
-pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS))))
-	@set -e; $(foreach m,$(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS)),echo "== pil $(m)"; \
+# make pil PLANT=my_plant.toml (or a library name): that plant file's design only, its
+# first 2 s, the vectors made again on every call (the file is yours to change)
+ifeq ($(PLANT),)
+PIL_RUN := $(PIL_MODES) $(addprefix plant_,$(PIL_PLANTS))
+else
+PIL_RUN := own
+endif
+$(TGT)/pil_vectors_own.c: FORCE tools/pil/make_vectors.py $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so
+	@mkdir -p $(TGT)
+	$(PY) tools/pil/make_vectors.py $@ --plant $(PLANT) --switching-mode discrete --start 0
+pil: $(addprefix $(TGT)/pil_,$(addsuffix .elf,$(PIL_RUN)))
+	@set -e; $(foreach m,$(PIL_RUN),echo "== pil $(m)"; \
 	  timeout 300 $(QEMU_M4) -icount shift=0 -kernel $(TGT)/pil_$(m).elf;)
 
 # Which configuration the image holds is a dependency too: a different TARGET_PARAMS (even an

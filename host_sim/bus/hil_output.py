@@ -12,6 +12,21 @@ from host_sim.bus.hil_result import HilResult, summary
 from host_sim.support.atomic import savefig_atomic, savetxt_atomic, write_text_atomic
 
 
+def plant_units(params: dict) -> dict[str, str]:
+    """The figure's names and bracketed units from a design's meta.units (PARAMS.json);
+    the paper plant's when the file has none."""
+    meta = params.get("meta")
+    units = meta.get("units") if isinstance(meta, dict) else None
+    if not isinstance(units, dict):
+        return {"S": " [m/s]", "x1": " [m]", "u": " [N]", "x1_name": "x1", "u_name": "u"}
+
+    def br(u: str) -> str:
+        return f" [{u}]" if u else ""
+    return {"S": br(str(units["S"])), "x1": br(str(units["states"][0]["unit"])),
+            "u": br(str(units["input"]["unit"])), "x1_name": str(units["states"][0]["name"]),
+            "u_name": str(units["input"]["name"])}
+
+
 def plot_result(r: HilResult, out: Path) -> Path:
     """S against S_LIM, tracking, command and the g estimate (from telemetry) of a HIL run.
     Real time: on the firmware's clock (FW_SYNC), with the periods whose sample was not
@@ -27,12 +42,14 @@ def plot_result(r: HilResult, out: Path) -> Path:
     t = r.fw_t if realtime and r.fw_t is not None else r.t
     axes[0].plot(t, r.s(), lw=0.9, label="S")
     draw_s_lim(axes[0], s_lim)
-    axes[0].set_ylabel("S (plant side)")
+    units = plant_units(r.params)
+    axes[0].set_ylabel(f"S (plant side){units['S']}")
     axes[0].set_title(f"HIL {r.mode}, {r.case}: {r.firmware.get('where', where_measured())}")
-    axes[1].plot(t, r.x[:, 0], lw=0.9, label="x1")
+    axes[1].plot(t, r.x[:, 0], lw=0.9, label=units["x1_name"])
     axes[1].plot(t, r.yd[:, 0], lw=0.9, ls="--", label="y_d")
-    axes[2].plot(t, r.u, lw=0.8, label="u")
-    axes[2].set_ylabel("u (FW_ACTUATOR)")
+    axes[1].set_ylabel(f"{units['x1_name']}{units['x1']}")
+    axes[2].plot(t, r.u, lw=0.8, label=units["u_name"])
+    axes[2].set_ylabel(f"u (FW_ACTUATOR){units['u']}")
     if realtime and r.controlled is not None and np.any(~r.controlled):
         miss = t[~r.controlled]
         for ax in axes[:3]:

@@ -160,4 +160,6 @@ def summary(r: HilResult) -> dict[str, Any]:
         "firmware": {k: v for k, v in r.firmware.items() if k != "stderr"},
         "bus_logs": r.bus_logs,
         "left_region": region_exit(r, r.region),
+        "units": (r.params.get("meta") or {}).get("units")
+        if isinstance(r.params.get("meta"), dict) else None,
     }

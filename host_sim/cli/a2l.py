@@ -24,11 +24,22 @@ def add_parser(sub: Any) -> None:
     p.add_argument("--bitrate", type=int, default=1_000_000, help="BAUDRATE (1000000)")
     p.add_argument("--period-us", type=int, default=1000,
                    help="the DAQ event's cycle, the control period (1000 us)")
+    p.add_argument("--params", metavar="PARAMS.json",
+                   help="a design's PARAMS.json (python -m host_sim design): the units of "
+                        "its plant instead of the paper plant's N and m/s")
     p.set_defaults(func=run)
 
 
 def run(a: argparse.Namespace) -> int:
     """Write the A2L of the ELF."""
-    n = a2l.write(a.elf, a.output, a.cmd_id, a.res_id, a.bitrate, a.period_us)
+    units = None
+    if a.params:
+        from host_sim.sil import params as params_mod
+        meta = params_mod.load(a.params).get("meta") or {}
+        units = meta.get("units") if isinstance(meta, dict) else None
+        if not units:
+            raise ValueError(f"{a.params}: no meta.units (write it with python -m host_sim "
+                             "design, which records the plant's units there)")
+    n = a2l.write(a.elf, a.output, a.cmd_id, a.res_id, a.bitrate, a.period_us, units)
     print(f"wrote {a.output}: {n} objects of {Path(a.elf).name}")
     return 0

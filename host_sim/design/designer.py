@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from host_sim.design.design_dbc import signal_units, write_design_dbc
 from host_sim.design.design_report import report_markdown
 from host_sim.design.g_network import design_g, smallest_estimate
 from host_sim.design.gain_check import gain_warnings
@@ -168,7 +169,9 @@ def train(model: PlantModel) -> Trained:
                  "fit_max_error": float(np.max(np.abs(err))),
                  "g_range": [g_lo, g_hi], "input_sign": int(sign),
                  "g_region_ratio": gd.ratio, "g_fit_rms_error": gd.fit_rms,
-                 "g_fit_max_relative_error": gd.fit_max_rel},
+                 "g_fit_max_relative_error": gd.fit_max_rel,
+                 "units": signal_units([(s.name, s.unit) for s in spec.states],
+                                       spec.input.name, spec.input.unit)},
     }
     tune(model, params, g_ratio_max(model, params), why)
     params["meta"]["rules"] = why
@@ -264,6 +267,7 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
                "fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error,
                "f_scale": tr.f_scale, "warnings": warnings, "params": str(params_path),
                "scenario": str(sc_path), "figure_png": str(fig), "g_png": str(g_fig)}
+    summary["dbc"] = str(write_design_dbc(tr.params, out / f"{model.name}.dbc"))
     write_text_atomic(out / f"{model.name}_design.md",
                       report_markdown(model, tr.params, summary, fig.name, g_fig.name))
     write_text_atomic(out / f"{model.name}_design.json", json.dumps(summary, indent=1) + "\n")

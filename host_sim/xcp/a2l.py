@@ -207,10 +207,21 @@ def member(elf: str | Path, path: str) -> int:
     return _find_struct(Path(elf), "app_t").member(path)[0]
 
 
-def objects(elf: str | Path) -> dict[str, XcpObject]:
-    """Every object of MEASUREMENTS and CHARACTERISTICS, by A2L name, as laid out in elf."""
+def plant_units(units: dict[str, Any] | None) -> dict[str, str]:
+    """The tables' units ("N" the input's, "m/s" S's) replaced by a design's (PARAMS.json's
+    meta.units, host_sim.design.design_dbc.signal_units); none given: the paper plant's."""
+    if not units:
+        return {}
+    u, s = str(units["input"]["unit"]), str(units["S"])
+    return {"N": u, "N/s": f"{u}/s" if u else "1/s", "m/s": s}
+
+
+def objects(elf: str | Path, units: dict[str, Any] | None = None) -> dict[str, XcpObject]:
+    """Every object of MEASUREMENTS and CHARACTERISTICS, by A2L name, as laid out in elf;
+    units: a design's meta.units (plant_units), for its plant's own units."""
     app = _find_struct(Path(elf), "app_t")
     out: dict[str, XcpObject] = {}
+    swap = plant_units(units)
 
     def add(name: str, path: str, unit: str, comment: str, cal: bool, lo: float, hi: float,
             values: tuple = ()) -> None:
@@ -223,27 +234,36 @@ def objects(elf: str | Path) -> dict[str, XcpObject]:
                      for i in range(lay.count)]
         for n, p, o, el in items:
             a2l_type, fmt = _TYPES[(el.kind, el.size)]
-            out[n] = XcpObject(n, p, o, a2l_type, fmt, unit, comment, cal, lo, hi, values)
+            out[n] = XcpObject(n, p, o, a2l_type, fmt, swap.get(unit, unit), comment, cal, lo,
+                               hi, values)
 
     for name, path, unit, comment in MEASUREMENTS:
         add(name, path, unit, comment, False, -1e30, 1e30,
             FAULT_STATES if name == "fault_state" else ())
     for name, path, unit, comment, lo, hi in CHARACTERISTICS:
+        if name == "d" and units:  # D bounds a term of x_n' (u_c's numerator): x_n's unit / s
+            unit = f"{units['S']}/s"
         add(name, path, unit, comment, True, lo, hi)
     return out
 
 
 def _compu_name(unit: str) -> str:
-    return "CM_" + ("IDENT" if not unit else
-                    unit.replace("/", "_per_").replace("^", "").replace(" ", "_"))
+    """An A2L identifier for the unit's conversion method (letters, digits and _ only)."""
+    if not unit:
+        return "CM_IDENT"
+    text = unit.replace("/", "_per_").replace("^", "").replace(" ", "_")
+    return "CM_" + "".join(c if (c.isascii() and (c.isalnum() or c == "_")) else "_"
+                           for c in text)
 
 
 def write(elf: str | Path, out: str | Path, can_id_cmd: int = 0x7F0, can_id_res: int = 0x7F1,
-          bitrate: int = 1_000_000, period_us: int = 1000) -> int:
-    """Write the A2L of elf to out (atomically); returns the number of objects."""
+          bitrate: int = 1_000_000, period_us: int = 1000,
+          units: dict[str, Any] | None = None) -> int:
+    """Write the A2L of elf to out (atomically); returns the number of objects. units: a
+    design's meta.units, for the plant's own units (plant_units)."""
     from host_sim.support.atomic import write_text_atomic
-    objs = objects(elf)
-    units = sorted({o.unit for o in objs.values()})
+    objs = objects(elf, units)
+    unit_names = sorted({o.unit for o in objs.values()})
     lines = [
         "ASAP2_VERSION 1 71",
         f'/begin PROJECT rbfctl "switching robust adaptive RBF controller, firmware {__version__}"',
@@ -296,7 +316,7 @@ def write(elf: str | Path, out: str | Path, can_id_cmd: int = 0x7F0, can_id_res:
         "      /end XCP_ON_CAN",
         "    /end IF_DATA",
     ]
-    for u in units:
+    for u in unit_names:
         lines += [f'    /begin COMPU_METHOD {_compu_name(u)} "{u or "no unit"}" IDENTICAL '
                   f'"%.6" "{u}"', "    /end COMPU_METHOD"]
     lines += ['    /begin COMPU_METHOD CM_FAULT_STATE "application state" TAB_VERB "%.0" ""',

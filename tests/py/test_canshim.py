@@ -188,4 +188,26 @@ def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
     assert data["controlled"][0] == 1 and data["u"][0] != 0.0
     summary = json.loads((tmp_path / "design_realtime.json").read_text())
     assert summary["left_region"] is None, summary["left_region"]
+    # the run's summary carries the design's names and units (meta.units of its PARAMS.json)
+    assert summary["units"]["input"] == {"name": "coil current squared", "unit": "A^2"}
+    assert (tmp_path / "design_realtime.png").stat().st_size > 0
     assert proc.returncode == 0, proc.stdout + proc.stderr
+
+
+def test_with_canshim_runs_hil_for_your_own_plant(tmp_path) -> None:
+    """tools/with-canshim.sh is the one command for HIL where the kernel has no vcan: a
+    designed plant's scenario in lockstep, the SIL run number for number; without a command
+    it says how to call it (exit 2)."""
+    py = REPO / ".venv" / "bin" / "python"
+    scenario = REPO / "host_sim" / "plants" / "designs" / "maglev_scenario.toml"
+    proc = subprocess.run([str(REPO / "tools" / "with-canshim.sh"), str(py), "-m", "host_sim",
+                           "hil", str(scenario), "--case", "design", "--mode", "lockstep",
+                           "--steps", "300", "--compare-sil", "-q", "--no-bus-log", "--out",
+                           str(tmp_path)], capture_output=True, text=True, timeout=180,
+                          cwd=REPO)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "measured on: canshim" in proc.stdout
+    assert "lockstep vs SIL over 300 steps: max |dx| 0, max |du| 0: identical" in proc.stdout
+    bare = subprocess.run([str(REPO / "tools" / "with-canshim.sh")], capture_output=True,
+                          text=True, timeout=30)
+    assert bare.returncode == 2 and "usage: tools/with-canshim.sh COMMAND" in bare.stderr

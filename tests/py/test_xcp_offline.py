@@ -115,3 +115,34 @@ def test_a_bad_secret_file_says_what_is_wrong(tmp_path, text, what) -> None:
         key.read_secret(f)
     f.write_text("0011 2233 4455 6677\n8899 aabb ccdd eeff\n")
     assert key.read_secret(f) == bytes.fromhex("00112233445566778899aabbccddeeff")
+
+
+def test_the_a2l_of_a_design_carries_its_plants_units(tmp_path) -> None:
+    """--params a design's PARAMS.json: u, u_c, u_min... in the plant's input unit (A^2 for
+    the levitated ball), S and Phi in x_n's (m/s), instead of the paper's N; a PARAMS.json
+    without meta.units is a one-line error."""
+    import subprocess
+    import sys
+
+    from host_sim.design.designer import train
+    from host_sim.plant import plantfile
+    from host_sim.sil import params as params_mod
+    elf = REPO / "build" / "host" / "firmware"
+    p = tmp_path / "maglev_params.json"
+    params_mod.save(train(plantfile.find("maglev")).params, p)
+    out = tmp_path / "maglev.a2l"
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", str(elf), "-o", str(out),
+                           "--params", str(p)], capture_output=True, text=True, cwd=REPO,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    text = out.read_text()
+    assert '/begin COMPU_METHOD CM_A2 "A^2"' in text
+    assert "MEASUREMENT u \"command applied" in text and "FLOAT32_IEEE CM_A2 " in text
+    assert "CM_N " not in text and 'COMPU_METHOD CM_m_per_s "m/s"' in text
+    bare = tmp_path / "bare.json"
+    bare.write_text((REPO / "host_sim" / "scenarios" / "paper_params.json").read_text())
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", str(elf), "-o",
+                           str(tmp_path / "x.a2l"), "--params", str(bare)],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 2 and "no meta.units" in proc.stderr
+    assert not (tmp_path / "x.a2l").exists()

@@ -80,3 +80,20 @@ def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: st
     from cinit import f32
     assert f".u_min = {f32(params['actuator'].get('u_min', -params['actuator']['u_max']))}" \
         in config
+
+
+def test_pil_of_your_own_plant_file(tmp_path: Path) -> None:
+    """make pil PLANT=FILE: a plant file outside the library (here a copy of the levitated
+    ball, no [design] table) designed, its first 2 s replayed on the emulated Cortex-M4F,
+    every output within tolerance of the host build."""
+    plant = tmp_path / "myball.toml"
+    plant.write_text((REPO / "host_sim" / "plants" / "maglev.toml").read_text()
+                     .replace('name = "maglev"', 'name = "myball"'))
+    tgt = tmp_path / "target"
+    proc = subprocess.run(["make", "-s", "-C", str(REPO), f"TGT={tgt}", f"PLANT={plant}", "pil"],
+                          capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    out = proc.stdout + proc.stderr  # the image reports on the emulator's console
+    assert "2000 steps of plant myball.toml (discrete switching)" in out
+    assert "on the Cortex-M4F, 0 outputs out of tolerance" in out
+    assert "== pil own" in out and "== pil paper" not in out
