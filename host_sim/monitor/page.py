@@ -1,4 +1,4 @@
-"""The live view's page: a bokeh server on 127.0.0.1 with S and +-S_LIM, u and +-u_max, the
+"""The live view's page: a bokeh server on 127.0.0.1 with S and +-S_LIM, u and [u_min, u_max], the
 estimates and the fault state, from a Telemetry (host_sim.monitor.telemetry);
 `python -m host_sim monitor`."""
 from __future__ import annotations
@@ -34,8 +34,8 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
         tg = ColumnDataSource(dict(i_g=[], v_g=[]))
         kw: dict[str, Any] = dict(frame_width=780, height=230,  # time axes aligned
                                   tools="pan,wheel_zoom,box_zoom,reset,save")
-        fs = figure(title="tracking error metric S (paper plant: m/s)", x_axis_label="t [s], "
-                    "the firmware's clock", y_axis_label="S [m/s]", **kw)
+        fs = figure(title=f"tracking error metric S [{tel.s_unit}]", x_axis_label="t [s], "
+                    "the firmware's clock", y_axis_label=f"S [{tel.s_unit}]", **kw)
         def limits(fig: Any, hi: str, lo: str) -> list[Any]:
             """The dashed +- limit pair, one legend entry."""
             return [fig.line("t", y, source=lim, color=COLORS["lim"], line_dash="dashed",
@@ -44,13 +44,14 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
                  ("S_Delta", [fs.line("t", "S_Delta", source=g, color=COLORS["S_Delta"])]),
                  ("+-S_LIM", limits(fs, "s_hi", "s_lo"))]
         fs.add_layout(Legend(items=items), "right")
-        fu = figure(title="command u (paper plant: N)", x_range=fs.x_range,
-                    x_axis_label="t [s], the firmware's clock", y_axis_label="u [N]", **kw)
+        fu = figure(title=f"command u: {tel.u_name} [{tel.u_unit}]", x_range=fs.x_range,
+                    x_axis_label="t [s], the firmware's clock",
+                    y_axis_label=f"u [{tel.u_unit}]", **kw)
         items = [("u applied (FW_ACTUATOR)", [fu.line("t", "u", source=u, color=COLORS["u"],
                                                       line_width=2)]),
                  ("u_c", [fu.line("t", "u_c", source=g, color=COLORS["u_c"])]),
                  ("u_sw", [fu.line("t", "u_sw", source=g, color=COLORS["u_sw"])]),
-                 ("+-u_max", limits(fu, "u_hi", "u_lo"))]
+                 ("u_min, u_max", limits(fu, "u_hi", "u_lo"))]
         fu.add_layout(Legend(items=items), "right")
         fst = figure(title="fault state", x_range=fs.x_range, height=160, frame_width=780,
                      x_axis_label="t [s], the firmware's clock",
@@ -82,7 +83,7 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
             if ts:
                 a, b = min(ts), max(ts)
                 lim.data = dict(t=[a, b], s_hi=[d["s_lim"]] * 2, s_lo=[-d["s_lim"]] * 2,
-                                u_hi=[d["u_max"]] * 2, u_lo=[-d["u_max"]] * 2)
+                                u_hi=[d["u_max"]] * 2, u_lo=[d["u_min"]] * 2)
             tf = sorted((i, v) for (net, i), v in d["theta"].items() if net == 0)
             tgl = sorted((i, v) for (net, i), v in d["theta"].items() if net == 1)
             th.data = dict(i_f=[i for i, _ in tf], v_f=[v for _, v in tf])
@@ -90,7 +91,8 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
             n = len(g.data["t"])
             state = STATES.get(int(g.data["state"][-1]), "?") if n and not math.isnan(
                 g.data["state"][-1]) else "unknown"
-            limits = (f"S_LIM {d['s_lim']:g}, u_max {d['u_max']:g} (from {d['limits_from']})"
+            limits = (f"S_LIM {d['s_lim']:g}, u in [{d['u_min']:g}, {d['u_max']:g}] (from "
+                      f"{d['limits_from']})"
                       if d["limits_from"] else "S_LIM and u_max unknown (give --params, or "
                       "the firmware's XCP did not answer)")
             info.text = (f"<b>{d['frames']}</b> frames, {n} telemetry groups"

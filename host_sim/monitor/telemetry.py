@@ -41,7 +41,11 @@ class Telemetry:
     stale_faults: int = 0
     s_lim: float = math.nan
     u_max: float = math.nan
+    u_min: float = math.nan         # nan: -u_max (the symmetric range)
     limits_from: str = ""
+    s_unit: str = "m/s"             # the plant's units (a design's meta.units), else the
+    u_unit: str = "N"               # paper plant's
+    u_name: str = "u"
     # decoder state
     _group: dict[str, float] = field(default_factory=dict)
     _epoch: int = 0
@@ -104,7 +108,9 @@ class Telemetry:
                    "u": dict(t=self.t_u[m:], u=self.u[m:]),
                    "theta": dict(self.theta), "frames": self.frames,
                    "stale_faults": self.stale_faults, "s_lim": self.s_lim,
-                   "u_max": self.u_max, "limits_from": self.limits_from}
+                   "u_max": self.u_max,
+                   "u_min": -self.u_max if math.isnan(self.u_min) else self.u_min,
+                   "limits_from": self.limits_from}
             since["g"], since["u"] = len(self.t), len(self.t_u)
             return out
 
@@ -143,16 +149,25 @@ def poll_limits(tel: Telemetry, channel: str, interface: str, stop: threading.Ev
             with master.Session(channel, interface=interface, timeout=2.0) as s:
                 while not stop.is_set():
                     s_lim, u_max = float(s.read("s_lim")), float(s.read("u_max"))
+                    u_min = float(s.read("u_min"))
                     with tel.lock:
-                        tel.s_lim, tel.u_max, tel.limits_from = s_lim, u_max, "XCP"
+                        tel.s_lim, tel.u_max, tel.u_min = s_lim, u_max, u_min
+                        tel.limits_from = "XCP"
                     stop.wait(2.0)
         except Exception:  # noqa: BLE001 - no firmware (yet), no XCP: try again later
             stop.wait(2.0)
 
 
 def limits_from_params(tel: Telemetry, path: Path) -> None:
-    """S_LIM and u_max of a PARAMS.json."""
+    """S_LIM, the actuator's range and, for a design's file (meta.units), the plant's units,
+    of a PARAMS.json."""
     from host_sim.sil import params as params_mod
     p = params_mod.load(path)
-    tel.s_lim, tel.u_max = float(p["s_lim"]), float(p["actuator"]["u_max"])
+    tel.s_lim = float(p["s_lim"])
+    tel.u_min, tel.u_max = params_mod.actuator_range(p)
     tel.limits_from = path.name
+    meta = p.get("meta")
+    units = meta.get("units") if isinstance(meta, dict) else None
+    if isinstance(units, dict):
+        tel.s_unit, tel.u_unit = str(units["S"]), str(units["input"]["unit"])
+        tel.u_name = str(units["input"]["name"])

@@ -132,3 +132,22 @@ def test_the_page_follows_a_live_hil_run(tmp_path) -> None:
     assert (tmp_path / "page.png").exists(), r.stderr + (tmp_path / "mon.err").read_text()
     assert count_color(tmp_path / "page.png", S_BLUE) > 1000
     assert count_color(tmp_path / "page.png", LIM_RED) > 1000  # S_LIM, u_max over XCP
+
+
+def test_a_designs_params_give_the_live_view_its_units_and_range(tmp_path) -> None:
+    """--params of a design: S_LIM, the actuator's range [u_min, u_max] (the levitated ball's
+    [0, 9], not +-9) and the plant's units for the axes; the paper's file: N and m/s."""
+    from host_sim.design.designer import train
+    from host_sim.monitor.telemetry import Telemetry, limits_from_params
+    from host_sim.plant import plantfile
+    from host_sim.sil import params as params_mod
+    p = tmp_path / "maglev_params.json"
+    params_mod.save(train(plantfile.find("maglev")).params, p)
+    tel = Telemetry()
+    limits_from_params(tel, p)
+    d = tel.take({})
+    assert (d["u_min"], d["u_max"]) == (0.0, 9.0) and d["s_lim"] == pytest.approx(1e-3)
+    assert (tel.u_unit, tel.s_unit, tel.u_name) == ("A^2", "m/s", "coil current squared")
+    paper = Telemetry()
+    limits_from_params(paper, REPO / "host_sim" / "scenarios" / "paper_params.json")
+    assert paper.take({})["u_min"] == -10.0 and (paper.u_unit, paper.s_unit) == ("N", "m/s")
