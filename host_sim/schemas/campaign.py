@@ -29,7 +29,7 @@ class Criteria(Strict):
     tracking_target: bool = True  # RMS e after the transient <= the plant file's [target]
     no_numeric_fault: bool = True
     no_clamp: bool = False
-    max_limited_share: Annotated[float, Field(ge=0, le=1)] = 1.0  # of periods with |u| = u_max
+    max_limited_share: Annotated[float, Field(ge=0, le=1)] = 1.0  # of periods with u at a limit
 
 
 class CampaignFile(Strict):

@@ -98,3 +98,24 @@ def test_the_levitated_ball_has_no_design_table() -> None:
     p = train(model).params
     assert p["s_lim"] == pytest.approx(1e-4 * 10.0) and p["phi"] == pytest.approx(1e-4)
     assert p["actuator"]["u_min"] == 0.0 and p["actuator"]["u_max"] == 9.0
+
+
+def test_design_with_a_campaign_over_the_ranges_reports_its_pass_rate(tmp_path) -> None:
+    """--campaign 1000: the levitated ball's design over its a-priori ranges, every run
+    passing, accepted at the default 99 %; the report gets the line, the last line stays the
+    design's."""
+    import subprocess
+    import sys
+
+    from conftest import REPO
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "design", "maglev", "-o",
+                           str(tmp_path), "--campaign", "1000", "-q"], capture_output=True,
+                          text=True, cwd=REPO, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    lines = proc.stdout.splitlines()
+    assert lines[-1].startswith("design maglev: target met")
+    assert ("campaign over the ranges: 1000 of 1000 runs passed, 95% [99.63%, 100.00%]: "
+            "accepted") in proc.stdout
+    report = (tmp_path / "maglev_design.md").read_text()
+    assert "## Campaign over the ranges" in report and "1000 of 1000 runs passed" in report
+    assert (tmp_path / "campaign" / "summary.json").exists()
