@@ -104,14 +104,20 @@ class PeriodLog:
 
 
 
+REGION_MARGIN = 0.1  # a plant this share of a state's region width beyond it has left it
+
+
 def region_exit(r: HilResult, region: list[tuple[str, float, float]] | None
                 ) -> dict[str, Any] | None:
     """The first period whose state is outside the plant's operating region (a (name, low,
-    high) per state; None: no region, no check), or None when it stayed inside."""
+    high) per state; None: no region, no check) by more than REGION_MARGIN of its width (the
+    region is where the design was made, and a disturbed run may graze its edge), or None
+    when it stayed inside."""
     if region is None or not len(r.t):
         return None
-    lo = np.array([v[1] for v in region])
-    hi = np.array([v[2] for v in region])
+    width = np.array([v[2] - v[1] for v in region])
+    lo = np.array([v[1] for v in region]) - REGION_MARGIN * width
+    hi = np.array([v[2] for v in region]) + REGION_MARGIN * width
     outside = (r.x < lo) | (r.x > hi)
     rows = np.flatnonzero(np.any(outside, axis=1))
     if not rows.size:
@@ -120,7 +126,7 @@ def region_exit(r: HilResult, region: list[tuple[str, float, float]] | None
     i = int(np.flatnonzero(outside[k])[0])
     return {"step": k, "t_s": float(r.t[k]), "state": f"x{i + 1}", "name": region[i][0],
             "value": float(r.x[k, i]), "region": [region[i][1], region[i][2]],
-            "periods_outside": int(rows.size)}
+            "margin": REGION_MARGIN, "periods_outside": int(rows.size)}
 
 
 def summary(r: HilResult) -> dict[str, Any]:

@@ -94,8 +94,9 @@ def _left_line(left: dict[str, Any]) -> str:
     """The line that says where the plant left its operating region."""
     lo, hi = left["region"]
     return (f"  PLANT LEFT ITS REGION: {left['state']} ({left['name']}) = {left['value']:.4g} "
-            f"outside [{lo:g}, {hi:g}] at t = {left['t_s']:.3f} s (period {left['step']}); "
-            f"{left['periods_outside']} periods outside in all")
+            f"outside [{lo:g}, {hi:g}] by more than {100 * left['margin']:g} % of its width "
+            f"at t = {left['t_s']:.3f} s (period {left['step']}); "
+            f"{left['periods_outside']} periods that far out in all")
 
 
 def run(a: argparse.Namespace) -> int:

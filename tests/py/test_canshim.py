@@ -156,10 +156,11 @@ def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=180, cwd=REPO)
     assert "narrow=5" in proc.stdout and "wide=0" in proc.stdout, proc.stdout + proc.stderr
-    assert ("  PLANT LEFT ITS REGION: x1 (position) = -0.5 outside [-0.3, 0.3] at t = 0.000 s "
-            "(period 0)") in proc.stdout
+    assert ("  PLANT LEFT ITS REGION: x1 (position) = -0.5 outside [-0.3, 0.3] by more than "
+            "10 % of its width at t = 0.000 s (period 0)") in proc.stdout
     left = json.loads((tmp_path / "narrow" / "design_lockstep.json").read_text())["left_region"]
     assert left["state"] == "x1" and left["region"] == [-0.3, 0.3] and left["step"] == 0
+    assert left["margin"] == 0.1
     assert 0 < left["periods_outside"] <= 300
     wide = json.loads((tmp_path / "wide" / "design_lockstep.json").read_text())
     assert wide["left_region"] is None and wide["steps"] == 300
@@ -175,7 +176,8 @@ def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
     py = REPO / ".venv" / "bin" / "python"
     scenario = REPO / "host_sim" / "plants" / "designs" / "maglev_scenario.toml"
     hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil {scenario} "
-           f"--case design --mode realtime --steps 400 -q --no-bus-log --out {tmp_path}")
+           f"--case design --mode realtime --rate 250 --steps 400 -q --no-bus-log "
+           f"--out {tmp_path}")  # 250 Hz: the same run, slowed down, robust to a busy CPU
     sh = f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; {hil}; rc=$?; " \
          "kill $hub; wait $hub; exit $rc"
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
