@@ -104,7 +104,7 @@ class PeriodLog:
 
 
 
-REGION_MARGIN = 0.1  # a plant this share of a state's region width beyond it has left it
+REGION_MARGIN = 0.5  # a plant half a state's region width beyond it has left it
 
 
 def region_exit(r: HilResult, region: list[tuple[str, float, float]] | None

@@ -89,7 +89,8 @@ def test_refusals_leave_the_controller_running_on_its_parameters(xrig) -> None:
 
 def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tmp_path,
                                                                        secret_file) -> None:
-    """u_max lowered below the command: the next tick's command is at the new limit; phi
+    """The actuator's range [u_min, u_max] narrowed below the command (both ends, written
+    before one tick: one calibration): the next tick's command is at the new limit; phi
     above S_LIM: refused, the command unchanged; the estimates and the run go on."""
     rig = Rig(paper, tmp_path, extra=["--xcp-secret-file", str(secret_file)])
     try:
@@ -107,6 +108,7 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
             assert s.read("cal_applied") == 0
             assert s.read("u_max") == pytest.approx(rig.params["actuator"]["u_max"])
             new_max = 0.25 * abs(u_same)
+            s.write("u_min", -new_max)  # u_min first: the range stays valid at every write
             s.write("u_max", new_max)  # takes effect at the next tick (a sample's, or a
             u_new = _step(rig, x)      # lockstep time-out's: tests/c/test_app_xcp.c has that)
             assert s.read("cal_applied") == 1
@@ -116,7 +118,7 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
             assert abs(u_back) > new_max
         summary = rig.stop()
         assert summary["controlled"] == 8
-        assert summary["cal_applied"] == 2  # u_max, then page 0 (the refused phi is not)
+        assert summary["cal_applied"] == 2  # the range, then page 0 (the refused phi is not)
         assert "calibrations applied" in summary["stderr"]
     finally:
         if rig.fw.proc.poll() is None:

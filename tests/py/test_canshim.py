@@ -133,11 +133,12 @@ def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
 
 def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     """A plant file's region is checked on every period of a HIL run: the paper's plant with
-    a position region of +-0.3 m against a 0.5 m reference leaves it (exit 5, the JSON says
-    where); with its own +-0.75 m it stays inside (exit 0, left_region null)."""
+    a position region of +-0.2 m (+-0.4 m with the half-width margin) against a 0.5 m
+    reference leaves it (exit 5, the JSON says where); with its own +-0.75 m it stays inside
+    (exit 0, left_region null)."""
     py = REPO / ".venv" / "bin" / "python"
     text = (REPO / "host_sim" / "plants" / "msd.toml").read_text()
-    narrow = text.replace('unit = "m", region = [-0.75, 0.75]', 'unit = "m", region = [-0.3, 0.3]')
+    narrow = text.replace('unit = "m", region = [-0.75, 0.75]', 'unit = "m", region = [-0.2, 0.2]')
     assert narrow != text
     (tmp_path / "narrow.toml").write_text(narrow)
     (tmp_path / "wide.toml").write_text(text)
@@ -156,11 +157,11 @@ def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=180, cwd=REPO)
     assert "narrow=5" in proc.stdout and "wide=0" in proc.stdout, proc.stdout + proc.stderr
-    assert ("  PLANT LEFT ITS REGION: x1 (position) = -0.5 outside [-0.3, 0.3] by more than "
-            "10 % of its width at t = 0.000 s (period 0)") in proc.stdout
+    assert ("  PLANT LEFT ITS REGION: x1 (position) = -0.5 outside [-0.2, 0.2] by more than "
+            "50 % of its width at t = 0.000 s (period 0)") in proc.stdout
     left = json.loads((tmp_path / "narrow" / "design_lockstep.json").read_text())["left_region"]
-    assert left["state"] == "x1" and left["region"] == [-0.3, 0.3] and left["step"] == 0
-    assert left["margin"] == 0.1
+    assert left["state"] == "x1" and left["region"] == [-0.2, 0.2] and left["step"] == 0
+    assert left["margin"] == 0.5
     assert 0 < left["periods_outside"] <= 300
     wide = json.loads((tmp_path / "wide" / "design_lockstep.json").read_text())
     assert wide["left_region"] is None and wide["steps"] == 300
