@@ -46,15 +46,14 @@ def run(node: PlantNode, steps: int | None = None, progress: bool = False,
     raw_tlm: list[tuple[float, int, bytes]] = []
     node.plant.step(list(x), 0.0, 0.0, ts, node.scenario.substeps)  # warm the paths up
     node.ref.derivatives(0.0, n)
+    while recv(False) is not None:  # SYNCs queued while the plant started are stale
+        pass
     start, cpu0 = time.perf_counter(), time.process_time()
     every = max(steps // 10, 1)
     with (rt_settings.realtime() if plant_rt else rt_settings.none()) as got:
         node.rt_settings = got
-        # SYNCs queued while the plant started (mlockall alone can take 100 ms) are stale:
-        # answered, each would be a period run at u_safe in a burst
-        while recv(False) is not None:
-            pass
-        start = time.perf_counter()
+        # SYNCs that queue while the settings are made (mlockall can take 100 ms) arrive in
+        # a burst; until the firmware answers sample 0 each one only sends sample 0 again
         try:
             while k <= steps:
                 item = recv(True)
