@@ -220,7 +220,10 @@ def main(argv: list[str] | None = None) -> int:
                          "CAN1_SCE_IRQHandler)")
     ap.add_argument("--indirect", action="append", default=[], metavar="CALLER=CALLEE",
                     help="resolve an indirect call (repeatable)")
-    ap.add_argument("--flash-max", type=int, default=32 * 1024, help="bytes (default 32 KiB)")
+    # The STM32F405/407's whole flash (1 MiB, hal/stm32f4/stm32f405.ld): the project's own
+    # 32 KiB limit was raised to it for the XCP tool support (issue 20), which needs more.
+    ap.add_argument("--flash-max", type=int, default=1024 * 1024,
+                    help="bytes (default 1 MiB, the STM32F405's flash)")
     ap.add_argument("--ram-max", type=int, default=8 * 1024, help="bytes (default 8 KiB)")
     ap.add_argument("--stack-max", type=int, default=1024,
                     help="control path stack, bytes (default 1 KiB)")
