@@ -62,7 +62,8 @@ QEMU_M4   := qemu-system-arm -M netduinoplus2 -nographic -monitor none -serial n
 # configuration compiled in (TARGET_PARAMS: a PARAMS.json; default: the HIL's case adapt_sw).
 TGT_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c hal/lateness.c hal/app_bridge.c \
              $(addprefix hal/stm32f4/,startup.c clock.c hal_status.c hal_timer.c hal_can.c \
-               bxcan_timing.c frame_queue.c gpio.c iwdg.c console.c main.c) $(TGT)/fw_config.c
+               bxcan_timing.c frame_queue.c gpio.c iwdg.c console.c hal_random.c main.c) \
+             $(TGT)/fw_config.c
 TGT_OBJ   := $(addprefix $(TGT)/obj/,$(notdir $(TGT_SRC:.c=.o)))
 TGT_CFLAGS := $(WARN) -O2 -g -ffp-contract=off $(ARM_FLAGS) -ffunction-sections -fdata-sections \
              -fstack-usage $(FW_INC) -I$(GEN) -Ihal -Ihal/stm32f4
@@ -71,7 +72,8 @@ TGT_LDFLAGS := $(ARM_FLAGS) -nostartfiles --specs=nano.specs --specs=nosys.specs
 TARGET_PARAMS ?=
 vpath %.c $(FW_DIRS) $(GEN) hal hal/stm32f4 $(TGT)
 all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_bench \
-     $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub $(BUILD)/rbfctl.a2l
+     $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub $(BUILD)/rbfctl.a2l \
+     $(BUILD)/librbfctl_seedkey.so
 
 # The socket-level stand-in for CAN_RAW (timing instrument for kernels without CAN; see
 # tools/canshim/canshim.c): LD_PRELOAD library and its hub. Linux-only host tools.
@@ -82,6 +84,59 @@ $(BUILD)/canshim.so: tools/canshim/canshim.c tools/canshim/canshim.h | $(BUILD)
 	$(CC) $(SHIM_CFLAGS) -fPIC -shared $< -o $@ -ldl
 $(BUILD)/canshim_hub: tools/canshim/canshim_hub.c tools/canshim/canshim.h | $(BUILD)
 	$(CC) $(SHIM_CFLAGS) $< -o $@
+
+# ---- The seed & key library (tools/seedkey/seedkey.h) ---------------------------------------
+# The firmware's key derivation, with its own siphash.c, behind the ASAM seed & key interface
+# CANape, INCA and pyxcp load. The secret stays out: each call reads the file that
+# RBFCTL_XCP_SECRET_FILE names. `make seedkey`: the Linux library (in `all` too) and, where
+# MinGW-w64 is installed (tools/setup.sh), the Windows DLLs, 64 and 32 bit, __cdecl exports.
+# `make seedkey SEEDKEY_SECRET=FILE`: the same with FILE's secret compiled in, into
+# build/host/seedkey_secret/ or SEEDKEY_DIR=DIR (the libraries in build/host/ stay without
+# it); make warns.
+SK_SRC     := tools/seedkey/seedkey.c firmware/comm/siphash.c
+SK_DEPS    := $(SK_SRC) tools/seedkey/seedkey.h firmware/comm/siphash.h firmware/comm/xcp.h \
+              firmware/comm/protocol.h firmware/control/ctl_config.h
+SK_CFLAGS  := $(WARN) $(OPT) -DRBFCTL_SEEDKEY_BUILD -Itools/seedkey -Ifirmware/comm \
+              -Ifirmware/control
+SK_DLLFLAGS := -shared -static-libgcc -Wl,--no-insert-timestamp
+SK_MINGW64 := $(shell command -v x86_64-w64-mingw32-gcc 2>/dev/null)
+SK_MINGW32 := $(shell command -v i686-w64-mingw32-gcc 2>/dev/null)
+SEEDKEY_DIR ?= $(BUILD)/seedkey_secret
+SK_SECRET_DIR := $(SEEDKEY_DIR)
+SK_DIR     := $(if $(SEEDKEY_SECRET),$(SK_SECRET_DIR),$(BUILD))
+SK_LIBS    := librbfctl_seedkey.so $(if $(SK_MINGW64),rbfctl_seedkey.dll) \
+              $(if $(SK_MINGW32),rbfctl_seedkey32.dll)
+seedkey: $(addprefix $(SK_DIR)/,$(SK_LIBS))
+	@$(if $(SK_MINGW64)$(SK_MINGW32),:,echo "seedkey: no MinGW-w64 here (tools/setup.sh \
+	  installs it): no Windows DLLs")
+	@$(if $(SEEDKEY_SECRET),echo "seedkey: WARNING: the libraries in $(SK_DIR)/ hold the \
+	  secret of $(SEEDKEY_SECRET): a copy of them unlocks every controller with that \
+	  secret. Give them to no one you would not give the secret." >&2,:)
+%/librbfctl_seedkey.so: $(SK_DEPS)
+	@mkdir -p $(@D)
+	$(CC) $(SK_CFLAGS) $(SK_EXTRA) -fPIC -fvisibility=hidden -shared $(SK_SRC) -o $@
+%/rbfctl_seedkey.dll: $(SK_DEPS)
+	@mkdir -p $(@D)
+	x86_64-w64-mingw32-gcc $(SK_CFLAGS) $(SK_EXTRA) $(SK_DLLFLAGS) $(SK_SRC) -o $@
+%/rbfctl_seedkey32.dll: $(SK_DEPS)
+	@mkdir -p $(@D)
+	i686-w64-mingw32-gcc $(SK_CFLAGS) $(SK_EXTRA) $(SK_DLLFLAGS) $(SK_SRC) -o $@
+# The compiled-in secret: a header made from FILE (32 hexadecimal digits, whitespace ignored),
+# in a folder only its owner can read, rewritten only when the secret changes.
+$(addprefix $(SK_SECRET_DIR)/,librbfctl_seedkey.so rbfctl_seedkey.dll rbfctl_seedkey32.dll): \
+    $(SK_SECRET_DIR)/seedkey_secret.h
+$(SK_SECRET_DIR)/%: SK_EXTRA := -DRBFCTL_SEEDKEY_BUILTIN -I$(SK_SECRET_DIR)
+$(SK_SECRET_DIR)/seedkey_secret.h: FORCE
+	@test -n "$(SEEDKEY_SECRET)" || { echo "seedkey: SEEDKEY_SECRET=FILE names the secret" >&2; \
+	  exit 1; }
+	@test -r '$(SEEDKEY_SECRET)' || { echo "seedkey: cannot read $(SEEDKEY_SECRET)" >&2; exit 1; }
+	@mkdir -p $(@D) && chmod 700 $(@D)
+	@umask 077; hex=$$(tr -d ' \t\n\r\v\f' < '$(SEEDKEY_SECRET)') || exit 1; \
+	  msg="seedkey: $(SEEDKEY_SECRET): expected 32 hexadecimal digits"; \
+	  printf '%s' "$$hex" | grep -Eqx '[0-9a-fA-F]{32}' || { echo "$$msg" >&2; exit 1; }; \
+	  printf '#define RBFCTL_SEEDKEY_SECRET_BYTES %s\n' \
+	    "$$(printf '%s' "$$hex" | sed -E 's/(..)/0x\1U, /g; s/, $$//')" > $@.tmp; \
+	  if cmp -s $@.tmp $@; then rm -f $@.tmp; else mv $@.tmp $@; fi
 
 help:
 	@echo "make            build host artefacts into $(BUILD)/"
@@ -142,16 +197,36 @@ $(BUILD)/config/%.o: config/%.c $(wildcard $(FW_HDR) config/*.h) $(GEN)/rbfctl_c
 $(BUILD)/hal/%.o: hal/%.c $(wildcard hal/*.h $(FW_HDR)) $(GEN)/rbfctl_can.h | $(BUILD)/hal
 	$(CC) $(BASE_CFLAGS) -Ihal -c $< -o $@
 $(BUILD)/hal/%.o: hal/linux/%.c $(wildcard hal/*.h hal/linux/*.h $(FW_HDR)) $(GEN)/rbfctl_can.h | $(BUILD)/hal
-	$(CC) $(HAL_CFLAGS) -c $< -o $@
+	$(CC) $(HAL_CFLAGS) -I$(BUILD)/gen -c $< -o $@
+$(BUILD)/hal/main.o: $(BUILD)/gen/build_id.h
+# Linked non-PIE: the application (rbfctl_app) sits at the ELF's link address, below 4 GiB, so
+# the XCP addresses are the symbols' own and the A2L's survive a2ltool --update (app_xcp.h).
 $(BUILD)/firmware: $(HAL_OBJ) $(CONFIG_OBJ) $(BUILD)/libctl.a
-	$(CC) $^ -lcjson $(LDLIBS) -o $@
-# The A2L of each image, from its DWARF (host_sim/xcp/a2l.py): the XCP addresses are offsets
-# into app_t, which differ between the 64-bit host and the Cortex-M4.
-A2L_DEPS := host_sim/xcp/a2l.py
-$(BUILD)/rbfctl.a2l: $(BUILD)/firmware $(A2L_DEPS)
-	$(PY) -m host_sim a2l $< -o $@
-$(TGT)/rbfctl.a2l: $(TGT)/rbfctl.elf $(A2L_DEPS)
-	$(PY) -m host_sim a2l $< -o $@
+	$(CC) -no-pie $^ -lcjson $(LDLIBS) -o $@
+
+# The build identity of each image (its EPK, in the A2L and readable over XCP): the first 12
+# hexadecimal digits of the SHA-256 of every source it is built from, rewritten only when
+# they change. The MCU image's includes its configuration (fw_config.c).
+HOST_ID_SRC := $(sort $(FW_SRC) $(FW_HDR) $(HAL_SRC) $(HAL_SHARED) $(wildcard hal/*.h \
+               hal/linux/*.h) $(CONFIG_SRC) $(DBC))
+define build_id
+	@mkdir -p $(@D)
+	@id=$$(cat $(1) | sha256sum | cut -c1-12); \
+	  echo "#define RBFCTL_BUILD_ID \"$$id\"" | cmp -s - $@ || \
+	  echo "#define RBFCTL_BUILD_ID \"$$id\"" > $@
+endef
+$(BUILD)/gen/build_id.h: $(HOST_ID_SRC)
+	$(call build_id,$(HOST_ID_SRC))
+# The A2L of each image, from its symbols and DWARF (host_sim/xcp/a2l.py): the XCP addresses
+# are rbfctl_app's own (app_t differs between the 64-bit host and the Cortex-M4), the EPK is
+# the image's, the DAQ event's cycle the configuration's Ts: the host's from the PARAMS.json
+# the HIL runs, the MCU's from TARGET_PARAMS or, without it, the one compiled in.
+A2L_DEPS := $(addprefix host_sim/xcp/,a2l.py a2l_write.py a2l_xcp.py) host_sim/cli/a2l.py $(DBC)
+A2L_HOST_PARAMS := host_sim/scenarios/paper_params.json
+$(BUILD)/rbfctl.a2l: $(BUILD)/firmware $(A2L_DEPS) $(A2L_HOST_PARAMS)
+	$(PY) -m host_sim a2l $< -o $@ --params $(A2L_HOST_PARAMS)
+$(TGT)/rbfctl.a2l: $(TGT)/rbfctl.elf $(A2L_DEPS) $(wildcard $(TARGET_PARAMS))
+	$(PY) -m host_sim a2l $< -o $@ $(if $(TARGET_PARAMS),--params $(TARGET_PARAMS))
 $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
 $(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(BUILD)/tools/replay.o $(HOST_OBJ) $(BUILD)/libctl.a
@@ -174,6 +249,9 @@ $(BUILD)/tests/test_bxcan_driver: tests/c/test_bxcan_driver.c hal/stm32f4/hal_ca
 	$(FAKE_CC)
 $(BUILD)/tests/test_stm32f4_setup: tests/c/test_stm32f4_setup.c hal/stm32f4/clock.c \
     hal/stm32f4/iwdg.c $(FAKE_DEPS) | $(BUILD)/tests
+	$(FAKE_CC)
+$(BUILD)/tests/test_stm32f4_random: tests/c/test_stm32f4_random.c hal/stm32f4/hal_random.c \
+    $(FAKE_DEPS) | $(BUILD)/tests
 	$(FAKE_CC)
 $(BUILD)/tests/test_app_bridge: tests/c/test_app_bridge.c $(BUILD)/hal/app_bridge.o $(HOST_OBJ) \
     $(BUILD)/libctl.a | $(BUILD)/tests
@@ -310,13 +388,18 @@ FORCE:
 # protocol.c and crc8.c, app.c, lateness.c and app_bridge.c, the STM32F4 timer, CAN driver,
 # frame queue and status code, and fw_config.c.
 TGT_SIZE_OBJ := $(addprefix $(TGT)/obj/,xcp.o xcp_daq.o xcp_budget.o xcp_memory.o siphash.o \
-                app_xcp.o tuning.o rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o \
+                app_xcp.o tuning.o rbfctl_can.o main.o clock.o console.o bxcan_timing.o gpio.o hal_random.o \
                 iwdg.o startup.o reentry.o)
 $(TGT_SIZE_OBJ): TGT_OPT := -Os
 # Makefile too: which objects are -Os is decided here, and a change must rebuild them.
 $(TGT)/obj/%.o: %.c $(wildcard $(FW_HDR) hal/*.h hal/stm32f4/*.h) $(GEN)/rbfctl_can.h Makefile
 	@mkdir -p $(TGT)/obj
-	$(ARM_CC) $(TGT_CFLAGS) $(TGT_OPT) -c $< -o $@
+	$(ARM_CC) $(TGT_CFLAGS) -I$(TGT)/gen $(TGT_OPT) -c $< -o $@
+$(TGT)/obj/main.o: $(TGT)/gen/build_id.h
+TGT_ID_SRC = $(sort $(filter-out $(TGT)/fw_config.c,$(TGT_SRC)) $(FW_HDR) $(wildcard hal/*.h \
+             hal/stm32f4/*.h hal/stm32f4/*.ld) $(DBC)) $(TGT)/fw_config.c
+$(TGT)/gen/build_id.h: $(TGT_ID_SRC)
+	$(call build_id,$(TGT_ID_SRC))
 $(TGT)/rbfctl.elf: $(TGT_OBJ) hal/stm32f4/stm32f405.ld
 	$(ARM_CC) $(TGT_LDFLAGS) -Wl,-Map=$(TGT)/rbfctl.map $(TGT_OBJ) -lm -o $@
 $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
@@ -326,7 +409,8 @@ $(TGT)/rbfctl.bin: $(TGT)/rbfctl.elf
 target: $(TGT)/rbfctl.bin $(TGT)/rbfctl.a2l
 	$(PY) tools/target/report.py --elf $(TGT)/rbfctl.elf --su-dir $(TGT)/obj \
 	  --indirect SysTick_Handler=control_tick --indirect xcp_command=cal_write \
-	  --indirect xcp_command=cal_page --json $(TGT)/report.json
+	  --indirect xcp_command=cal_page --indirect app_xcp_init=hal_random \
+	  --indirect xcp_command=xcp_clock --indirect xcp_clock=hal_time_us --json $(TGT)/report.json
 # The full image boots in qemu (no bxCAN there): the test checks the safe state.
 target-boot: $(TGT)/rbfctl.elf
 	$(PY) -m pytest -q tests/target

@@ -70,8 +70,20 @@ typedef struct {
     uint8_t secret[SIPHASH_KEY_LEN]; /**< the seed & key secret */
     uint32_t bitrate;       /**< bit/s of the bus, for the DAQ budget, > 0 */
     uint8_t max_load_pct;   /**< bus load DAQ may bring the total to, 1..100 */
-    uint16_t lockout_periods; /**< periods GET_SEED is refused after a wrong key */
+    uint16_t lockout_ms;    /**< milliseconds GET_SEED is refused after a wrong key */
+    /** The HAL's monotonic clock in microseconds (hal_time_us): the lock-out after a wrong
+     *  key and the seeds run on it, not on the plant's samples. Required when enabled. */
+    uint64_t (*clock_us)(void);
+    /** The HAL's random source (hal_random): n bytes of this start into out, for seeds that
+     *  never come back after a restart. Required when enabled. */
+    void (*random)(uint8_t out[], unsigned n);
+    /** The image's build identity, NUL-terminated (its EPK: the A2L's MOD_PAR EPK must
+     *  match it; readable over XCP as app_t.epk). NULL: an empty one. */
+    const char *epk;
 } app_xcp_config_t;
+
+/** Bytes of app_t.epk, the NUL included. */
+#define APP_EPK_LEN 48U
 
 /** Everything the application is configured with (PARAMS.json, and XCP from the HAL). */
 typedef struct {
@@ -126,6 +138,8 @@ typedef struct {
     reentry_t reentry;       /**< the bumpless re-entry blend (reentry.h) */
     bool xcp_on;             /**< the XCP slave answers */
     xcp_t xcp;
+    uint64_t (*xcp_clock)(void); /**< from the configuration (app_xcp_config_t.clock_us) */
+    char epk[APP_EPK_LEN];   /**< the build identity (app_xcp_config_t.epk), NUL-padded */
     ctl_tuning_t cal;        /**< calibration working page (XCP page 1) */
     ctl_tuning_t cal_ref;    /**< calibration reference page (page 0): the configuration */
     bool cal_pending;        /**< a calibration waits for the next period */

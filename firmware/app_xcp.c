@@ -9,8 +9,9 @@
 #define RD XCP_ACCESS_READ
 #define CAL XCP_ACCESS_CAL
 
-/* What XCP may touch; any other byte of app_t is refused. */
-static const xcp_object_t objects[] = {
+/* What XCP may touch; any other byte of app_t is refused. Exported (app_xcp.h) so the A2L's
+ * objects can be checked against it byte for byte (tests/py/test_xcp_offline.py). */
+const xcp_object_t app_xcp_objects[] = {
     OBJ(out.u, RD),        OBJ(out.u_law, RD),    OBJ(out.u_c, RD),     OBJ(out.u_sw, RD),
     OBJ(out.s, RD),        OBJ(out.s_delta, RD),  OBJ(out.f_hat, RD),   OBJ(out.den, RD),
     OBJ(out.flags, RD),    OBJ(u, RD),            OBJ(status, RD),      OBJ(state, RD),
@@ -19,8 +20,9 @@ static const xcp_object_t objects[] = {
     OBJ(ctl.theta_f, RD),  OBJ(ctl.theta_g, RD),  OBJ(ctl.count, RD),   OBJ(rx.stats, RD),
     OBJ(hal, RD),          OBJ(xcp.stats, RD),    OBJ(cal_applied, RD), OBJ(cal_page, RD),
     OBJ(xcp.load_pct, RD), OBJ(xcp.cfg.base_bits_per_s, RD), OBJ(xcp.cfg.bitrate, RD),
-    OBJ(xcp.cfg.max_load_pct, RD), OBJ(cal, CAL),
+    OBJ(xcp.cfg.max_load_pct, RD), OBJ(epk, RD), OBJ(cal, CAL),
 };
+const uint16_t app_xcp_n_objects = (uint16_t)(sizeof app_xcp_objects / sizeof app_xcp_objects[0]);
 
 bool app_xcp_config_valid(const app_xcp_config_t *cfg)
 {
@@ -29,7 +31,8 @@ bool app_xcp_config_valid(const app_xcp_config_t *cfg)
     if (!good) {
         good = (cfg->id_cmd <= 0x7FFU) && (cfg->id_res <= 0x7FFU) &&
                (cfg->id_cmd != cfg->id_res) && (cfg->bitrate > 0U) &&
-               (cfg->max_load_pct >= 1U) && (cfg->max_load_pct <= 100U);
+               (cfg->max_load_pct >= 1U) && (cfg->max_load_pct <= 100U) &&
+               (cfg->clock_us != NULL) && (cfg->random != NULL);
         for (unsigned i = 0U; i < 2U; i++) {
             const uint32_t id = (i == 0U) ? cfg->id_cmd : cfg->id_res;
             for (unsigned k = 0U; k < sizeof taken / sizeof taken[0]; k++) {
@@ -75,6 +78,21 @@ static uint8_t cal_page(void *user, uint8_t page)
     return err;
 }
 
+/* The slave's clock: the HAL's (app_xcp_config_t.clock_us). */
+static uint64_t xcp_clock(void *user)
+{
+    const app_t *a = (const app_t *)user;
+    return a->xcp_clock();
+}
+
+/* The XCP address of a: its address where that fits 32 bits (the MCU image, the non-PIE Linux
+ * firmware: the ELF's link address, which the A2L holds), else 0 (offsets into app_t). */
+static uint32_t xcp_base(const app_t *a)
+{
+    const uintptr_t p = (uintptr_t)a;
+    return (p <= (uintptr_t)UINT32_MAX) ? (uint32_t)p : 0U;
+}
+
 void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
 {
     xcp_config_t x;
@@ -91,15 +109,26 @@ void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
     memcpy(x.secret, cfg->secret, sizeof x.secret);
     x.secret_set = cfg->secret_set;
     x.protect = XCP_RES_CALPAG | XCP_RES_DAQ;
-    x.lockout_events = cfg->lockout_periods;
+    x.lockout_ms = cfg->lockout_ms;
+    x.clock_us = xcp_clock;
+    a->xcp_clock = cfg->clock_us;
+    if (cfg->random != NULL) { /* NULL only with XCP off (app_xcp_config_valid) */
+        cfg->random(x.entropy, (unsigned)sizeof x.entropy);
+    }
+    memset(a->epk, 0, sizeof a->epk);
+    for (unsigned i = 0U; (cfg->epk != NULL) && (i + 1U < APP_EPK_LEN) && (cfg->epk[i] != '\0');
+         i++) {
+        a->epk[i] = cfg->epk[i];
+    }
     x.event_period_us = (uint32_t)(a->ctl.p.ts_s * 1.0e6f + 0.5f);
     x.event_period_us = (x.event_period_us == 0U) ? 1U : x.event_period_us;
     x.bitrate = (cfg->bitrate == 0U) ? 1U : cfg->bitrate;
     x.base_bits_per_s = (uint32_t)(frames * (float)XCP_FRAME_BITS(8U) + 0.999f); /* all 8 B */
     x.max_load_pct = (cfg->max_load_pct == 0U) ? 1U : cfg->max_load_pct;
-    x.objects = objects;
-    x.n_objects = (uint16_t)(sizeof objects / sizeof objects[0]);
+    x.objects = app_xcp_objects;
+    x.n_objects = app_xcp_n_objects;
     x.memory = (uint8_t *)a;
+    x.base = xcp_base(a);
     x.memory_size = (uint32_t)sizeof *a;
     x.cal_addr = (uint32_t)offsetof(app_t, cal);
     x.cal_size = (uint32_t)sizeof a->cal;
@@ -108,7 +137,8 @@ void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
     x.cal_page = cal_page;
     x.user = a;
     x.name = "rbfctl";
-    (void)xcp_init(&a->xcp, &x); /* cannot fail: every field was made valid above */
+    /* cannot fail with XCP on: every field was made valid above (off, the clock may be NULL) */
+    (void)xcp_init(&a->xcp, &x);
 }
 
 void app_xcp_apply(app_t *a)

@@ -1,9 +1,10 @@
 /**
  * @file xcp.c
  * @brief XCP on CAN slave, see xcp.h: the session and memory access (xcp_init, the command
- *        dispatch, CONNECT and the session commands, seed & key, MTA, UPLOAD, SHORT_UPLOAD,
- *        DOWNLOAD, the calibration pages). The DAQ lists are in xcp_daq.c, the bus budget in
- *        xcp_budget.c, the access check in xcp_memory.c (what they share: xcp_internal.h).
+ *        dispatch with each command's least length, CONNECT and the session commands, seed &
+ *        key, MTA, UPLOAD, SHORT_UPLOAD, DOWNLOAD, the calibration pages). The DAQ lists are
+ *        in xcp_daq.c, the bus budget in xcp_budget.c, the access check in xcp_memory.c (what
+ *        they share: xcp_internal.h).
  */
 #include "xcp.h"
 
@@ -18,7 +19,9 @@ bool xcp_init(xcp_t *x, const xcp_config_t *cfg)
     bool good = (x != NULL) && (cfg != NULL);
     good = good && (cfg->event_period_us > 0U) && (cfg->bitrate > 0U) &&
            (cfg->max_load_pct >= 1U) && (cfg->max_load_pct <= 100U) &&
-           ((cfg->n_objects == 0U) || (cfg->objects != NULL)) && (cfg->memory != NULL);
+           ((cfg->n_objects == 0U) || (cfg->objects != NULL)) && (cfg->memory != NULL) &&
+           (cfg->clock_us != NULL) &&
+           ((uint64_t)cfg->base + cfg->memory_size <= ((uint64_t)1U << 32U));
     good = good && (cfg->cal_addr <= cfg->memory_size) &&
            (cfg->cal_size <= cfg->memory_size - cfg->cal_addr) &&
            ((cfg->cal_size == 0U) || ((cfg->cal_reference != NULL) && (cfg->cal_write != NULL) &&
@@ -88,12 +91,12 @@ static void upload(xcp_t *x, uint8_t n, xcp_reply_t *r)
     }
 }
 
-static void download(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
+static void download(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     const uint8_t n = d[1];
     if ((x->locked & XCP_RES_CALPAG) != 0U) {
         r->err = XCP_ERR_ACCESS_LOCKED;
-    } else if ((n == 0U) || (n > (XCP_MAX_CTO - 2U)) || (len < (uint8_t)(2U + n))) {
+    } else if ((n == 0U) || (n > (XCP_MAX_CTO - 2U))) {
         r->err = XCP_ERR_OUT_OF_RANGE;
     } else if (x->mta_name || !xcp_inside(x, x->mta, n, XCP_ACCESS_CAL) || !in_cal(x, x->mta, n)) {
         x->stats.denied++;
@@ -176,19 +179,23 @@ static bool one_resource(uint8_t r)
 static void get_seed(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     const uint8_t resource = d[2];
+    const uint64_t now = x->cfg.clock_us(x->cfg.user);
     if ((d[1] != 0U) || !one_resource(resource)) {
         r->err = XCP_ERR_OUT_OF_RANGE;
     } else if ((x->locked & resource) == 0U) {
         r->f->data[1] = 0U; /* not protected: no seed needed */
         ok(r, 2U);
-    } else if ((x->lockout > 0U) || !x->cfg.secret_set) {
+    } else if ((now < x->lockout_until_us) || !x->cfg.secret_set) {
         r->err = XCP_ERR_ACCESS_DENIED; /* a wrong key was given lately, or no secret */
     } else {
-        uint8_t msg[4U + 4U + 4U + 1U] = {'s', 'e', 'e', 'd'};
+        /* "seed" | count | clock | resource under this start's entropy: new after a restart
+         * too, as long as the entropy is */
+        uint8_t msg[4U + 4U + 8U + 1U] = {'s', 'e', 'e', 'd'};
         xcp_put32(&msg[4], x->seeds);
-        xcp_put32(&msg[8], x->now_us);
-        msg[12] = resource;
-        const uint64_t h = siphash24(x->cfg.secret, msg, sizeof msg);
+        xcp_put32(&msg[8], (uint32_t)now);
+        xcp_put32(&msg[12], (uint32_t)(now >> 32U));
+        msg[16] = resource;
+        const uint64_t h = siphash24(x->cfg.entropy, msg, sizeof msg);
         x->seeds++;
         for (unsigned i = 0U; i < XCP_SEED_LEN; i++) {
             x->seed[i] = (uint8_t)(h >> (8U * i));
@@ -208,12 +215,12 @@ static void disconnect(xcp_t *x)
     x->locked = x->cfg.protect;
 }
 
-static void unlock(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
+static void unlock(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     uint8_t want[XCP_KEY_LEN];
     if (x->seed_resource == 0U) {
         r->err = XCP_ERR_SEQUENCE;
-    } else if ((d[1] != XCP_KEY_LEN) || (len < (uint8_t)(2U + XCP_KEY_LEN))) {
+    } else if (d[1] != XCP_KEY_LEN) {
         r->err = XCP_ERR_OUT_OF_RANGE;
         x->seed_resource = 0U;
     } else {
@@ -230,7 +237,8 @@ static void unlock(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
             ok(r, 2U);
         } else {
             x->stats.bad_keys++;
-            x->lockout = x->cfg.lockout_events;
+            x->lockout_until_us =
+                x->cfg.clock_us(x->cfg.user) + (uint64_t)x->cfg.lockout_ms * 1000U;
             r->err = XCP_ERR_ACCESS_LOCKED;
             disconnect(x); /* the session ends with the error */
         }
@@ -254,8 +262,9 @@ static void connect(xcp_t *x, proto_frame_t *f)
     f->len = 8U;
 }
 
-/* The commands of a session (connected), each answering into r. */
-static void session_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
+/* The commands of a session (connected), each answering into r; d holds at least the
+ * command's ASAM layout (checked by xcp_command). */
+static void session_command(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     proto_frame_t *f = r->f;
     switch (d[0]) {
@@ -294,31 +303,27 @@ static void session_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t
         get_seed(x, d, r);
         break;
     case CMD_UNLOCK:
-        unlock(x, d, len, r);
+        unlock(x, d, r);
         break;
     case CMD_SET_MTA:
+    case CMD_SHORT_UPLOAD: /* both set the MTA; SHORT_UPLOAD then uploads from it */
         if (d[3] != 0U) {
             r->err = XCP_ERR_OUT_OF_RANGE; /* one address extension, 0 */
         } else {
-            x->mta = get32(&d[4]);
+            x->mta = xcp_offset(x, &d[4]);
             x->mta_name = false;
-            ok(r, 1U);
+            if (d[0] == CMD_SET_MTA) {
+                ok(r, 1U);
+            } else {
+                upload(x, d[1], r);
+            }
         }
         break;
     case CMD_UPLOAD:
         upload(x, d[1], r);
         break;
-    case CMD_SHORT_UPLOAD:
-        if (d[3] != 0U) {
-            r->err = XCP_ERR_OUT_OF_RANGE;
-        } else {
-            x->mta = get32(&d[4]);
-            x->mta_name = false;
-            upload(x, d[1], r);
-        }
-        break;
     case CMD_DOWNLOAD:
-        download(x, d, len, r);
+        download(x, d, r);
         break;
     case CMD_SET_CAL_PAGE:
         set_cal_page(x, d, r);
@@ -350,44 +355,89 @@ static void session_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t
         put16(&f->data[6], 1U);
         ok(r, 8U);
         break;
-    default:
+    default: /* an implemented code (xcp_command checked): a DAQ list command */
         if ((x->locked & XCP_RES_DAQ) != 0U) {
-            r->err = ((d[0] >= CMD_ALLOC_ODT_ENTRY) && (d[0] <= CMD_SET_DAQ_PTR))
-                         ? XCP_ERR_ACCESS_LOCKED
-                         : XCP_ERR_CMD_UNKNOWN;
+            r->err = XCP_ERR_ACCESS_LOCKED;
         } else {
-            xcp_daq_command(x, d, len, r); /* the DAQ lists: xcp_daq.c */
+            xcp_daq_command(x, d, r); /* the DAQ lists: xcp_daq.c */
         }
         break;
     }
+}
+
+/* The bytes of each implemented command's ASAM layout, by code from CMD_FIRST; 0: not
+ * implemented. UNLOCK and DOWNLOAD also need their n bytes (length_needed). */
+#define CMD_FIRST CMD_ALLOC_ODT_ENTRY
+static const uint8_t min_len[0x100U - CMD_FIRST] = {
+    [CMD_CONNECT - CMD_FIRST] = 2U,
+    [CMD_DISCONNECT - CMD_FIRST] = 1U,
+    [CMD_GET_STATUS - CMD_FIRST] = 1U,
+    [CMD_SYNCH - CMD_FIRST] = 1U,
+    [CMD_GET_COMM_MODE_INFO - CMD_FIRST] = 1U,
+    [CMD_GET_ID - CMD_FIRST] = 2U,
+    [CMD_GET_SEED - CMD_FIRST] = 3U,
+    [CMD_UNLOCK - CMD_FIRST] = 2U,
+    [CMD_SET_MTA - CMD_FIRST] = 8U,
+    [CMD_UPLOAD - CMD_FIRST] = 2U,
+    [CMD_SHORT_UPLOAD - CMD_FIRST] = 8U,
+    [CMD_DOWNLOAD - CMD_FIRST] = 2U,
+    [CMD_SET_CAL_PAGE - CMD_FIRST] = 4U,
+    [CMD_GET_CAL_PAGE - CMD_FIRST] = 3U,
+    [CMD_SET_DAQ_PTR - CMD_FIRST] = 6U,
+    [CMD_WRITE_DAQ - CMD_FIRST] = 8U,
+    [CMD_SET_DAQ_LIST_MODE - CMD_FIRST] = 8U,
+    [CMD_START_STOP_DAQ_LIST - CMD_FIRST] = 4U,
+    [CMD_START_STOP_SYNCH - CMD_FIRST] = 2U,
+    [CMD_GET_DAQ_CLOCK - CMD_FIRST] = 1U,
+    [CMD_GET_DAQ_PROCESSOR_INFO - CMD_FIRST] = 1U,
+    [CMD_GET_DAQ_RESOLUTION_INFO - CMD_FIRST] = 1U,
+    [CMD_FREE_DAQ - CMD_FIRST] = 1U,
+    [CMD_ALLOC_DAQ - CMD_FIRST] = 4U,
+    [CMD_ALLOC_ODT - CMD_FIRST] = 5U,
+    [CMD_ALLOC_ODT_ENTRY - CMD_FIRST] = 6U,
+};
+
+/* The bytes the command in d[0..len) needs (its ASAM layout), 0: not implemented. UNLOCK's
+ * key and DOWNLOAD's data: 2 + n bytes, n (d[1]) at most the MAX_CTO - 2 one frame holds
+ * (a larger n is the command's own error). */
+static uint8_t length_needed(const uint8_t *d, uint8_t len)
+{
+    uint8_t need = (d[0] >= CMD_FIRST) ? min_len[d[0] - CMD_FIRST] : 0U;
+    if (((d[0] == CMD_UNLOCK) || (d[0] == CMD_DOWNLOAD)) && (len >= 2U)) {
+        need = (uint8_t)(2U + ((d[1] < XCP_MAX_CTO - 2U) ? d[1] : XCP_MAX_CTO - 2U));
+    }
+    return need;
 }
 
 bool xcp_command(xcp_t *x, const uint8_t data[], uint8_t len, proto_frame_t *res)
 {
     bool answer = false;
     if ((len >= 1U) && (len <= XCP_MAX_CTO)) {
-        uint8_t d[XCP_MAX_CTO] = {0U}; /* short commands read as zero-padded */
-        memcpy(d, data, len);
-        memset(res, 0, sizeof *res);
-        res->id = x->cfg.id_res;
-        xcp_reply_t r = {res, XCP_OK};
-        if (d[0] == CMD_CONNECT) {
-            connect(x, res);
-            answer = true;
-        } else if (x->connected) {
-            session_command(x, d, len, &r);
-            answer = true;
-        } else {
-            /* not connected: only CONNECT is answered */
+        const uint8_t need = length_needed(data, len);
+        /* not connected: only a complete CONNECT is answered */
+        answer = x->connected || ((data[0] == CMD_CONNECT) && (len >= need));
+        if (answer) {
+            memset(res, 0, sizeof *res);
+            res->id = x->cfg.id_res;
+            xcp_reply_t r = {res, XCP_OK};
+            if (need == 0U) {
+                r.err = XCP_ERR_CMD_UNKNOWN; /* whatever is locked */
+            } else if (len < need) {
+                r.err = XCP_ERR_CMD_SYNTAX; /* shorter than its layout: nothing is done */
+            } else if (data[0] == CMD_CONNECT) {
+                connect(x, res);
+            } else {
+                session_command(x, data, &r);
+            }
+            if (r.err != XCP_OK) {
+                memset(res->data, 0, sizeof res->data);
+                res->data[0] = PID_ERR;
+                res->data[1] = r.err;
+                res->len = 2U;
+                x->stats.errors++;
+            }
+            x->stats.commands++;
         }
-        if (answer && (r.err != XCP_OK)) {
-            memset(res->data, 0, sizeof res->data);
-            res->data[0] = PID_ERR;
-            res->data[1] = r.err;
-            res->len = 2U;
-            x->stats.errors++;
-        }
-        x->stats.commands += answer ? 1U : 0U;
         x->load_pct = xcp_bus_load_pct(x);
     }
     return answer;

@@ -133,7 +133,7 @@ static void set_daq_ptr(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 static void write_daq(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     const uint8_t size = d[2];
-    const uint32_t addr = get32(&d[4]);
+    const uint32_t addr = xcp_offset(x, &d[4]);
     if (!x->ptr_valid || (x->ptr_entry >= x->odt[x->ptr_odt].count)) {
         r->err = XCP_ERR_OUT_OF_RANGE;
     } else if (x->daq[x->ptr_daq].running) {
@@ -143,8 +143,13 @@ static void write_daq(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
     } else {
         xcp_odt_t *o = &x->odt[x->ptr_odt];
         xcp_entry_t *e = &x->entry[o->first + x->ptr_entry];
+        const xcp_daq_t *q = &x->daq[x->ptr_daq];
         const uint8_t bytes = (uint8_t)(o->bytes - e->size);
-        if ((unsigned)bytes + size > (XCP_MAX_DTO - 1U)) {
+        /* the PID, and the timestamp in a timestamped list's first ODT, take their room */
+        const unsigned room = ((x->ptr_odt == q->first_odt) && q->timestamp)
+                                  ? XCP_MAX_DTO - 1U - XCP_TIMESTAMP_LEN
+                                  : XCP_MAX_DTO - 1U;
+        if ((unsigned)bytes + size > room) {
             r->err = XCP_ERR_DAQ_CONFIG;
         } else if (!xcp_inside(x, addr, size, XCP_ACCESS_READ | XCP_ACCESS_CAL)) {
             x->stats.denied++;
@@ -159,13 +164,11 @@ static void write_daq(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
     }
 }
 
-static void set_daq_list_mode(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
+static void set_daq_list_mode(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     const uint8_t mode = d[1];
     const uint16_t list = get16(&d[2]);
-    if (len < 8U) {
-        r->err = XCP_ERR_CMD_SYNTAX;
-    } else if (list >= x->n_daq) {
+    if (list >= x->n_daq) {
         r->err = XCP_ERR_OUT_OF_RANGE;
     } else if (x->daq[list].running) {
         r->err = XCP_ERR_DAQ_ACTIVE;
@@ -252,7 +255,7 @@ static void start_stop_synch(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 }
 
 /* The DAQ list commands, see xcp_internal.h. */
-void xcp_daq_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
+void xcp_daq_command(xcp_t *x, const uint8_t *d, xcp_reply_t *r)
 {
     switch (d[0]) {
     case CMD_FREE_DAQ:
@@ -274,7 +277,7 @@ void xcp_daq_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
         write_daq(x, d, r);
         break;
     case CMD_SET_DAQ_LIST_MODE:
-        set_daq_list_mode(x, d, len, r);
+        set_daq_list_mode(x, d, r);
         break;
     case CMD_START_STOP_DAQ_LIST:
         start_stop_daq_list(x, d, r);
@@ -291,10 +294,7 @@ void xcp_daq_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r)
 unsigned xcp_event(xcp_t *x, uint32_t time_us, proto_frame_t out[], unsigned max)
 {
     unsigned n = 0U;
-    /* the event is the session's clock too: GET_DAQ_CLOCK and GET_SEED read now_us, and the
-     * lock-out after a wrong key counts events */
-    x->now_us = time_us;
-    x->lockout -= (x->lockout > 0U) ? 1U : 0U;
+    x->now_us = time_us; /* what GET_DAQ_CLOCK answers */
     for (unsigned i = 0U; x->connected && (i < x->n_daq); i++) {
         xcp_daq_t *q = &x->daq[i];
         if (!q->running) {
@@ -323,7 +323,9 @@ unsigned xcp_event(xcp_t *x, uint32_t time_us, proto_frame_t out[], unsigned max
             }
             for (unsigned e = 0U; e < o->count; e++) {
                 const xcp_entry_t *en = &x->entry[o->first + e];
-                if (en->size > 0U) { /* checked by WRITE_DAQ: inside the table and the ODT */
+                /* checked by WRITE_DAQ and SET_DAQ_LIST_MODE: inside the table and the ODT;
+                 * checked again here, so that no packet ever outgrows its frame */
+                if (en->size <= XCP_MAX_DTO - pos) {
                     memcpy(&f->data[pos], &x->cfg.memory[en->addr], en->size);
                     pos = (uint8_t)(pos + en->size);
                 }

@@ -10,7 +10,10 @@
  * SHORT_UPLOAD, DOWNLOAD, the calibration pages); xcp_daq.c, the DAQ lists (their commands
  * and xcp_event, the sampling); xcp_budget.c, the bus budget (worst-case bits per ODT and
  * list, the load, whether a list fits); xcp_memory.c, the access check every read and write
- * goes through, and the byte order of packet fields. The rules of xcp.h hold here too: one context per
+ * goes through, and the byte order of packet fields. xcp_command checks a command's code and
+ * length before anything else runs: every handler may read the whole ASAM layout of its
+ * command from d. Inside the slave, memory positions are offsets into cfg.memory (an XCP
+ * address less cfg.base, see xcp_offset). The rules of xcp.h hold here too: one context per
  * xcp_t, bounded work per call, nothing allocated.
  */
 #ifndef XCP_INTERNAL_H
@@ -76,6 +79,14 @@ static inline void put16(uint8_t *p, uint16_t v)
     p[1] = (uint8_t)(v >> 8U);
 }
 
+/* The offset into the memory of the XCP address at p (Intel): the address less base. Every
+ * address outside the memory gives an offset >= memory_size (xcp_init keeps the memory below
+ * 2^32: base + memory_size <= 2^32), so that xcp_inside refuses it and any range from it. */
+static inline uint32_t xcp_offset(const xcp_t *x, const uint8_t *p)
+{
+    return get32(p) - x->cfg.base;
+}
+
 /* xcp_memory.c. Not inline: one copy serves the session and the event's timestamp (inlined into
  * xcp_event at -Os it took 26 B more flash). */
 void xcp_put32(uint8_t *p, uint32_t v);
@@ -93,9 +104,9 @@ bool xcp_inside(const xcp_t *x, uint32_t addr, uint32_t len, uint8_t access);
 
 /* xcp_daq.c: one DAQ list command (FREE_DAQ, ALLOC_DAQ, ALLOC_ODT, ALLOC_ODT_ENTRY,
  * SET_DAQ_PTR, WRITE_DAQ, SET_DAQ_LIST_MODE, START_STOP_DAQ_LIST, START_STOP_SYNCH) of a
- * session whose DAQ resource is unlocked, answered into r; any other code is
- * ERR_CMD_UNKNOWN. */
-void xcp_daq_command(xcp_t *x, const uint8_t *d, uint8_t len, xcp_reply_t *r);
+ * session whose DAQ resource is unlocked, answered into r; d holds at least the command's
+ * ASAM layout (xcp_command checks the length first). Any other code is ERR_CMD_UNKNOWN. */
+void xcp_daq_command(xcp_t *x, const uint8_t *d, xcp_reply_t *r);
 
 /* xcp_daq.c: stop every list and clear every selection (DISCONNECT, a wrong key). */
 void xcp_daq_stop_all(xcp_t *x);

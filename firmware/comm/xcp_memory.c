@@ -16,9 +16,10 @@ void xcp_put32(uint8_t *p, uint32_t v)
     }
 }
 
-/* Are bytes [addr, addr + len) all inside objects with the given access? Contiguous objects
- * may be spanned; a zero length is never inside. UPLOAD, DOWNLOAD (xcp.c) and WRITE_DAQ
- * (xcp_daq.c) check with it. */
+/* Are bytes [addr, addr + len) all inside objects with the given access? addr is an offset
+ * into the memory (xcp_offset of the master's address), as the objects' are. Contiguous
+ * objects may be spanned; a zero length is never inside. UPLOAD, DOWNLOAD (xcp.c) and
+ * WRITE_DAQ (xcp_daq.c) check with it. */
 bool xcp_inside(const xcp_t *x, uint32_t addr, uint32_t len, uint8_t access)
 {
     uint32_t pos = addr;

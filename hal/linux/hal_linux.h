@@ -24,4 +24,8 @@ void hal_linux_timer_spin(uint32_t spin_us);
  */
 hal_status_t hal_linux_pin_cpu(unsigned cpu);
 
+/** Linux only: the next deadline hal_timer_wait() sleeps to, on hal_time_us()'s clock (0
+ *  before hal_timer_start()), so the loop can do other work until shortly before it. */
+uint64_t hal_linux_timer_deadline_us(void);
+
 #endif /* HAL_LINUX_H */

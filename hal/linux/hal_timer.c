@@ -112,6 +112,12 @@ hal_status_t hal_timer_wait(void)
     return HAL_OK;
 }
 
+uint64_t hal_linux_timer_deadline_us(void)
+{
+    return (period == 0U) ? 0U
+                          : (uint64_t)next.tv_sec * 1000000U + (uint64_t)next.tv_nsec / 1000U;
+}
+
 void hal_timer_stats(hal_timer_stats_t *s)
 {
     *s = stats;

@@ -25,8 +25,10 @@
 #include "app_xcp.h"
 #include "hal_can.h"
 #include "hal_linux.h"
+#include "hal_random.h"
 #include "hal_timer.h"
 #include "params_json.h"
+#include "build_id.h"
 #include "version.h"
 
 static volatile sig_atomic_t stop_signal = 0;
@@ -53,6 +55,7 @@ typedef struct {
     double xcp_cmd_id;
     double xcp_res_id;
     double xcp_max_load;
+    double xcp_lockout_ms;
     double cpu;     /* -1: not pinned */
     double spin_us;
 } options_t;
@@ -65,7 +68,7 @@ static void usage(FILE *to)
             "                [-i socketcan] [-b BITRATE] [--no-rt] [--cpu N] [--spin-us US]\n"
             "                [--quiet]\n"
             "                [--xcp-secret-file FILE] [--xcp-cmd-id ID] [--xcp-res-id ID]\n"
-            "                [--xcp-max-load PCT] [--no-xcp]\n"
+            "                [--xcp-max-load PCT] [--xcp-lockout-ms MS] [--no-xcp]\n"
             "       firmware --check --params PARAMS.json\n"
             "       firmware --version | --help\n"
             "\n"
@@ -104,6 +107,9 @@ static void usage(FILE *to)
             "                     of the protocol's)\n"
             "      --xcp-max-load PCT  bus load DAQ may bring the total to, [1, 100]\n"
             "                     (default 90), at --bitrate (default 1000000)\n"
+            "      --xcp-lockout-ms MS  after a wrong key GET_SEED is refused for MS\n"
+            "                     milliseconds of the clock, however fast samples come,\n"
+            "                     [0, 60000] (default 10000)\n"
             "      --no-xcp       no XCP slave\n"
             "  -q, --quiet        no start-up lines\n"
             "  -V, --version      print the version and exit\n"
@@ -133,6 +139,7 @@ static int parse_number(const char *name, const char *text, double lo, double hi
 
 enum { OPT_LOCKSTEP = 256, OPT_RATE, OPT_TIMEOUT, OPT_DURATION, OPT_SUMMARY, OPT_NO_RT,
        OPT_CHECK, OPT_NO_XCP, OPT_XCP_SECRET, OPT_XCP_CMD, OPT_XCP_RES, OPT_XCP_LOAD,
+       OPT_XCP_LOCKOUT,
        OPT_CPU, OPT_SPIN };
 
 /* An 11-bit CAN identifier, decimal or 0x hex, from the whole of text. */
@@ -200,6 +207,7 @@ static int parse_args(int argc, char **argv, options_t *o)
         {"xcp-cmd-id", required_argument, NULL, OPT_XCP_CMD},
         {"xcp-res-id", required_argument, NULL, OPT_XCP_RES},
         {"xcp-max-load", required_argument, NULL, OPT_XCP_LOAD},
+        {"xcp-lockout-ms", required_argument, NULL, OPT_XCP_LOCKOUT},
         {"cpu", required_argument, NULL, OPT_CPU},
         {"spin-us", required_argument, NULL, OPT_SPIN},
         {"quiet", no_argument, NULL, 'q'},
@@ -213,6 +221,7 @@ static int parse_args(int argc, char **argv, options_t *o)
     o->xcp_cmd_id = (double)APP_XCP_ID_CMD;
     o->xcp_res_id = (double)APP_XCP_ID_RES;
     o->xcp_max_load = 90.0;
+    o->xcp_lockout_ms = 10000.0;
     o->cpu = -1.0;
     opterr = 0;
     while (ok && ((c = getopt_long(argc, argv, ":c:i:b:p:qVh", longs, NULL)) != -1)) {
@@ -245,6 +254,9 @@ static int parse_args(int argc, char **argv, options_t *o)
         case OPT_XCP_RES: ok = parse_id("--xcp-res-id", optarg, &o->xcp_res_id); break;
         case OPT_XCP_LOAD:
             ok = parse_number("--xcp-max-load", optarg, 1.0, 100.0, 0, &o->xcp_max_load);
+            break;
+        case OPT_XCP_LOCKOUT:
+            ok = parse_number("--xcp-lockout-ms", optarg, 0.0, 60000.0, 0, &o->xcp_lockout_ms);
             break;
         case OPT_CPU: ok = parse_number("--cpu", optarg, 0.0, 1023.0, 0, &o->cpu); break;
         case OPT_SPIN: ok = parse_number("--spin-us", optarg, 0.0, 1e6, 0, &o->spin_us); break;
@@ -367,6 +379,10 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
     }
 }
 
+/* Microseconds before each deadline that the real-time loop stops answering XCP and sleeps on
+ * the timer alone (answer_until_deadline). */
+#define REALTIME_GUARD_US 150U
+
 /* What the real-time tick works on (hal_timer_on_tick). */
 typedef struct {
     app_t *app;
@@ -433,11 +449,33 @@ static const char *run_lockstep(app_t *app, const options_t *o, uint64_t end)
     return "signal";
 }
 
-static const char *run_realtime(app_t *app, uint64_t end, uint32_t period_us)
+/* Real time, between two ticks: frames are taken as they come, so an XCP command is answered
+ * at once (app_bridge_drain sends the response), not with the next tick; a sample is kept
+ * for the tick as before. The last guard_us before the deadline are left to the timer's
+ * sleep, whose wake-up is the precise one. */
+static int answer_until_deadline(app_t *app, uint32_t guard_us)
+{
+    const uint64_t deadline = hal_linux_timer_deadline_us();
+    uint64_t now = hal_time_us();
+    while ((stop_signal == 0) && (now + guard_us < deadline)) {
+        if ((hal_can_wait((uint32_t)(deadline - guard_us - now)) == HAL_OK) &&
+            (app_bridge_drain(app, false, APP_BRIDGE_FRAMES_PER_TICK) < 0)) {
+            return -1;
+        }
+        now = hal_time_us();
+    }
+    return 0;
+}
+
+static const char *run_realtime(app_t *app, uint64_t end, uint32_t period_us, uint32_t spin_us)
 {
     tick_ctx_t tick = {app, 0, period_us / 10U * 3U, 0U}; /* wait up to 30% of a period */
+    const uint32_t guard_us = spin_us + REALTIME_GUARD_US;
     hal_timer_on_tick(realtime_tick, &tick);
     while (stop_signal == 0) {
+        if (answer_until_deadline(app, guard_us) < 0) {
+            return "CAN read error";
+        }
         (void)hal_timer_wait(); /* runs realtime_tick(); returns early on a signal */
         late_samples_waited = tick.waited;
         if (tick.read_failed) {
@@ -450,10 +488,17 @@ static const char *run_realtime(app_t *app, uint64_t end, uint32_t period_us)
     return "signal";
 }
 
+/* The application, global so that the ELF's symbols give its address: the XCP addresses
+ * are its bytes' own (app_xcp.h), as the A2L holds them, and a2ltool --update finds it. */
+app_t rbfctl_app;
+
+/* The image's build identity, the A2L's EPK (RBFCTL_BUILD_ID: a hash of the sources, made by
+ * the Makefile). */
+const char rbfctl_epk[] = "rbfctl " RBFCTL_VERSION " linux " RBFCTL_BUILD_ID;
+
 int main(int argc, char **argv)
 {
     static app_config_t cfg;
-    static app_t app;
     options_t o;
     char err[512];
     /* The plant's id block 0x100-0x17F: ids the protocol does not know are counted there;
@@ -473,7 +518,10 @@ int main(int argc, char **argv)
     cfg.xcp.id_res = (uint32_t)o.xcp_res_id;
     cfg.xcp.bitrate = (o.bitrate > 0.0) ? (uint32_t)o.bitrate : 1000000U;
     cfg.xcp.max_load_pct = (uint8_t)o.xcp_max_load;
-    cfg.xcp.lockout_periods = 1000U;
+    cfg.xcp.lockout_ms = (uint16_t)o.xcp_lockout_ms;
+    cfg.xcp.clock_us = hal_time_us;
+    cfg.xcp.random = hal_random;
+    cfg.xcp.epk = rbfctl_epk;
     if (o.xcp_secret_file != NULL) {
         if (!read_secret(o.xcp_secret_file, cfg.xcp.secret)) {
             return 2;
@@ -487,7 +535,7 @@ int main(int argc, char **argv)
         return 2;
     }
     filters[1].id = cfg.xcp.id_cmd;
-    const ctl_status_t st = app_init(&app, &cfg);
+    const ctl_status_t st = app_init(&rbfctl_app, &cfg);
     if (st != CTL_OK) {
         fprintf(stderr, "firmware: %s: %s\n", o.params, ctl_status_str(st));
         return 1;
@@ -537,6 +585,11 @@ int main(int argc, char **argv)
                 o.lockstep ? "lockstep time-out" : "period",
                 o.lockstep ? (unsigned)(o.lockstep_timeout_ms * 1000.0 + 0.5) : (unsigned)period_us,
                 (unsigned)cfg.stale_periods);
+        if (cfg.xcp.enabled) {
+            fprintf(stderr, "firmware: XCP on 0x%03X/0x%03X, EPK \"%s\", seeds from %s\n",
+                    (unsigned)cfg.xcp.id_cmd, (unsigned)cfg.xcp.id_res, rbfctl_epk,
+                    hal_random_source());
+        }
         if (o.cpu >= 0.0) {
             fprintf(stderr, "firmware: on CPU %.0f only\n", o.cpu);
         }
@@ -556,12 +609,13 @@ int main(int argc, char **argv)
         hal_can_close();
         return 4;
     }
-    const char *why = o.lockstep ? run_lockstep(&app, &o, end)
-                                 : run_realtime(&app, end, period_us);
+    const char *why = o.lockstep ? run_lockstep(&rbfctl_app, &o, end)
+                                 : run_realtime(&rbfctl_app, end, period_us,
+                                                (uint32_t)o.spin_us);
     if (stop_signal != 0) {
         why = (stop_signal == SIGINT) ? "SIGINT" : (stop_signal == SIGTERM) ? "SIGTERM" : "SIGHUP";
     }
-    summary(&app, &o, (double)(hal_time_us() - t0) * 1e-6, why);
+    summary(&rbfctl_app, &o, (double)(hal_time_us() - t0) * 1e-6, why);
     hal_can_close();
     return (strcmp(why, "CAN read error") == 0) ? 3 : 0;
 }

@@ -14,4 +14,7 @@ extern const app_config_t fw_config;
 /** Where it came from (a PARAMS.json path or a scenario case), for the boot banner. */
 extern const char fw_config_source[];
 
+/** The image's build identity (its EPK, main.c), which the configuration hands to XCP. */
+extern const char rbfctl_epk[];
+
 #endif /* FW_CONFIG_H */

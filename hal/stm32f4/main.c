@@ -18,16 +18,25 @@
 #include "app.h"
 #include "app_bridge.h"
 #include "board.h"
+#include "build_id.h"
 #include "clock.h"
 #include "console.h"
 #include "fw_config.h"
 #include "hal_can.h"
+#include "hal_random.h"
 #include "hal_stm32f4.h"
 #include "hal_timer.h"
 #include "iwdg.h"
 #include "startup.h"
+#include "version.h"
 
-static app_t app;
+/* The application, global so that the ELF's symbols give its address: the XCP addresses are
+ * its bytes' own (app_xcp.h), as the A2L holds them, and a2ltool --update finds it. */
+app_t rbfctl_app;
+
+/* The image's build identity, the A2L's EPK (RBFCTL_BUILD_ID: a hash of the sources and the
+ * configuration, made by the Makefile). */
+const char rbfctl_epk[] = "rbfctl " RBFCTL_VERSION " stm32f4 " RBFCTL_BUILD_ID;
 static clock_tree_t clk;
 
 /* The control tick, in the SysTick interrupt: frames in, one period of the application, frames
@@ -103,17 +112,17 @@ static void report_status(uint32_t seconds, bool can_up)
     hal_can_stats_t cs;
     hal_timer_stats(&ts);
     hal_can_stats(&cs);
-    const app_state_t st = app.state;
+    const app_state_t st = rbfctl_app.state;
     console_puts("status: t=");
     console_u32(seconds);
     console_puts(" s ticks=");
-    console_u32(app.ticks);
+    console_u32(rbfctl_app.ticks);
     console_puts(" controlled=");
-    console_u32(app.controlled);
+    console_u32(rbfctl_app.controlled);
     console_puts(" state=");
     console_puts(state_name(st));
     console_puts(" u=");
-    console_f4(app.u);
+    console_f4(rbfctl_app.u);
     console_puts((st == APP_RUNNING) ? "" : " (u_safe)");
     console_puts(" can=");
     console_puts(can_up ? "up" : "down");
@@ -160,7 +169,7 @@ int main(void)
     console_init(clk.pclk2_hz);
     report_boot(watchdog_reset, clock_status);
 
-    const ctl_status_t st = app_init(&app, &fw_config);
+    const ctl_status_t st = app_init(&rbfctl_app, &fw_config);
     if (iwdg_start(BOARD_WATCHDOG_MS) != HAL_OK) {
         put_line(hal_last_error(), "");
     }
@@ -182,8 +191,10 @@ int main(void)
     console_puts(" us, stale after ");
     console_u32(fw_config.stale_periods);
     console_puts(" periods\r\n");
+    put_line("xcp: EPK ", rbfctl_epk);
+    put_line("xcp: seeds from ", hal_random_source());
 
-    hal_timer_on_tick(control_tick, &app);
+    hal_timer_on_tick(control_tick, &rbfctl_app);
     if (hal_timer_start(period_us) != HAL_OK) {
         put_line(hal_last_error(), "; no control tick, the watchdog will reset");
         for (;;) {

@@ -52,6 +52,7 @@ CTL_STATIC_ASSERT(offsetof(rcc_regs_t, CSR) == 0x74U, rcc_csr_offset);
 #define RCC_CFGR_PPRE2_DIV2 (0x4U << 13)
 #define RCC_AHB1ENR_GPIOA (1U << 0)
 #define RCC_AHB1ENR_GPIOB (1U << 1)
+#define RCC_AHB2ENR_RNG (1U << 6)
 #define RCC_APB1ENR_TIM5 (1U << 3)
 #define RCC_APB1ENR_CAN1 (1U << 25)
 #define RCC_APB1ENR_PWR (1U << 28)
@@ -63,6 +64,16 @@ CTL_STATIC_ASSERT(offsetof(rcc_regs_t, CSR) == 0x74U, rcc_csr_offset);
 #define RCC_CSR_IWDGRSTF (1U << 29)
 
 /* ---- FLASH interface and PWR ---- */
+/* ---- RNG (RM0090 section 24.4): clocked from the PLL's 48 MHz output (clock.c) ---- */
+typedef struct {
+    reg32_t CR, SR, DR;
+} rng_regs_t;
+#define RNG STM32F4_ADDR(rng_regs_t, 0x50060800U)
+#define RNG_CR_RNGEN (1U << 2)
+#define RNG_SR_DRDY (1U << 0)
+#define RNG_SR_CECS (1U << 1)
+#define RNG_SR_SECS (1U << 2)
+
 #define FLASH_ACR (*STM32F4_ADDR(reg32_t, 0x40023C00U))
 #define FLASH_ACR_LATENCY_5WS 5U
 #define FLASH_ACR_PRFTEN (1U << 8)

@@ -20,6 +20,8 @@ void *stm32f4_test_map(uintptr_t address)
         {0x40020400U, sizeof fake_hw.gpiob, &fake_hw.gpiob},
         {0x40006400U, sizeof fake_hw.can, &fake_hw.can},
         {0x40003000U, sizeof fake_hw.iwdg, &fake_hw.iwdg},
+        {0x40000C00U, sizeof fake_hw.tim5, &fake_hw.tim5},
+        {0x50060800U, sizeof fake_hw.rng, &fake_hw.rng},
         {0xE0042008U, sizeof fake_hw.dbgmcu_apb1_fz, &fake_hw.dbgmcu_apb1_fz},
         {0xE000E000U, sizeof fake_hw.scs, fake_hw.scs},
     };

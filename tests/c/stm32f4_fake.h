@@ -19,6 +19,8 @@ typedef struct {
     gpio_regs_t gpiob;
     can_regs_t can;
     iwdg_regs_t iwdg;
+    tim_regs_t tim5;
+    rng_regs_t rng;
     uint32_t dbgmcu_apb1_fz;
     uint32_t scs[0x1000 / 4]; /* 0xE000E000..0xE000EFFF: SysTick, NVIC, SCB */
 } stm32f4_fake_t;

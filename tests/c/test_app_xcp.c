@@ -16,6 +16,28 @@
 static app_config_t cfg;
 static app_t app;
 static const uint8_t SECRET[16] = {0xA5, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15};
+static uint64_t fake_now_us;
+static uint8_t fake_random_byte;
+
+static uint64_t fake_clock(void)
+{
+    return fake_now_us;
+}
+
+static void fake_random(uint8_t out[], unsigned n)
+{
+    for (unsigned i = 0U; i < n; i++) {
+        out[i] = fake_random_byte++;
+    }
+}
+
+/* The XCP address of a byte of app: its offset from the slave's base (app_xcp.h). */
+static uint32_t xaddr(size_t offset)
+{
+    return app.xcp.cfg.base + (uint32_t)offset;
+}
+
+#define ADDR4(a) (uint8_t)(a), (uint8_t)((a) >> 8), (uint8_t)((a) >> 16), (uint8_t)((a) >> 24)
 
 static int setup(void **state)
 {
@@ -31,7 +53,10 @@ static int setup(void **state)
     memcpy(cfg.xcp.secret, SECRET, sizeof SECRET);
     cfg.xcp.bitrate = 1000000U;
     cfg.xcp.max_load_pct = 100U;
-    cfg.xcp.lockout_periods = 10U;
+    cfg.xcp.lockout_ms = 10U;
+    cfg.xcp.clock_us = fake_clock;
+    cfg.xcp.random = fake_random;
+    cfg.xcp.epk = "rbfctl test epk";
     return (app_init(&app, &cfg) == CTL_OK) ? 0 : -1;
 }
 
@@ -67,9 +92,9 @@ static void connect_unlock(void)
 static void download(proto_frame_t *r, size_t member_offset, float v)
 {
     uint8_t b[4];
-    const uint32_t addr = (uint32_t)(offsetof(app_t, cal) + member_offset);
+    const uint32_t addr = xaddr(offsetof(app_t, cal) + member_offset);
     memcpy(b, &v, 4);
-    XCP(r, 0xF6, 0, 0, 0, (uint8_t)addr, (uint8_t)(addr >> 8), 0, 0);
+    XCP(r, 0xF6, 0, 0, 0, ADDR4(addr));
     assert_int_equal(r->data[0], 0xFF);
     XCP(r, 0xF0, 4, b[0], b[1], b[2], b[3]);
 }
@@ -169,14 +194,14 @@ static void xcp_reads_only_the_table(void **state)
 {
     (void)state;
     proto_frame_t r;
-    const uint32_t s_addr = (uint32_t)offsetof(app_t, out.s);
-    const uint32_t secret = (uint32_t)offsetof(app_t, xcp.cfg.secret);
+    const uint32_t s_addr = xaddr(offsetof(app_t, out.s));
+    const uint32_t secret = xaddr(offsetof(app_t, xcp.cfg.secret));
     app.out.s = 1.25f;
     XCP(&r, 0xFF, 0x00);
-    XCP(&r, 0xF4, 4, 0, 0, (uint8_t)s_addr, (uint8_t)(s_addr >> 8), 0, 0);
+    XCP(&r, 0xF4, 4, 0, 0, ADDR4(s_addr));
     assert_int_equal(r.len, 5U);
     assert_memory_equal(&r.data[1], &app.out.s, 4);
-    XCP(&r, 0xF4, 4, 0, 0, (uint8_t)secret, (uint8_t)(secret >> 8), 0, 0); /* the secret */
+    XCP(&r, 0xF4, 4, 0, 0, ADDR4(secret)); /* the secret */
     assert_int_equal(r.data[0], 0xFE);
     assert_int_equal(r.data[1], XCP_ERR_ACCESS_DENIED);
 }
@@ -187,7 +212,7 @@ static void daq_packets_follow_the_control_frames(void **state)
     proto_frame_t r;
     proto_frame_t out[APP_MAX_TX];
     uint8_t key[XCP_KEY_LEN];
-    const uint32_t s_addr = (uint32_t)offsetof(app_t, out.s);
+    const uint32_t s_addr = xaddr(offsetof(app_t, out.s));
     connect_unlock();
     XCP(&r, 0xF8, 0x00, XCP_RES_DAQ);
     xcp_key(SECRET, &r.data[2], XCP_RES_DAQ, key);
@@ -197,7 +222,7 @@ static void daq_packets_follow_the_control_frames(void **state)
     XCP(&r, 0xD4, 0, 0, 0, 1);
     XCP(&r, 0xD3, 0, 0, 0, 0, 1);
     XCP(&r, 0xE2, 0, 0, 0, 0, 0);
-    XCP(&r, 0xE1, 0xFF, 4, 0, (uint8_t)s_addr, (uint8_t)(s_addr >> 8), 0, 0);
+    XCP(&r, 0xE1, 0xFF, 4, 0, ADDR4(s_addr));
     /* the control traffic (5 frames a period, telemetry every 4) takes 91 % of 1 Mbit/s: a
      * packet every period does not fit, one every other period does */
     XCP(&r, 0xE0, 0x00, 0, 0, 0, 0, 1, 0);
@@ -237,8 +262,62 @@ static void app_init_refuses_xcp_ids_that_collide(void **state)
     c.xcp.id_res = APP_XCP_ID_RES;
     c.xcp.max_load_pct = 0U;
     assert_int_equal(app_init(&other, &c), CTL_ERR_APP_CONFIG);
+    c.xcp.max_load_pct = 100U;
+    c.xcp.clock_us = NULL; /* lock-out and seeds need the HAL's clock */
+    assert_int_equal(app_init(&other, &c), CTL_ERR_APP_CONFIG);
+    c.xcp.clock_us = fake_clock;
+    c.xcp.random = NULL; /* and its random source */
+    assert_int_equal(app_init(&other, &c), CTL_ERR_APP_CONFIG);
     c.xcp.enabled = false; /* off: the rest is not looked at */
     assert_int_equal(app_init(&other, &c), CTL_OK);
+}
+
+/* The first seed a fresh start hands out for CAL/PAG, with the random source's bytes from
+ * first_byte on; the clock stands still. */
+static void first_seed(uint8_t first_byte, uint8_t seed[XCP_SEED_LEN])
+{
+    proto_frame_t r;
+    fake_now_us = 1000U;
+    fake_random_byte = first_byte;
+    assert_int_equal(app_init(&app, &cfg), CTL_OK);
+    XCP(&r, 0xFF, 0x00);
+    XCP(&r, 0xF8, 0x00, XCP_RES_CALPAG);
+    assert_int_equal(r.data[0], 0xFF);
+    assert_int_equal(r.data[1], XCP_SEED_LEN);
+    memcpy(seed, &r.data[2], XCP_SEED_LEN);
+}
+
+static void seeds_come_from_the_random_source_not_from_the_start(void **state)
+{
+    (void)state;
+    uint8_t a[XCP_SEED_LEN];
+    uint8_t b[XCP_SEED_LEN];
+    uint8_t c[XCP_SEED_LEN];
+    first_seed(0U, a);
+    first_seed(0U, b); /* the same start with the same random bytes: the same seed */
+    assert_memory_equal(a, b, XCP_SEED_LEN);
+    first_seed(16U, c); /* a restart, other random bytes: another seed at the same time */
+    assert_memory_not_equal(a, c, XCP_SEED_LEN);
+}
+
+static void the_epk_is_readable_where_the_a2l_says(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    char got[APP_EPK_LEN] = {0};
+    const uint32_t at = xaddr(offsetof(app_t, epk));
+    const uintptr_t self = (uintptr_t)&app;
+    /* the base is the app_t's own address where that fits 32 bits (app_xcp.h) */
+    assert_true((app.xcp.cfg.base == (uint32_t)self) ||
+                ((app.xcp.cfg.base == 0U) && ((uintptr_t)(uint32_t)self != self)));
+    XCP(&r, 0xFF, 0x00);
+    for (unsigned i = 0U; i < APP_EPK_LEN; i += 4U) {
+        const uint32_t a = at + i;
+        XCP(&r, 0xF4, 4, 0, 0, ADDR4(a));
+        assert_int_equal(r.data[0], 0xFF);
+        memcpy(&got[i], &r.data[1], 4);
+    }
+    assert_string_equal(got, "rbfctl test epk");
 }
 
 static void retune_checks_the_structure_it_keeps(void **state)
@@ -270,6 +349,8 @@ int main(void)
         cmocka_unit_test_setup(daq_packets_follow_the_control_frames, setup),
         cmocka_unit_test_setup(app_init_refuses_xcp_ids_that_collide, setup),
         cmocka_unit_test_setup(retune_checks_the_structure_it_keeps, setup),
+        cmocka_unit_test_setup(seeds_come_from_the_random_source_not_from_the_start, setup),
+        cmocka_unit_test_setup(the_epk_is_readable_where_the_a2l_says, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,8 +1,10 @@
 /**
  * @file test_xcp.c
  * @brief The XCP on CAN slave (firmware/comm/xcp.h) and SipHash-2-4: published test vectors,
- *        the session, seed & key with lock-out, the access table, the calibration hooks, the
- *        DAQ allocation sequence, the bus budget and the event's packets.
+ *        the session, the commands' lengths and unknown codes, seed & key (the seeds from the
+ *        start's entropy, the lock-out in time), the address base, the access table, the
+ *        calibration hooks, the DAQ allocation sequence, the timestamp's room, the bus budget
+ *        and the event's packets.
  */
 #include "test_common.h"
 
@@ -57,8 +59,16 @@ typedef struct {
 static mem_t mem;
 static xcp_t slave;
 static unsigned cal_calls;
-static uint8_t cal_answer; /* what the write hook answers */
+static uint32_t cal_addr_seen; /* the address the write hook was last given */
+static uint8_t cal_answer;     /* what the write hook answers */
 static uint8_t page_answer;
+static uint64_t now_us; /* the clock the slave is handed */
+
+static uint64_t fake_clock(void *user)
+{
+    (void)user;
+    return now_us;
+}
 
 static uint8_t hook_write(void *user, uint32_t addr, const uint8_t data[], uint8_t len,
                           bool ecu_working)
@@ -66,6 +76,7 @@ static uint8_t hook_write(void *user, uint32_t addr, const uint8_t data[], uint8
     (void)user;
     (void)ecu_working;
     cal_calls++;
+    cal_addr_seen = addr;
     if (cal_answer == XCP_OK) {
         memcpy((uint8_t *)&mem + addr, data, len);
     }
@@ -86,8 +97,12 @@ static const xcp_object_t table[] = {
 };
 
 static const uint8_t SECRET[16] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16};
+static const uint8_t ENTROPY[16] = {0x9E, 0x37, 0x79, 0xB9, 0x7F, 0x4A, 0x7C, 0x15,
+                                    0xF3, 0x9C, 0xC0, 0x60, 0x5C, 0xED, 0xC8, 0x34};
 
-static void init_slave(uint32_t base_bits)
+/* The configuration of the test slave: memory at XCP address base, the other traffic
+ * base_bits per second. */
+static void make_config(xcp_config_t *cfg, uint32_t base_bits, uint32_t base)
 {
     xcp_config_t c;
     memset(&c, 0, sizeof c);
@@ -102,7 +117,9 @@ static void init_slave(uint32_t base_bits)
     memcpy(c.secret, SECRET, sizeof SECRET);
     c.secret_set = true;
     c.protect = XCP_RES_CALPAG | XCP_RES_DAQ;
-    c.lockout_events = 3U;
+    c.lockout_ms = 3U;
+    c.clock_us = fake_clock;
+    memcpy(c.entropy, ENTROPY, sizeof ENTROPY);
     c.event_period_us = 1000U;
     c.bitrate = 1000000U;
     c.base_bits_per_s = base_bits;
@@ -111,16 +128,31 @@ static void init_slave(uint32_t base_bits)
     c.n_objects = 3U;
     c.memory = (uint8_t *)&mem;
     c.memory_size = 32U;
+    c.base = base;
     c.cal_addr = 20U;
     c.cal_size = 12U;
     c.cal_reference = mem.ref;
     c.cal_write = hook_write;
     c.cal_page = hook_page;
     c.name = "rbfctl";
+    *cfg = c;
+}
+
+static void init_slave_at(uint32_t base_bits, uint32_t base)
+{
+    xcp_config_t c;
+    make_config(&c, base_bits, base);
     assert_true(xcp_init(&slave, &c));
+    now_us = 0U;
     cal_calls = 0U;
+    cal_addr_seen = 0U;
     cal_answer = XCP_OK;
     page_answer = XCP_OK;
+}
+
+static void init_slave(uint32_t base_bits)
+{
+    init_slave_at(base_bits, 0U);
 }
 
 /* Send a command; returns the response length (0: none); r gets the response. */
@@ -152,6 +184,18 @@ static void connect_unlock(void)
         assert_int_equal(r.data[0], 0xFF);
     }
     assert_int_equal(r.data[1], 0U); /* nothing locked any more */
+}
+
+/* FREE, ALLOC_DAQ 1, ALLOC_ODT 0 n, entries per ODT. */
+static void alloc_list(unsigned n_odt, unsigned entries)
+{
+    proto_frame_t r;
+    assert_int_equal(CMD(&r, 0xD6), 1U);
+    assert_int_equal(CMD(&r, 0xD5, 0, 1, 0), 1U);
+    assert_int_equal(CMD(&r, 0xD4, 0, 0, 0, (uint8_t)n_odt), 1U);
+    for (unsigned j = 0U; j < n_odt; j++) {
+        assert_int_equal(CMD(&r, 0xD3, 0, 0, 0, (uint8_t)j, (uint8_t)entries), 1U);
+    }
 }
 
 static void connect_answers_as_classic_can_expects(void **state)
@@ -196,12 +240,9 @@ static void a_wrong_key_is_counted_ends_the_session_and_locks_out(void **state)
     assert_int_equal(slave.stats.bad_keys, 1U);
     assert_int_equal(CMD(&r, 0xFD), 0U); /* the session ended */
     CMD(&r, 0xFF, 0x00);
-    CMD(&r, 0xF8, 0x00, XCP_RES_CALPAG); /* locked out for lockout_events events */
+    CMD(&r, 0xF8, 0x00, XCP_RES_CALPAG); /* locked out for lockout_ms (3 ms) */
     assert_err(&r, XCP_ERR_ACCESS_DENIED);
-    proto_frame_t out[4];
-    for (unsigned i = 0U; i < 3U; i++) {
-        (void)xcp_event(&slave, 1000U * i, out, 4U);
-    }
+    now_us += 3000U;
     assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_CALPAG), 8U);
     /* two seeds are never the same */
     uint8_t first[XCP_SEED_LEN];
@@ -213,6 +254,123 @@ static void a_wrong_key_is_counted_ends_the_session_and_locks_out(void **state)
     CMD(&r, 0xF7, 6, key[0], key[1], key[2], key[3], key[4], key[5]);
     assert_int_equal(r.data[0], 0xFF);
     assert_int_equal(r.data[1], XCP_RES_DAQ);
+}
+
+/* A wrong key refuses GET_SEED for lockout_ms of the clock the slave is handed, however many
+ * events (samples) arrive meanwhile; before any wrong key nothing is refused. */
+static void the_lock_out_after_a_wrong_key_runs_on_the_clock_not_on_events(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    proto_frame_t out[4];
+    init_slave(0U);
+    slave.cfg.lockout_ms = 40000U; /* 40 s */
+    CMD(&r, 0xFF, 0x00);
+    assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_DAQ), 8U); /* at time 0: no lock-out yet */
+    now_us = 5000000U;
+    CMD(&r, 0xF7, 6, 1, 2, 3, 4, 5, 6); /* wrong */
+    assert_err(&r, XCP_ERR_ACCESS_LOCKED);
+    CMD(&r, 0xFF, 0x00);
+    for (unsigned i = 0U; i < 100000U; i++) { /* 10 s of events at 10 kHz */
+        (void)xcp_event(&slave, 100U * i, out, 4U);
+    }
+    CMD(&r, 0xF8, 0x00, XCP_RES_DAQ);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    now_us += 40000000U - 1U;
+    CMD(&r, 0xF8, 0x00, XCP_RES_DAQ);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    now_us += 1U;
+    assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_DAQ), 8U);
+    /* another wrong key starts it again, from its own time */
+    CMD(&r, 0xF7, 6, 1, 2, 3, 4, 5, 6);
+    assert_err(&r, XCP_ERR_ACCESS_LOCKED);
+    CMD(&r, 0xFF, 0x00);
+    now_us += 39999999U;
+    CMD(&r, 0xF8, 0x00, XCP_RES_DAQ);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    now_us += 1U;
+    assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_DAQ), 8U);
+    assert_int_equal(slave.stats.bad_keys, 2U);
+}
+
+static void get_seed_of(uint8_t resource, uint8_t seed[XCP_SEED_LEN])
+{
+    proto_frame_t r;
+    assert_int_equal(CMD(&r, 0xF8, 0x00, resource), 2U + XCP_SEED_LEN);
+    assert_int_equal(r.data[1], XCP_SEED_LEN);
+    memcpy(seed, &r.data[2], XCP_SEED_LEN);
+}
+
+/* The seed is SipHash-2-4 under this start's entropy of "seed", the seeds counter, the clock
+ * and the resource: two starts with other entropy at the same clock give other seeds. */
+static void seeds_are_siphash_of_this_starts_entropy(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    xcp_config_t c;
+    uint8_t first[XCP_SEED_LEN];
+    uint8_t other[XCP_SEED_LEN];
+    init_slave(0U);
+    now_us = 0x0123456789ABCDEFULL;
+    CMD(&r, 0xFF, 0x00);
+    get_seed_of(XCP_RES_DAQ, first);
+    const uint8_t msg[17] = {'s',  'e',  'e',  'd',  0U,   0U,   0U,   0U,         0xEF,
+                             0xCD, 0xAB, 0x89, 0x67, 0x45, 0x23, 0x01, XCP_RES_DAQ};
+    const uint64_t h = siphash24(ENTROPY, msg, sizeof msg);
+    for (unsigned i = 0U; i < XCP_SEED_LEN; i++) {
+        assert_int_equal(first[i], (h >> (8U * i)) & 0xFFU);
+    }
+    /* the next start, the same clock, other entropy: another first seed */
+    make_config(&c, 0U, 0U);
+    c.entropy[15] ^= 0x01U;
+    assert_true(xcp_init(&slave, &c));
+    CMD(&r, 0xFF, 0x00);
+    get_seed_of(XCP_RES_DAQ, other);
+    assert_memory_not_equal(first, other, XCP_SEED_LEN);
+    /* the same entropy would give the same one: the entropy must be new at every start */
+    make_config(&c, 0U, 0U);
+    assert_true(xcp_init(&slave, &c));
+    CMD(&r, 0xFF, 0x00);
+    get_seed_of(XCP_RES_DAQ, other);
+    assert_memory_equal(first, other, XCP_SEED_LEN);
+}
+
+/* One slave never hands out the same seed twice, even with the clock standing still. */
+static void a_slave_never_repeats_a_seed(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    static uint8_t seeds[1000][XCP_SEED_LEN];
+    init_slave(0U);
+    now_us = 77U;
+    CMD(&r, 0xFF, 0x00);
+    for (unsigned i = 0U; i < 1000U; i++) {
+        get_seed_of(XCP_RES_CALPAG, seeds[i]);
+    }
+    for (unsigned i = 0U; i < 1000U; i++) {
+        for (unsigned k = i + 1U; k < 1000U; k++) {
+            assert_true(memcmp(seeds[i], seeds[k], XCP_SEED_LEN) != 0);
+        }
+    }
+}
+
+/* xcp_init refuses what the slave could not run: no clock, a memory past 2^32. */
+static void xcp_init_refuses_a_config_it_cannot_run(void **state)
+{
+    (void)state;
+    xcp_config_t c;
+    proto_frame_t r;
+    init_slave(0U);
+    make_config(&c, 0U, 0U);
+    c.clock_us = NULL;
+    assert_false(xcp_init(&slave, &c));
+    make_config(&c, 0U, 0xFFFFFFE1U); /* 32 bytes from there pass 2^32 */
+    assert_false(xcp_init(&slave, &c));
+    make_config(&c, 0U, 0xFFFFFFE0U); /* ending at 2^32 exactly is fine */
+    assert_true(xcp_init(&slave, &c));
+    connect_unlock();
+    assert_int_equal(CMD(&r, 0xF4, 4, 0, 0, 0xFC, 0xFF, 0xFF, 0xFF), 5U); /* the last bytes */
+    assert_memory_equal(&r.data[1], (uint8_t *)&mem + 28, 4);
 }
 
 static void without_a_secret_nothing_unlocks(void **state)
@@ -259,6 +417,65 @@ static void memory_outside_the_table_is_refused(void **state)
     assert_int_equal(cal_calls, 0U);
 }
 
+/* With base, the master sends memory addresses (memory[0] at base): SHORT_UPLOAD, SET_MTA
+ * (UPLOAD, DOWNLOAD) and WRITE_DAQ subtract it; below base or across 2^32 is denied and
+ * counted; the calibration hook still gets offsets into memory. */
+static void addresses_are_memory_addresses_from_base(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    init_slave_at(0U, 0x20001000U);
+    connect_unlock();
+    assert_int_equal(CMD(&r, 0xF4, 4, 0, 0, 0x04, 0x10, 0x00, 0x20), 5U);
+    assert_memory_equal(&r.data[1], (uint8_t *)&mem + 4, 4);
+    CMD(&r, 0xF4, 4, 0, 0, 4, 0, 0, 0); /* an offset is no address */
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    CMD(&r, 0xF4, 4, 0, 0, 0xFF, 0x0F, 0x00, 0x20); /* from just below base into memory */
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    CMD(&r, 0xF4, 1, 0, 0, 0xFF, 0x0F, 0x00, 0x20); /* the byte just below base */
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    CMD(&r, 0xF4, 4, 0, 0, 0xFE, 0xFF, 0xFF, 0xFF); /* across 2^32 */
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    assert_int_equal(slave.stats.denied, 4U);
+    /* the MTA: UPLOAD moves it on, an address below base is denied */
+    assert_int_equal(CMD(&r, 0xF6, 0, 0, 0, 0x00, 0x10, 0x00, 0x20), 1U);
+    assert_int_equal(CMD(&r, 0xF5, 4), 5U);
+    assert_memory_equal(&r.data[1], (uint8_t *)&mem, 4);
+    assert_int_equal(CMD(&r, 0xF5, 4), 5U);
+    assert_memory_equal(&r.data[1], (uint8_t *)&mem + 4, 4);
+    CMD(&r, 0xF6, 0, 0, 0, 0xFC, 0x0F, 0x00, 0x20);
+    CMD(&r, 0xF5, 4);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    /* DOWNLOAD at the address of cal[1]: the hook gets its offset, 24 */
+    CMD(&r, 0xF6, 0, 0, 0, 0x18, 0x10, 0x00, 0x20);
+    assert_int_equal(CMD(&r, 0xF0, 4, 0x00, 0x00, 0x00, 0x40), 1U);
+    assert_int_equal(cal_addr_seen, 24U);
+    assert_near(mem.cal[1], 2.0f, 0.0f);
+    CMD(&r, 0xF6, 0, 0, 0, 0x18, 0, 0, 0); /* the offset of cal[1]: below base */
+    CMD(&r, 0xF0, 4, 0x00, 0x00, 0x40, 0x40);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    CMD(&r, 0xF6, 0, 0, 0, 0xFE, 0xFF, 0xFF, 0xFF);
+    CMD(&r, 0xF0, 4, 0x00, 0x00, 0x40, 0x40);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    assert_int_equal(cal_calls, 1U);
+    assert_int_equal(slave.stats.denied, 7U);
+    /* WRITE_DAQ */
+    alloc_list(1U, 1U);
+    CMD(&r, 0xE2, 0, 0, 0, 0, 0);
+    CMD(&r, 0xE1, 0xFF, 4, 0, 0x08, 0, 0, 0);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    CMD(&r, 0xE1, 0xFF, 4, 0, 0xFE, 0xFF, 0xFF, 0xFF);
+    assert_err(&r, XCP_ERR_ACCESS_DENIED);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 4, 0, 0x08, 0x10, 0x00, 0x20), 1U);
+    assert_int_equal(slave.stats.denied, 9U);
+    CMD(&r, 0xE0, 0x00, 0, 0, 0, 0, 1, 0);
+    assert_int_equal(CMD(&r, 0xDE, 0x01, 0, 0), 2U);
+    proto_frame_t out[1];
+    assert_int_equal(xcp_event(&slave, 1U, out, 1U), 1U);
+    assert_int_equal(out[0].len, 5U);
+    assert_memory_equal(&out[0].data[1], &mem.meas[2], 4);
+}
+
 static void calibration_goes_through_the_hooks_and_the_pages(void **state)
 {
     (void)state;
@@ -293,16 +510,118 @@ static void calibration_goes_through_the_hooks_and_the_pages(void **state)
     assert_int_equal(r.data[3], 1U); /* unchanged */
 }
 
-/* FREE, ALLOC_DAQ 1, ALLOC_ODT 0 n, entries per ODT. */
-static void alloc_list(unsigned n_odt, unsigned entries)
+static bool implemented(uint8_t code)
 {
-    proto_frame_t r;
-    assert_int_equal(CMD(&r, 0xD6), 1U);
-    assert_int_equal(CMD(&r, 0xD5, 0, 1, 0), 1U);
-    assert_int_equal(CMD(&r, 0xD4, 0, 0, 0, (uint8_t)n_odt), 1U);
-    for (unsigned j = 0U; j < n_odt; j++) {
-        assert_int_equal(CMD(&r, 0xD3, 0, 0, 0, (uint8_t)j, (uint8_t)entries), 1U);
+    static const uint8_t codes[] = {0xFF, 0xFE, 0xFD, 0xFC, 0xFB, 0xFA, 0xF8, 0xF7, 0xF6,
+                                    0xF5, 0xF4, 0xF0, 0xEB, 0xEA, 0xE2, 0xE1, 0xE0, 0xDE,
+                                    0xDD, 0xDC, 0xDA, 0xD9, 0xD6, 0xD5, 0xD4, 0xD3};
+    bool found = false;
+    for (unsigned i = 0U; i < sizeof codes; i++) {
+        found = found || (codes[i] == code);
     }
+    return found;
+}
+
+/* A code the slave does not implement (GET_DAQ_EVENT_INFO, GET_DAQ_LIST_INFO,
+ * GET_DAQ_LIST_MODE among them) is ERR_CMD_UNKNOWN, locked or not; only the implemented DAQ
+ * list commands answer ERR_ACCESS_LOCKED while DAQ is locked. */
+static void unimplemented_commands_are_unknown_whatever_is_locked(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    static const uint8_t daq_cmds[] = {0xD3, 0xD4, 0xD5, 0xD6, 0xDD, 0xDE, 0xE0, 0xE1, 0xE2};
+    init_slave(0U);
+    for (unsigned pass = 0U; pass < 2U; pass++) {
+        if (pass == 0U) {
+            CMD(&r, 0xFF, 0x00); /* everything locked */
+        } else {
+            connect_unlock();
+        }
+        for (unsigned c = 0U; c < 256U; c++) {
+            if (!implemented((uint8_t)c)) {
+                assert_int_equal(CMD(&r, (uint8_t)c, 0, 0, 0, 0, 0, 0, 0), 2U);
+                assert_err(&r, XCP_ERR_CMD_UNKNOWN);
+            }
+        }
+    }
+    CMD(&r, 0xFE);
+    CMD(&r, 0xFF, 0x00);
+    for (unsigned i = 0U; i < sizeof daq_cmds; i++) {
+        CMD(&r, daq_cmds[i], 0x01, 0, 0, 0, 0, 1, 0);
+        assert_err(&r, XCP_ERR_ACCESS_LOCKED);
+    }
+    assert_int_equal(CMD(&r, 0xDA), 8U); /* the DAQ information is not locked */
+    assert_int_equal(CMD(&r, 0xD9), 8U);
+    assert_int_equal(CMD(&r, 0xDC), 8U);
+}
+
+/* Every implemented command with more than its code in the ASAM layout, complete. */
+static const struct {
+    uint8_t len;
+    uint8_t d[8];
+} complete[] = {
+    {2U, {0xFF, 0x00}},                                     /* CONNECT */
+    {2U, {0xFA, 0x01}},                                     /* GET_ID */
+    {3U, {0xF8, 0x00, XCP_RES_CALPAG}},                     /* GET_SEED */
+    {8U, {0xF7, 6, 1, 2, 3, 4, 5, 6}},                      /* UNLOCK */
+    {8U, {0xF6, 0, 0, 0, 4, 0, 0, 0}},                      /* SET_MTA */
+    {2U, {0xF5, 4}},                                        /* UPLOAD */
+    {8U, {0xF4, 4, 0, 0, 4, 0, 0, 0}},                      /* SHORT_UPLOAD */
+    {6U, {0xF0, 4, 0, 0, 0x80, 0x3F}},                      /* DOWNLOAD */
+    {4U, {0xEB, 0x03, 0, 0}},                               /* SET_CAL_PAGE */
+    {3U, {0xEA, 0x01, 0}},                                  /* GET_CAL_PAGE */
+    {4U, {0xD5, 0, 1, 0}},                                  /* ALLOC_DAQ */
+    {5U, {0xD4, 0, 0, 0, 1}},                               /* ALLOC_ODT */
+    {6U, {0xD3, 0, 0, 0, 0, 1}},                            /* ALLOC_ODT_ENTRY */
+    {6U, {0xE2, 0, 0, 0, 0, 0}},                            /* SET_DAQ_PTR */
+    {8U, {0xE1, 0xFF, 4, 0, 0, 0, 0, 0}},                   /* WRITE_DAQ */
+    {8U, {0xE0, 0x10, 0, 0, 0, 0, 1, 0}},                   /* SET_DAQ_LIST_MODE */
+    {4U, {0xDE, 0x02, 0, 0}},                               /* START_STOP_DAQ_LIST */
+    {2U, {0xDD, 0x00}},                                     /* START_STOP_SYNCH */
+};
+
+/* A command shorter than its ASAM layout is ERR_CMD_SYNTAX and changes nothing (not read as
+ * if zero-padded); while disconnected a short CONNECT is not answered and does not connect. */
+static void a_truncated_command_is_a_syntax_error_and_does_nothing(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    init_slave(0U);
+    assert_int_equal(CMD(&r, 0xFF), 0U); /* CONNECT without its mode byte */
+    assert_false(slave.connected);
+    connect_unlock();
+    CMD(&r, 0xF6, 0, 0, 0, 20, 0, 0, 0);
+    CMD(&r, 0xF6, 0, 0, 0); /* the 4-byte SET_MTA of the review */
+    assert_err(&r, XCP_ERR_CMD_SYNTAX);
+    assert_int_equal(slave.mta, 20U);
+    alloc_list(1U, 1U);
+    assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_CALPAG), 2U); /* unlocked: no seed */
+    for (unsigned c = 0U; c < sizeof complete / sizeof complete[0]; c++) {
+        for (unsigned n = 1U; n < complete[c].len; n++) {
+            xcp_t before; /* byte copies: padding included, so that memcmp means it */
+            xcp_t after;
+            memcpy(&before, &slave, sizeof before);
+            assert_int_equal(cmd(&r, n, complete[c].d), 2U);
+            assert_err(&r, XCP_ERR_CMD_SYNTAX);
+            memcpy(&after, &slave, sizeof after);
+            after.stats.commands = before.stats.commands;
+            after.stats.errors = before.stats.errors;
+            assert_memory_equal(&after, &before, sizeof before);
+            assert_int_equal(slave.stats.errors, before.stats.errors + 1U);
+        }
+    }
+    /* a key one byte short keeps the seed: the complete one still unlocks */
+    uint8_t key[XCP_KEY_LEN];
+    CMD(&r, 0xFE);
+    CMD(&r, 0xFF, 0x00);
+    assert_int_equal(CMD(&r, 0xF8, 0x00, XCP_RES_DAQ), 8U);
+    xcp_key(SECRET, &r.data[2], XCP_RES_DAQ, key);
+    CMD(&r, 0xF7, 6, key[0], key[1], key[2], key[3], key[4]);
+    assert_err(&r, XCP_ERR_CMD_SYNTAX);
+    CMD(&r, 0xF7, 6, key[0], key[1], key[2], key[3], key[4], key[5]);
+    assert_int_equal(r.data[0], 0xFF);
+    assert_int_equal(r.data[1], XCP_RES_CALPAG);
+    assert_int_equal(slave.stats.bad_keys, 0U);
 }
 
 static void daq_follows_the_allocation_sequence(void **state)
@@ -399,6 +718,65 @@ static void the_timestamp_leads_the_first_odt(void **state)
     assert_memory_equal(&r.data[4], ts, 4);
 }
 
+/* The room for the PID and the timestamp is checked whichever of SET_DAQ_LIST_MODE and
+ * WRITE_DAQ comes first: a timestamped first ODT holds 3 data bytes, never 7. */
+static void the_timestamp_room_is_checked_in_either_order(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    init_slave(0U);
+    connect_unlock();
+    alloc_list(1U, 2U);
+    assert_int_equal(CMD(&r, 0xE0, 0x10, 0, 0, 0, 0, 1, 0), 1U); /* timestamps first */
+    CMD(&r, 0xE2, 0, 0, 0, 0, 0);
+    CMD(&r, 0xE1, 0xFF, 7, 0, 0, 0, 0, 0); /* 1 + 4 + 7 bytes would not fit a frame */
+    assert_err(&r, XCP_ERR_DAQ_CONFIG);
+    CMD(&r, 0xE1, 0xFF, 4, 0, 0, 0, 0, 0);
+    assert_err(&r, XCP_ERR_DAQ_CONFIG);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 2, 0, 0, 0, 0, 0), 1U);
+    CMD(&r, 0xE1, 0xFF, 2, 0, 8, 0, 0, 0); /* 2 + 2 bytes: one too many */
+    assert_err(&r, XCP_ERR_DAQ_CONFIG);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 1, 0, 8, 0, 0, 0), 1U);
+    /* without timestamps the ODT is back to 7 bytes; with 7 in it, timestamps are refused */
+    assert_int_equal(CMD(&r, 0xE0, 0x00, 0, 0, 0, 0, 1, 0), 1U);
+    CMD(&r, 0xE2, 0, 0, 0, 0, 1);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 5, 0, 8, 0, 0, 0), 1U);
+    CMD(&r, 0xE0, 0x10, 0, 0, 0, 0, 1, 0);
+    assert_err(&r, XCP_ERR_DAQ_CONFIG);
+    CMD(&r, 0xE2, 0, 0, 0, 0, 1);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 1, 0, 8, 0, 0, 0), 1U);
+    assert_int_equal(CMD(&r, 0xE0, 0x10, 0, 0, 0, 0, 1, 0), 1U);
+    assert_int_equal(CMD(&r, 0xDE, 0x01, 0, 0), 2U);
+    proto_frame_t out[2];
+    memset(out, 0x5A, sizeof out);
+    assert_int_equal(xcp_event(&slave, 7U, out, 1U), 1U);
+    assert_int_equal(out[0].len, 1U + XCP_TIMESTAMP_LEN + 3U);
+    assert_int_equal(out[1].id, 0x5A5A5A5AU); /* nothing written past the frame */
+}
+
+/* Even a list made impossible behind the commands' back (the first ODT full and then marked
+ * timestamped) never gets a packet longer than XCP_MAX_DTO out of xcp_event. */
+static void an_event_never_writes_past_a_frame(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    init_slave(0U);
+    connect_unlock();
+    alloc_list(1U, 2U);
+    CMD(&r, 0xE2, 0, 0, 0, 0, 0);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 4, 0, 0, 0, 0, 0), 1U);
+    assert_int_equal(CMD(&r, 0xE1, 0xFF, 3, 0, 4, 0, 0, 0), 1U);
+    assert_int_equal(CMD(&r, 0xE0, 0x00, 0, 0, 0, 0, 1, 0), 1U);
+    assert_int_equal(CMD(&r, 0xDE, 0x01, 0, 0), 2U);
+    slave.daq[0].timestamp = true; /* 1 + 4 + 7 bytes: the state no command can make */
+    proto_frame_t out[2];
+    memset(out, 0x5A, sizeof out);
+    assert_int_equal(xcp_event(&slave, 7U, out, 1U), 1U);
+    assert_true(out[0].len <= XCP_MAX_DTO);
+    assert_int_equal(out[1].id, 0x5A5A5A5AU);
+    assert_int_equal(out[1].len, 0x5AU);
+}
+
 static void a_list_the_bus_cannot_carry_is_refused(void **state)
 {
     (void)state;
@@ -461,11 +839,20 @@ int main(void)
         cmocka_unit_test(siphash_matches_the_reference_vectors),
         cmocka_unit_test(connect_answers_as_classic_can_expects),
         cmocka_unit_test(a_wrong_key_is_counted_ends_the_session_and_locks_out),
+        cmocka_unit_test(the_lock_out_after_a_wrong_key_runs_on_the_clock_not_on_events),
+        cmocka_unit_test(seeds_are_siphash_of_this_starts_entropy),
+        cmocka_unit_test(a_slave_never_repeats_a_seed),
+        cmocka_unit_test(xcp_init_refuses_a_config_it_cannot_run),
         cmocka_unit_test(without_a_secret_nothing_unlocks),
         cmocka_unit_test(memory_outside_the_table_is_refused),
+        cmocka_unit_test(addresses_are_memory_addresses_from_base),
         cmocka_unit_test(calibration_goes_through_the_hooks_and_the_pages),
+        cmocka_unit_test(a_truncated_command_is_a_syntax_error_and_does_nothing),
+        cmocka_unit_test(unimplemented_commands_are_unknown_whatever_is_locked),
         cmocka_unit_test(daq_follows_the_allocation_sequence),
         cmocka_unit_test(the_timestamp_leads_the_first_odt),
+        cmocka_unit_test(the_timestamp_room_is_checked_in_either_order),
+        cmocka_unit_test(an_event_never_writes_past_a_frame),
         cmocka_unit_test(a_list_the_bus_cannot_carry_is_refused),
         cmocka_unit_test(malformed_commands_do_not_crash),
     };

@@ -60,6 +60,20 @@ def _complete_lines(buf: bytes) -> list[str]:
     return [ln for ln in text.split("\n")[:-1] if ln]
 
 
+def _epk(elf: Path) -> str:
+    """The build identity compiled into elf (its symbol rbfctl_epk)."""
+    from elftools.elf.elffile import ELFFile
+    with open(elf, "rb") as fh:
+        f = ELFFile(fh)
+        sym = f.get_section_by_name(".symtab").get_symbol_by_name("rbfctl_epk")[0]
+        addr, size = sym["st_value"], sym["st_size"]
+        for sec in f.iter_sections():
+            if sec["sh_addr"] <= addr < sec["sh_addr"] + sec["sh_size"] and sec["sh_type"] != "SHT_NOBITS":
+                off = addr - sec["sh_addr"]
+                return sec.data()[off:off + size].rstrip(b"\0").decode()
+    raise AssertionError("no rbfctl_epk in the image")
+
+
 def test_boots_to_safe_state_without_bxcan() -> None:
     lines = console(ELF, STATUS, 3, 120.0)
     text = "\n".join(lines)
@@ -67,6 +81,10 @@ def test_boots_to_safe_state_without_bxcan() -> None:
     # qemu has no RCC model: the HSE never becomes ready, the bounded wait says so.
     assert "the HSE did not become ready" in text and "running on the 16 MHz HSI" in text
     assert "config: paper.toml case adapt_sw, order 2, period 1000 us" in text
+    # qemu's STM32F405 has no RNG: the seeds' bytes come from the documented fallback, and
+    # the banner says so; the EPK is the image's own (the string the A2L's MOD_PAR holds).
+    assert "xcp: seeds from fallback: no RNG (.noinit counter)" in text
+    assert f"xcp: EPK {_epk(ELF)}" in text
     assert ("can: bxCAN: the initialization request was not acknowledged (CAN_MSR.INAK) "
             "within 10 ms") in text
     assert "safe state: u = u_safe" in text

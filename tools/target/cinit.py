@@ -98,11 +98,13 @@ def app_config_init(name: str, p: dict[str, Any], secret: bytes | None = None) -
 
 def xcp_init(secret: bytes | None) -> str:
     """The XCP slave of the image: on, the default identifiers, 1 Mbit/s, DAQ up to 90 % of
-    the bus, 1000 periods of lock-out after a wrong key. Without a secret (16 bytes),
-    calibration and DAQ stay locked; measurement reads work."""
+    the bus, 10 s of lock-out after a wrong key, the HAL's clock (hal_time_us) and random
+    source (hal_random), the image's build identity (rbfctl_epk, in main.c). Without a
+    secret (16 bytes), calibration and DAQ stay locked; measurement reads work."""
     if secret is not None and len(secret) != 16:
         raise ValueError(f"XCP secret: {len(secret)} bytes, expected 16")
     key = ", ".join(f"0x{b:02x}U" for b in (secret or bytes(16)))
     return ("{.enabled = true, .id_cmd = APP_XCP_ID_CMD, .id_res = APP_XCP_ID_RES, "
             f".secret_set = {'true' if secret else 'false'}, .secret = {{{key}}}, "
-            ".bitrate = 1000000U, .max_load_pct = 90U, .lockout_periods = 1000U}")
+            ".bitrate = 1000000U, .max_load_pct = 90U, .lockout_ms = 10000U, "
+            ".clock_us = hal_time_us, .random = hal_random, .epk = rbfctl_epk}")
