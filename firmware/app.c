@@ -90,7 +90,16 @@ static uint8_t status_of(const ctl_output_t *o)
     st |= ((o->flags & CTL_FLAG_SWITCHING) != 0U) ? PROTO_STATUS_SWITCHING : 0U;
     st |= ((o->flags & CTL_FLAG_SAFE) != 0U) ? PROTO_STATUS_SAFE : 0U;
     st |= ((o->flags & CTL_FLAG_FROZEN) != 0U) ? PROTO_STATUS_FROZEN : 0U;
-    st |= ((o->flags & CTL_FLAG_SAFE_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U;
+    st |= ((o->flags & CTL_FLAG_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U;
+    return st;
+}
+
+/* The status bits of a period without the law (ctl_safe_step, ctl_hold): a calibration
+ * that narrowed the range moved the command (MAG_LIMIT), by more than a slew step (JUMP). */
+static uint8_t limit_status(uint32_t flags)
+{
+    uint8_t st = ((flags & CTL_FLAG_MAG_LIMIT) != 0U) ? PROTO_STATUS_MAG_LIMIT : 0U;
+    st |= ((flags & CTL_FLAG_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U;
     return st;
 }
 
@@ -172,8 +181,11 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
         a->state = APP_RUNNING;
         control_fresh_sample(a);
     } else if (a->state == APP_WAITING) {
-        a->status = PROTO_STATUS_SAFE;
+        uint32_t flags = 0U;
+        a->u = ctl_safe_step(&a->ctl, &flags); /* u_safe, and a calibrated one at the slew */
+        a->status = (uint8_t)(PROTO_STATUS_SAFE | limit_status(flags));
     } else {
+        uint32_t flags = 0U;
         a->missing++;
         if (a->missing >= (uint32_t)a->stale_periods) {
             if (a->state != APP_STALE) {
@@ -181,10 +193,11 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
                 a->stale_faults++;
                 proto_rx_resync(&a->rx);
             }
-            uint32_t flags = 0U;
             a->u = ctl_safe_step(&a->ctl, &flags); /* hold, then to u_safe at the slew */
-            a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE |
-                                  (((flags & CTL_FLAG_SAFE_JUMP) != 0U) ? PROTO_STATUS_JUMP : 0U));
+            a->status = (uint8_t)(PROTO_STATUS_SAFE | PROTO_STATUS_STALE | limit_status(flags));
+        } else { /* held, within a range a calibration narrowed (a jump: this period only) */
+            a->u = ctl_hold(&a->ctl, &flags);
+            a->status = (uint8_t)((a->status & (uint8_t)~PROTO_STATUS_JUMP) | limit_status(flags));
         }
     }
     proto_encode_actuator(&f, a->tx_counter, a->u, a->status, a->echo);

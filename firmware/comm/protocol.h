@@ -50,8 +50,10 @@
 #define PROTO_STATUS_SAFE 0x08U
 #define PROTO_STATUS_FROZEN 0x10U
 #define PROTO_STATUS_STALE 0x20U
-#define PROTO_STATUS_JUMP 0x40U /**< CTL_FLAG_SAFE_JUMP: with safe_jump, the safe output
-                                     moved the command to u_safe at once this period */
+#define PROTO_STATUS_JUMP 0x40U /**< CTL_FLAG_JUMP: the command moved past the slew limit
+                                     this period: to u_safe at once (safe_jump), or to the
+                                     nearest end of an actuator range a calibration narrowed
+                                     further than one slew step from the last command */
 
 /** A classic CAN frame. */
 typedef struct {

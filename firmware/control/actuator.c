@@ -10,6 +10,7 @@ actuator_output_t actuator_limit(const actuator_limits_t *lim, float u_cmd, floa
 
     out.mag_limited = false;
     out.slew_limited = false;
+    out.jumped = false;
     if (u > lim->u_max) {
         u = lim->u_max;
         out.mag_limited = true;
@@ -27,6 +28,12 @@ actuator_output_t actuator_limit(const actuator_limits_t *lim, float u_cmd, floa
         out.slew_limited = true;
     } else {
         /* within the slew limit */
+    }
+    /* only when u_prev is more than a step outside a narrowed range: the range wins */
+    if ((u > lim->u_max) || (u < lim->u_min)) {
+        u = (u > lim->u_max) ? lim->u_max : lim->u_min;
+        out.mag_limited = true;
+        out.jumped = true;
     }
     out.u = u;
     return out;

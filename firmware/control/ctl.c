@@ -57,21 +57,43 @@ ctl_status_t ctl_init(ctl_t *c, const ctl_params_t *p)
 
 /* ---- step -------------------------------------------------------------------------------- */
 
+/* A command that is not the law's (the one held, or u_safe to move to) through the actuator
+ * limits from the last applied one: within [u_min, u_max] also after a retune narrowed it;
+ * CTL_FLAG_MAG_LIMIT when the range moved it, CTL_FLAG_JUMP when by more than a slew step. */
+static float limited_from_last(ctl_t *c, float u_cmd, uint32_t *flags)
+{
+    const actuator_limits_t limits = {c->p.u_min, c->p.u_max, c->p.slew_per_s};
+    const actuator_output_t act = actuator_limit(&limits, u_cmd, c->u_prev, c->p.ts_s);
+    *flags |= act.mag_limited ? CTL_FLAG_MAG_LIMIT : 0U;
+    *flags |= act.jumped ? CTL_FLAG_JUMP : 0U;
+    c->u_prev = act.u;
+    return act.u;
+}
+
 float ctl_safe_step(ctl_t *c, uint32_t *flags)
 {
     uint32_t f = CTL_FLAG_SAFE;
     float u = c->u_prev;
     c->safe_periods += (c->safe_periods < UINT32_MAX) ? 1U : 0U;
-    if (c->p.safe_jump) {
-        f |= (u < c->p.u_safe) || (u > c->p.u_safe) ? CTL_FLAG_SAFE_JUMP : 0U;
+    if (c->p.safe_jump) { /* u_safe is within [u_min, u_max] (ctl_validate) */
+        f |= (u < c->p.u_safe) || (u > c->p.u_safe) ? CTL_FLAG_JUMP : 0U;
         u = c->p.u_safe;
+        c->u_prev = u;
     } else if (c->safe_periods > (uint32_t)c->p.safe_hold_periods) {
-        const float step = c->p.slew_per_s * c->p.ts_s;
-        u = ctl_clampf(c->p.u_safe, u - step, u + step);
+        u = limited_from_last(c, c->p.u_safe, &f); /* towards u_safe at the slew limit */
     } else {
-        /* holding the last applied command */
+        u = limited_from_last(c, u, &f); /* holding the last applied command */
     }
-    c->u_prev = u;
+    if (flags != NULL) {
+        *flags = f;
+    }
+    return u;
+}
+
+float ctl_hold(ctl_t *c, uint32_t *flags)
+{
+    uint32_t f = 0U;
+    const float u = limited_from_last(c, c->u_prev, &f);
     if (flags != NULL) {
         *flags = f;
     }
@@ -243,6 +265,7 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
     flags |= sw_active ? CTL_FLAG_SWITCHING : 0U;
     flags |= act.mag_limited ? CTL_FLAG_MAG_LIMIT : 0U;
     flags |= act.slew_limited ? CTL_FLAG_SLEW_LIMIT : 0U;
+    flags |= act.jumped ? CTL_FLAG_JUMP : 0U; /* a range retuned under the last command */
     const bool frozen = c->p.adapt && adaptation_held(c, &act, out->u_c);
     if (frozen) {
         flags |= CTL_FLAG_FROZEN;

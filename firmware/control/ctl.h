@@ -10,7 +10,7 @@
  * This header is the controller's whole manual; two files implement it. ctl_validate.c:
  * ctl_validate_at(), ctl_validate() and ctl_status_str() (the codes' text). ctl.c: ctl_init(),
  * ctl_step() with the adaptation (17), the anti-windup decision and the discrete switching
- * action, ctl_safe_step(), ctl_theta_f_size() and ctl_theta_g_size(). The equations they
+ * action, ctl_safe_step(), ctl_hold(), ctl_theta_f_size() and ctl_theta_g_size(). The equations they
  * compose are in law.c ((16)-(21)), metric.c (S), rbf.c ((3)-(5)), projection.c ((10)-(11))
  * and actuator.c (the limits).
  *
@@ -36,7 +36,18 @@
  * is treated the same way. The safe output (ctl_safe_step) holds the last applied command
  * for safe_hold_periods periods, then moves it to u_safe by at most slew_per_s * Ts a period:
  * actuators are slew-limited for a reason. With safe_jump (an emergency stop) it goes to
- * u_safe at once, and CTL_FLAG_SAFE_JUMP says so in the period it moves the command.
+ * u_safe at once, and CTL_FLAG_JUMP says so in the period it moves the command.
+ *
+ * Retuned limits (tuning.h, XCP calibration): a retune may narrow [u_min, u_max] under the
+ * last applied command. From the next period every output is within the new range: the
+ * law's command (ctl_step, through actuator_limit), the safe output's hold and its move to
+ * u_safe (ctl_safe_step, also on a rejected sample) and the application's hold (ctl_hold).
+ * Where the range is within one slew step of the last command it is met at the slew limit
+ * (flagged CTL_FLAG_MAG_LIMIT); further away no command meets both, and the command goes to
+ * the range's end nearest the last one at once: a jump, flagged CTL_FLAG_JUMP with
+ * CTL_FLAG_MAG_LIMIT in that period only; the slew limit applies again from there. u_safe
+ * is within the new range (ctl_validate: CTL_ERR_SAFE_OUTPUT). A widened range changes no
+ * command: the law's slews to it at the slew limit, without a jump.
  *
  * Gaps: the step takes the period to be ts_s whatever the time since the last accepted
  * sample. After a gap the slew limit allows slew_per_s * ts_s, not slew_per_s times the gap
@@ -157,12 +168,13 @@ typedef struct {
     float u_max;       /**< actuator upper limit, > 0 */
     float slew_per_s;  /**< actuator slew-rate limit, units/s, > 0 */
     ctl_antiwindup_t antiwindup; /**< adaptation policy while limited */
-    float u_safe;      /**< command the safe output moves to, in [u_min, u_max] */
+    float u_safe;      /**< command the safe output moves to, in [u_min, u_max] (also
+                            after a retune of the range) */
     uint16_t safe_hold_periods; /**< periods the last applied command is held after a
                                      rejected sample (or a stale fault), before the move to
                                      u_safe at the slew limit; 0..65535 */
     bool safe_jump;    /**< emergency stop: go to u_safe in one period, past the slew limit
-                            (flagged CTL_FLAG_SAFE_JUMP) */
+                            (flagged CTL_FLAG_JUMP) */
     ctl_net_params_t f; /**< network for f(x) */
     ctl_net_params_t g; /**< network for g(x) */
 } ctl_params_t;
@@ -187,7 +199,9 @@ typedef struct {
                                         of the next sample exceeds the aim S_LIM - (S_LIM -
                                         Phi) / 10 (discrete_switching, law.h), whatever |S|
                                         is now */
-#define CTL_FLAG_MAG_LIMIT 0x02U   /**< magnitude limit active */
+#define CTL_FLAG_MAG_LIMIT 0x02U   /**< magnitude limit active; on the safe output and the
+                                        hold (ctl_safe_step, ctl_hold): a retuned range
+                                        moved the command */
 #define CTL_FLAG_SLEW_LIMIT 0x04U  /**< slew-rate limit active */
 #define CTL_FLAG_FROZEN 0x08U      /**< adaptation held by the anti-windup policy */
 #define CTL_FLAG_SAFE 0x10U        /**< the safe output ran this period (ctl_safe_step): a
@@ -195,9 +209,15 @@ typedef struct {
                                         application's stale fault; u is the held command,
                                         a step of it towards u_safe, or u_safe */
 #define CTL_FLAG_CLAMPED 0x20U     /**< the Omega_delta safety clamp acted this step */
-#define CTL_FLAG_SAFE_JUMP 0x40U   /**< with safe_jump on, the safe output moved the command
-                                        to u_safe at once this period (it was not already
-                                        u_safe); never without safe_jump */
+#define CTL_FLAG_JUMP 0x40U        /**< the command moved by more than the slew limit
+                                        (slew_per_s * ts_s) this period, on any path; only
+                                        (1) with safe_jump on, the safe output moved it to
+                                        u_safe at once (it was not already u_safe), or
+                                        (2) a retune narrowed [u_min, u_max] more than one
+                                        slew step away from the last command, which went to
+                                        the range's nearest end (with CTL_FLAG_MAG_LIMIT).
+                                        FW_ACTUATOR: PROTO_STATUS_JUMP */
+#define CTL_FLAG_SAFE_JUMP CTL_FLAG_JUMP /**< the same bit, under its former name */
 
 /** Everything one step computed. On a rejected step u is the safe output, u_law = u, flags
  *  and status are set and every other field is 0. */
@@ -281,13 +301,30 @@ ctl_status_t ctl_step(ctl_t *c, uint64_t t_us, const float x[], const float yd[]
  * One period of the safe output, for a period without a usable sample (ctl_step calls it on
  * a rejected sample; the application on a stale fault): hold the last applied command for
  * safe_hold_periods periods, then move it towards u_safe by at most slew_per_s * ts_s; with
- * safe_jump, u_safe at once. The command becomes the new last applied one, so the next
- * accepted step's slew limit starts from it. Safe from the control context only.
- * @param flags  out, may be NULL: CTL_FLAG_SAFE, and CTL_FLAG_SAFE_JUMP when safe_jump
- *               moved the command to u_safe (not when it already was u_safe)
- * @return the command to apply, within [-u_max, u_max]
+ * safe_jump, u_safe at once. The hold and the move stay within [u_min, u_max] when a retune
+ * has narrowed it (see "Retuned limits" above). The command becomes the new last applied
+ * one, so the next accepted step's slew limit starts from it. Safe from the control context
+ * only.
+ * @param flags  out, may be NULL: CTL_FLAG_SAFE; CTL_FLAG_JUMP when safe_jump moved the
+ *               command to u_safe (not when it already was u_safe), or when a narrowed
+ *               range moved it more than a slew step; CTL_FLAG_MAG_LIMIT when a narrowed
+ *               range moved it
+ * @return the command to apply, within [u_min, u_max]
  */
 float ctl_safe_step(ctl_t *c, uint32_t *flags);
+
+/**
+ * One period that holds the last applied command without the safe output (the
+ * application's ticks without a fresh sample before its stale fault, and while it waits for
+ * the first sample): the command unchanged, or, after a retune narrowed [u_min, u_max]
+ * under it, moved into the range (see "Retuned limits" above). It becomes the new last
+ * applied command; the safe output's hold count is not touched. Safe from the control
+ * context only.
+ * @param flags  out, may be NULL: 0; CTL_FLAG_MAG_LIMIT when the range moved the command,
+ *               with CTL_FLAG_JUMP when by more than a slew step
+ * @return the command to apply, within [u_min, u_max]
+ */
+float ctl_hold(ctl_t *c, uint32_t *flags);
 
 /** Number of f and g estimates, H + 1 each. */
 unsigned ctl_theta_f_size(const ctl_t *c);

@@ -9,7 +9,11 @@
  * (adapt, switching and its mode, the anti-windup policy, safe_hold_periods, safe_jump) stay
  * as ctl_init() set them, so the estimates stay valid. A retune keeps the estimates, the last
  * command, the clock and the counters; it restarts the discrete switching action's history,
- * which was computed with the old gains.
+ * which was computed with the old gains. A range [u_min, u_max] narrowed under the last
+ * command is met from the next period on every output path (ctl_step, ctl_safe_step,
+ * ctl_hold): at the slew limit where the range is within one slew step of the command,
+ * else at once to the range's nearest end, flagged CTL_FLAG_JUMP (ctl.h, "Retuned limits");
+ * the check keeps u_safe within the new range (CTL_ERR_SAFE_OUTPUT).
  * Call from the control context only (the one that runs ctl_step), never from an interrupt
  * that can preempt ctl_step: the check swaps the candidate in place and back.
  */
@@ -27,8 +31,8 @@ typedef struct {
     float d;            /**< >= 0 */
     float d_f;          /**< >= 0 */
     float d_g;          /**< >= 0 */
-    float u_min;        /**< actuator units, < u_max */
-    float u_max;        /**< actuator units, > 0 */
+    float u_min;        /**< actuator units, < u_max; may exclude the last command */
+    float u_max;        /**< actuator units, > 0; may exclude the last command */
     float slew_per_s;   /**< actuator units/s, > 0 */
     float u_safe;       /**< in [u_min, u_max] */
     float gamma_f[CTL_MAX_THETA]; /**< > 0 for the used entries */

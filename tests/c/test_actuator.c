@@ -1,5 +1,6 @@
 /** @file test_actuator.c @brief Magnitude and slew limits at, just below and above, both signs;
- *  a one-sided range [0, u_max] and an offset one. */
+ *  a one-sided range [0, u_max] and an offset one; a range narrowed under the last command
+ *  (a calibration): met at once, a jump flagged when it is more than a slew step away. */
 #include "test_common.h"
 
 #include "actuator.h"
@@ -115,6 +116,80 @@ static void one_sided_and_offset_ranges(void **state)
     }
 }
 
+/* The range narrowed under the last command (XCP calibration of u_min or u_max): the result
+ * is in the new range whatever u_prev was. Further than a slew step from u_prev, it is the
+ * range's end nearest u_prev (the smallest move that meets it), a jump, flagged with the
+ * magnitude and slew flags; within a step, the slew limit holds and nothing jumps. */
+static void a_narrowed_range_is_met_at_once_and_a_jump_is_flagged(void **state)
+{
+    (void)state;
+    const actuator_limits_t low = {-10.0f, 1e-5f, 1000.0f}; /* u_max lowered to 1e-5 */
+    const float cmds[] = {10.0f, 1e-5f, 0.0f, -1e-6f, -50.0f};
+    for (unsigned i = 0U; i < sizeof cmds / sizeof cmds[0]; i++) {
+        const actuator_output_t o = actuator_limit(&low, cmds[i], 10.0f, ts);
+        assert_near(o.u, 1e-5f, 0.0f); /* 10 -> 1e-5, whatever the law asks */
+        assert_true(o.jumped);
+        assert_true(o.mag_limited && o.slew_limited);
+    }
+    const actuator_limits_t raised = {0.5f, 9.0f, 1000.0f}; /* u_min raised to 0.5 */
+    actuator_output_t o = actuator_limit(&raised, -10.0f, -10.0f, ts);
+    assert_near(o.u, 0.5f, 0.0f);
+    assert_true(o.jumped && o.mag_limited);
+    o = actuator_limit(&raised, 5.0f, -10.0f, ts);
+    assert_near(o.u, 0.5f, 0.0f);
+    assert_true(o.jumped);
+    /* within one step of the range: the slew limit is met, no jump */
+    o = actuator_limit(&raised, 5.0f, -0.4f, ts);
+    assert_near(o.u, 0.6f, 1e-6f);
+    assert_true(o.slew_limited);
+    assert_false(o.jumped || o.mag_limited);
+    o = actuator_limit(&raised, -5.0f, -0.4f, ts);
+    assert_near(o.u, 0.5f, 0.0f);
+    assert_true(o.mag_limited);
+    assert_false(o.jumped || o.slew_limited);
+    /* exactly one step above u_max: reached at the slew limit; a float more: a jump */
+    const actuator_limits_t two = {-5.0f, 2.0f, 1000.0f};
+    o = actuator_limit(&two, 0.0f, 3.0f, ts);
+    assert_near(o.u, 2.0f, 0.0f);
+    assert_false(o.jumped);
+    o = actuator_limit(&two, 0.0f, nextafterf(3.0f, 4.0f), ts);
+    assert_near(o.u, 2.0f, 0.0f);
+    assert_true(o.jumped);
+    /* within the range the limits never jump (the other tests), nor from u_prev at its ends */
+    o = actuator_limit(&lim, -100.0f, 5.0f, ts);
+    assert_near(o.u, 4.0f, 0.0f);
+    assert_false(o.jumped);
+}
+
+/* Random ranges, last commands anywhere and commands: always inside the range; a move of
+ * more than one step only when u_prev's distance to the range is more than one step, then to
+ * the range's nearest end, and flagged exactly then. */
+static void any_last_command_meets_any_range(void **state)
+{
+    (void)state;
+    uint32_t rng = 23U;
+    for (unsigned k = 0U; k < 200000U; k++) {
+        const float lo = test_rand_uniform(&rng, -10.0f, 8.0f);
+        const float hi = lo + test_rand_uniform(&rng, 1e-6f, 10.0f);
+        const float slew = test_rand_uniform(&rng, 10.0f, 5000.0f);
+        const actuator_limits_t l = {lo, hi, slew};
+        const float step = slew * ts;
+        const float u_prev = test_rand_uniform(&rng, -30.0f, 30.0f);
+        const float cmd = test_rand_uniform(&rng, -50.0f, 50.0f);
+        const actuator_output_t o = actuator_limit(&l, cmd, u_prev, ts);
+        assert_true((o.u >= lo) && (o.u <= hi));
+        const float dist = (u_prev > hi) ? (u_prev - hi) : ((u_prev < lo) ? (lo - u_prev) : 0.0f);
+        const float tol = 1e-5f; /* u_prev +- step rounds to float */
+        if (o.jumped) {
+            assert_true(dist > step - tol);
+            assert_near(o.u, (u_prev > hi) ? hi : lo, 0.0f);
+        } else {
+            assert_true(dist <= step + tol);
+            assert_true(fabsf(o.u - u_prev) <= step + tol);
+        }
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -122,6 +197,8 @@ int main(void)
         cmocka_unit_test(slew_limit),
         cmocka_unit_test(both_limits_together),
         cmocka_unit_test(one_sided_and_offset_ranges),
+        cmocka_unit_test(a_narrowed_range_is_met_at_once_and_a_jump_is_flagged),
+        cmocka_unit_test(any_last_command_meets_any_range),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
