@@ -123,6 +123,12 @@ def _xcp_daq(out: Path, seconds: float, env: dict[str, str],
                            text=True)
     try:
         time.sleep(2.0)  # the firmware and the plant's start-up handshake
+        ping = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "ping", "--count",
+                               "1000"], cwd=REPO, env=env, capture_output=True, text=True,
+                              timeout=120)
+        print((ping.stdout.strip() or f"xcp: ping failed ({ping.returncode}): "
+               f"{ping.stderr.strip()[-300:]}") + " during a real-time HIL run at 1 kHz",
+              flush=True)
         result = out / "daq.json"
         proc = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "--secret-file",
                                str(secret), "daq", *XCP_SIGNALS, "--seconds", f"{seconds:g}",

@@ -39,6 +39,10 @@ def add_parser(sub: Any) -> None:
     q = acts.add_parser("page", help="run the controller on page 0 (the configuration) or 1 "
                                      "(the working page)")
     q.add_argument("page", type=int, choices=(0, 1))
+    q = acts.add_parser("ping", help="time the slave's answers: GET_STATUS round trips "
+                                     "(p50, p99), no secret needed")
+    q.add_argument("--count", type=int, default=1000, help="commands (1000)")
+    q.add_argument("--json", help="write the round trips (us) as JSON")
     q = acts.add_parser("daq", help="record a DAQ list on the control period's event")
     q.add_argument("names", nargs="+")
     q.add_argument("--seconds", type=float, default=5.0, help="how long (5 s)")
@@ -68,6 +72,8 @@ def run(a: argparse.Namespace) -> int:
             kind = "cal " if o.calibration else "meas"
             print(f"{kind} {o.name:20s} 0x{o.address:04X} {o.a2l_type:12s} {o.unit:5s} {o.comment}")
         return 0
+    if a.action == "ping":
+        return _ping(a)
     secret = _secret(a)
     if a.action == "daq":
         return _daq(a, secret)
@@ -104,6 +110,30 @@ def run(a: argparse.Namespace) -> int:
             s.unlock()
             s.set_page(a.page)
             print(f"the controller runs on page {s.page()}")
+    return 0
+
+
+def _ping(a: argparse.Namespace) -> int:
+    """GET_STATUS round trips (host_sim.xcp.latency), printed in the bench's form."""
+    import json
+
+    from host_sim.bus.channel import open_bus
+    from host_sim.support.atomic import write_text_atomic
+    from host_sim.xcp import latency
+    if a.count < 1:
+        raise ValueError(f"--count {a.count}: give at least 1")
+    bus = open_bus(a.channel, a.interface)
+    try:
+        r = latency.round_trips(bus, a.count, a.cmd_id, a.res_id)
+    finally:
+        bus.shutdown()
+    import os
+    shim = os.environ.get("RBFCTL_TRANSPORT") == "canshim"
+    print(r.line(f"{a.interface} {a.channel}" + (" over the CAN-socket stand-in" if shim else "")))
+    if a.json:
+        write_text_atomic(Path(a.json), json.dumps({"round_trip_us": r.us, "lost": r.lost,
+                                                    "p50_us": r.percentile(0.5),
+                                                    "p99_us": r.percentile(0.99)}))
     return 0
 
 

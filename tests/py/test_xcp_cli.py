@@ -60,6 +60,7 @@ SCRIPT = textwrap.dedent("""
     step $X read k_s
     step $X daq ticks u --seconds 1 --csv {tmp}/daq.csv --json {tmp}/daq.json
     step {py} -m host_sim xcp write k_s=3
+    step {py} -m host_sim xcp ping --count 50 --json {tmp}/ping.json
     kill -INT $fw; wait $fw; kill $hub; wait $hub 2>/dev/null
 """)
 
@@ -74,7 +75,7 @@ def test_the_command_line_over_the_stand_in(tmp_path) -> None:
                        text=True, timeout=300)
     out = r.stdout + r.stderr
     b = out.split("== ")[1:]  # one block per step, in the script's order
-    assert len(b) == 9, out
+    assert len(b) == 10, out
     assert "k_s = 20 1/s" in b[0] and "fault_state = 1 (WAITING)" in b[0]  # no sample yet
     assert "k_s = 31.5: accepted" in b[1] and "rc=0" in b[1]
     assert "k_s = 31.5 1/s" in b[2] and "cal_applied = 1" in b[2]
@@ -88,3 +89,8 @@ def test_the_command_line_over_the_stand_in(tmp_path) -> None:
     rows = (tmp_path / "daq.csv").read_text().splitlines()
     assert rows[0] == "t_us,ticks,u" and len(rows) == d["records"] + 1
     assert "no secret" in b[8] and "rc=2" in b[8]
+    # ping needs no secret: 50 GET_STATUS answered, the figures in the bench's form
+    assert "xcp: command round trip p50 " in b[9] and "(50 GET_STATUS, 0 unanswered;" in b[9]
+    assert "over the CAN-socket stand-in" in b[9] and "rc=0" in b[9]
+    ping = json.loads((tmp_path / "ping.json").read_text())
+    assert len(ping["round_trip_us"]) == 50 and ping["lost"] == 0

@@ -1,0 +1,163 @@
+"""The XCP slave's defences over the bus: the Linux firmware process, raw frames from
+python-can over the CAN-socket stand-in (tools/canshim, in a private network namespace), one
+check per defect an outside review found (the frame-by-frame cmocka tests are
+tests/c/test_xcp.c and tests/c/test_app_xcp.c):
+
+- a timestamped first ODT has room for 3 data bytes whatever the order of the commands;
+- a command shorter than its layout is ERR_CMD_SYNTAX and does nothing;
+- an unimplemented command is ERR_CMD_UNKNOWN, locked or not;
+- the lock-out after a wrong key is time, not samples: a flood of samples does not end it;
+- the seeds of two starts differ, in lockstep with the same samples;
+- in real time an answer leaves before the next tick's frames, not with them.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from conftest import REPO, can_unshare
+
+SHIM = REPO / "build" / "host" / "canshim.so"
+HUB = REPO / "build" / "host" / "canshim_hub"
+FW = REPO / "build" / "host" / "firmware"
+PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
+
+needs_shim = pytest.mark.skipif(not (SHIM.exists() and can_unshare()),
+                                reason="needs make all, and root allowed to unshare -n")
+
+# Run inside the namespace, with the firmware up; prints one JSON object.
+CLIENT = textwrap.dedent('''
+    import json, sys, time
+    import can
+    from host_sim.bus.protocol import sample_frames
+    CMD, RES = 0x7F0, 0x7F1
+    bus = can.Bus(interface="socketcan", channel="vcan0")
+
+    def ask(*data, timeout=1.0):
+        bus.send(can.Message(arbitration_id=CMD, data=bytes(data), is_extended_id=False))
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            m = bus.recv(timeout=max(0.0, end - time.monotonic()))
+            if m is not None and m.arbitration_id == RES and m.data[0] in (0xFF, 0xFE):
+                return list(m.data)
+        return None
+
+    def lockstep_sample(k):
+        """Sample k of a plant at rest, then its FW_ACTUATOR (0x180): one lockstep period."""
+        for f in sample_frames(k & 0xFF, 1000 * (k + 1), [0.0, 0.0]):
+            bus.send(f)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            m = bus.recv(timeout=max(0.0, end - time.monotonic()))
+            if m is not None and m.arbitration_id == 0x180:
+                return
+        raise SystemExit(f"no FW_ACTUATOR for sample {k}")
+
+    out = {}
+    mode = sys.argv[1]
+    ask(0xFF, 0x00)
+    if mode == "defects":
+        from host_sim.xcp import a2l
+        s_addr = a2l.objects(sys.argv[2])["S"].address
+        out["set_mta"] = ask(0xF6, 0, 0, 0, *s_addr.to_bytes(4, "little"))
+        out["short_set_mta"] = ask(0xF6, 0, 0, 0)  # executed zero-padded, it would move to 0
+        out["upload_after"] = ask(0xF5, 4)  # still at S: 4 bytes of it
+        out["get_daq_list_mode_locked"] = ask(0xDF, 0, 0, 0)
+        out["get_daq_event_info_locked"] = ask(0xD7, 0, 0, 0)
+        seed = ask(0xF8, 0, 4)  # DAQ's seed, then a wrong key
+        out["seed"] = seed
+        out["wrong_key"] = ask(0xF7, 6, 1, 2, 3, 4, 5, 6)
+        t_bad = time.monotonic()
+        ask(0xFF, 0x00)
+        for k in range(2000):  # 2000 periods of the plant, each as soon as it is answered
+            lockstep_sample(k)
+        out["samples_took_s"] = time.monotonic() - t_bad
+        out["seed_after_samples"] = ask(0xF8, 0, 4)
+        time.sleep(max(0.0, t_bad + 4.2 - time.monotonic()))  # --xcp-lockout-ms 4000
+        out["seed_after_time"] = ask(0xF8, 0, 4)
+    elif mode == "seed":
+        for k in range(5):
+            lockstep_sample(k)
+        out["seed"] = ask(0xF8, 0, 1)
+    elif mode == "realtime":
+        # right after each FW_SYNC (0x080), GET_STATUS: how far into the period is the answer?
+        waits = []
+        for _ in range(20):
+            m = bus.recv(timeout=2.0)
+            while m is None or m.arbitration_id != 0x080:
+                m = bus.recv(timeout=2.0)
+            t0 = time.monotonic()
+            bus.send(can.Message(arbitration_id=CMD, data=bytes([0xFD]), is_extended_id=False))
+            m = bus.recv(timeout=2.0)
+            while m is not None and m.arbitration_id != RES:
+                m = bus.recv(timeout=2.0)
+            waits.append(None if m is None else time.monotonic() - t0)
+        out["answer_after_s"] = waits
+    ask(0xFE)
+    print(json.dumps(out))
+''')
+
+SCRIPT = textwrap.dedent("""
+    set -u
+    {hub} >/dev/null & hub=$!
+    sleep 0.2
+    export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
+    for run in {runs}; do
+      {fw} -c vcan0 --params {params} {mode_args} --no-rt --quiet --xcp-secret-file {secret} \\
+          --xcp-lockout-ms 4000 --duration 30 2>>{tmp}/fw.err & fw=$!
+      sleep 0.3
+      {py} {tmp}/client.py {client_mode} {fw}
+      kill -INT $fw; wait $fw
+    done
+    kill $hub; wait $hub 2>/dev/null
+""")
+
+
+def _run(tmp_path, client_mode: str, mode_args: str, runs: int = 1) -> list[dict]:
+    secret = tmp_path / "s.hex"
+    secret.write_text("00112233445566778899aabbccddeeff\n")
+    (tmp_path / "client.py").write_text(CLIENT)
+    sh = SCRIPT.format(hub=HUB, shim=SHIM, fw=FW, params=PARAMS, secret=secret, tmp=tmp_path,
+                       py=sys.executable, mode_args=mode_args, client_mode=client_mode,
+                       runs=" ".join(str(i) for i in range(runs)))
+    r = subprocess.run(["unshare", "-n", "sh", "-c", sh], cwd=REPO, capture_output=True,
+                       text=True, timeout=240)
+    lines = [ln for ln in r.stdout.splitlines() if ln.startswith("{")]
+    assert len(lines) == runs, r.stdout + r.stderr + (tmp_path / "fw.err").read_text()
+    return [json.loads(ln) for ln in lines]
+
+
+@needs_shim
+def test_short_unknown_and_lockout_over_the_bus(tmp_path) -> None:
+    [d] = _run(tmp_path, "defects", "--lockstep")
+    assert d["set_mta"][0] == 0xFF
+    assert d["short_set_mta"][:2] == [0xFE, 0x21]  # ERR_CMD_SYNTAX
+    assert d["upload_after"][0] == 0xFF and len(d["upload_after"]) == 5  # the MTA stayed at S
+    assert d["get_daq_list_mode_locked"][:2] == [0xFE, 0x20]  # ERR_CMD_UNKNOWN, not LOCKED
+    assert d["get_daq_event_info_locked"][:2] == [0xFE, 0x20]
+    assert d["seed"][:2] == [0xFF, 6]
+    assert d["wrong_key"][:2] == [0xFE, 0x25]
+    # 2000 periods (the old lock-out was 1000) in less than the 4 s did not end it ...
+    assert d["samples_took_s"] < 4.0, d
+    assert d["seed_after_samples"][:2] == [0xFE, 0x24]
+    assert d["seed_after_time"][:2] == [0xFF, 6]  # ... 4 s of the clock did
+
+
+@needs_shim
+def test_seeds_differ_between_two_starts_with_the_same_samples(tmp_path) -> None:
+    a, b = _run(tmp_path, "seed", "--lockstep", runs=2)
+    assert a["seed"][:2] == [0xFF, 6] and b["seed"][:2] == [0xFF, 6]
+    assert a["seed"][2:8] != b["seed"][2:8]
+
+
+@needs_shim
+def test_in_real_time_an_answer_leaves_before_the_next_tick(tmp_path) -> None:
+    [d] = _run(tmp_path, "realtime", "--rate 10")
+    waits = d["answer_after_s"]
+    # asked right after a tick of a 100 ms period: answered within its first half, not by the
+    # next tick (the Linux firmware waited for it before: a round trip of about a period)
+    assert None not in waits and max(waits) < 0.05, waits
