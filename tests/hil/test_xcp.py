@@ -80,7 +80,7 @@ def test_refusals_leave_the_controller_running_on_its_parameters(xrig) -> None:
         with pytest.raises(master.XcpError, match="ACCESS_DENIED"):
             s.read_raw(secret_at, 4)  # the secret is in app_t, but in no object of the table
         with pytest.raises(master.XcpError, match="ACCESS_DENIED"):
-            s.unlock()  # GET_SEED is refused for 1000 periods after a wrong key
+            s.unlock()  # GET_SEED is refused for 10 s of the clock after a wrong key
     _step(xrig)  # still answering, and it controlled both samples
     summary = xrig.stop()
     assert summary["controlled"] == 2
