@@ -256,8 +256,8 @@ $(BUILD)/tests/test_stm32f4_random: tests/c/test_stm32f4_random.c hal/stm32f4/ha
 $(BUILD)/tests/test_app_bridge: tests/c/test_app_bridge.c $(BUILD)/hal/app_bridge.o $(HOST_OBJ) \
     $(BUILD)/libctl.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) -Ihal $^ -lcmocka -lcjson $(LDLIBS) -o $@
-$(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a | $(BUILD)/tests
-	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $^ -lcmocka -lcjson $(LDLIBS) -o $@
+$(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a $(wildcard tests/c/*.h) | $(BUILD)/tests
+	$(CC) $(CFLAGS) -Ihal -Ihal/stm32f4 $(filter-out %.h,$^) -lcmocka -lcjson $(LDLIBS) -o $@
 $(BUILD) $(BUILD)/fw $(BUILD)/tools $(BUILD)/config $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
 	mkdir -p $@
 

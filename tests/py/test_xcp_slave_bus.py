@@ -1,7 +1,7 @@
 """The XCP slave's defences over the bus: the Linux firmware process, raw frames from
 python-can over the CAN-socket stand-in (tools/canshim, in a private network namespace), one
 check per defect an outside review found (the frame-by-frame cmocka tests are
-tests/c/test_xcp.c and tests/c/test_app_xcp.c):
+tests/c/test_xcp.c, test_xcp_daq.c and test_app_xcp.c):
 
 - a timestamped first ODT has room for 3 data bytes whatever the order of the commands;
 - a command shorter than its layout is ERR_CMD_SYNTAX and does nothing;
