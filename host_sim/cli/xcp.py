@@ -59,7 +59,10 @@ def _secret(a: argparse.Namespace) -> bytes | None:
     return key.read_secret(a.secret_file) if a.secret_file else None
 
 
-def _fmt(o: a2l.XcpObject, v: float | int) -> str:
+def _fmt(o: a2l.XcpObject, v: float | int | bytes) -> str:
+    if isinstance(v, bytes):  # a string, the EPK: its text up to the NUL padding
+        text = v.split(bytes(1), 1)[0].decode("ascii", "replace")
+        return f'{o.name} = "{text}"'
     unit = f" {o.unit}" if o.unit else ""
     name = dict(o.values).get(int(v)) if o.values else None
     return f"{o.name} = {v:.7g}{unit}" + (f" ({name})" if name else "")
@@ -85,7 +88,8 @@ def run(a: argparse.Namespace) -> int:
             st = m.getStatus()
             locked = [r for r in ("calpag", "daq") if getattr(st.resourceProtectionStatus, r)]
             print(f"locked: {', '.join(locked) or 'nothing'}; controller on page {s.page()}")
-            for n in ("fault_state", "ticks", "controlled", "cal_applied", "xcp_bad_keys"):
+            for n in ("epk", "fault_state", "ticks", "controlled", "cal_applied",
+                      "xcp_bad_keys"):
                 print("  " + _fmt(s.obj(n), s.read(n)))
         elif a.action == "read":
             for n in a.names:

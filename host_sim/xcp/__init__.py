@@ -1,3 +1,4 @@
-"""XCP on CAN, the master's side: the objects and the A2L file from the firmware's DWARF
-(a2l), the seed & key (key), and a pyxcp session with DAQ and the bus budget (master).
+"""XCP on CAN, the master's side: the objects from the firmware ELF's symbols and DWARF
+(a2l), the A2L file (a2l_write) with its XCP blocks and A2ML (a2l_xcp), the seed & key (key),
+a pyxcp session with DAQ and the bus budget (master), and the slave's answer times (latency).
 """

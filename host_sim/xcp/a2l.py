@@ -1,24 +1,32 @@
-"""The firmware's XCP objects, found in an ELF's DWARF, and the A2L file written from them.
+"""The firmware's XCP objects, found in an ELF's symbols and DWARF (pyelftools).
 
-The XCP address space of the firmware is its app_t (firmware/app_xcp.h): an XCP address is
-a byte offset into it. This module reads app_t's layout from the DWARF of an ELF
-(pyelftools) -- the Linux build/host/firmware or the STM32F4 build/target/rbfctl.elf, whose
-offsets differ -- and names the members the firmware's access table lets XCP read
-(MEASUREMENT) or calibrate (CHARACTERISTIC, the working page `cal`). The same objects feed
-`python -m host_sim xcp` and the monitor, so a name means the same address everywhere.
-
-Units are the paper plant's, as in the DBC (u in N, S in m/s): the firmware does not know
-its plant's units.
+The XCP address space is the application, the HALs' global `app_t rbfctl_app`
+(firmware/app_xcp.h): a member's XCP address is rbfctl_app's ELF address plus the member's
+offset, so a2ltool --update finds every object again by its SYMBOL_LINK ("rbfctl_app.out.s",
+"rbfctl_app.latest.x[0]"). app_t's layout comes from the DWARF of the Linux
+build/host/firmware or the STM32F4 build/target/rbfctl.elf (they differ); the objects are
+the members the access table lets XCP read (MEASUREMENT) or calibrate (CHARACTERISTIC, the
+working page `cal`). The image also says its build identity (rbfctl_epk, the A2L's EPK), its
+access table (app_xcp_objects) and, on the MCU, its configuration (fw_config). The same
+objects feed `python -m host_sim xcp` and the monitor; the A2L text is a2l_write.py's.
+Units are the paper plant's, as in the DBC; a design's PARAMS.json brings its own.
 """
 from __future__ import annotations
 
 import dataclasses
+import functools
+import struct
 from pathlib import Path
 from typing import Any
 
 from elftools.elf.elffile import ELFFile
 
-from host_sim import __version__
+APP_SYMBOL = "rbfctl_app"          # the HALs' global app_t
+EPK_SYMBOL = "rbfctl_epk"          # the image's build identity, a const string
+TABLE_SYMBOL = "app_xcp_objects"   # the access table, xcp_object_t[]
+TABLE_COUNT_SYMBOL = "app_xcp_n_objects"
+CONFIG_SYMBOL = "fw_config"        # the MCU image's compiled-in app_config_t
+ACCESS_READ, ACCESS_CAL = 0x01, 0x02   # xcp.h XCP_ACCESS_*
 
 # (A2L type, struct format) by DWARF encoding and size
 _TYPES = {
@@ -34,31 +42,43 @@ _ENCODING = {0x02: "unsigned", 0x04: "float", 0x05: "signed", 0x06: "signed", 0x
 
 @dataclasses.dataclass(frozen=True)
 class XcpObject:
-    """One scalar the firmware lets XCP touch."""
+    """One object the firmware lets XCP touch: a scalar, or a byte string (the EPK)."""
     name: str        # A2L name
     path: str        # member of app_t, e.g. "ctl.theta_f[3]"
-    address: int     # offset into app_t
-    a2l_type: str    # FLOAT32_IEEE, ULONG, ...
-    fmt: str         # struct format character, little-endian
+    address: int     # XCP address: rbfctl_app's ELF address + the member's offset
+    a2l_type: str    # FLOAT32_IEEE, ULONG, ... (of each element)
+    fmt: str         # struct format, little-endian: "f", "I", ... or "48s" for 48 bytes
     unit: str
     comment: str
     calibration: bool = False
     lower: float = -1e30
     upper: float = 1e30
     values: tuple[tuple[int, str], ...] = ()   # verbal conversion (the fault state)
+    count: int = 1   # elements (MATRIX_DIM) of a byte string, 1 for a scalar
 
     @property
     def size(self) -> int:
         """Bytes."""
-        return {"f": 4, "d": 8, "B": 1, "b": 1, "H": 2, "h": 2, "I": 4, "i": 4, "Q": 8,
-                "q": 8}[self.fmt]
+        return struct.calcsize("<" + self.fmt)
+
+    @property
+    def symbol(self) -> str:
+        """The A2L SYMBOL_LINK: the ELF symbol and member path ("rbfctl_app.latest.x[0]")."""
+        return f"{APP_SYMBOL}.{self.path}"
+
+    @property
+    def integer(self) -> bool:
+        """An integer type (exact limits, no decimals)."""
+        return self.fmt[-1] not in "fd"
 
 
 # Measurements: (name, path, unit, comment); a path ending in [] is an array, one per element.
+# Unit "x": each element in its state's unit (the DBC's PLANT_X1..X4, or a design's).
 MEASUREMENTS: list[tuple[str, str, str, str]] = [
     ("S", "out.s", "m/s", "tracking error metric S (14)"),
     ("S_Delta", "out.s_delta", "m/s", "boundary-layer metric S_Delta (15)"),
     ("u", "u", "N", "command applied, after the actuator limits"),
+    ("u_ctl", "out.u", "N", "the controller's command of its last step, after the limits"),
     ("u_law", "out.u_law", "N", "command of the law (16) before the limits"),
     ("u_c", "out.u_c", "N", "adaptive term u_c (18)"),
     ("u_sw", "out.u_sw", "N", "switching term u_sw (19) as applied"),
@@ -67,8 +87,8 @@ MEASUREMENTS: list[tuple[str, str, str, str]] = [
     ("ctl_flags", "out.flags", "", "CTL_FLAG_* of the last step"),
     ("status", "status", "", "PROTO_STATUS_* of the last command (FW_ACTUATOR's bits)"),
     ("fault_state", "state", "", "application state: running, waiting or stale"),
-    ("x", "latest.x[]", "", "last sample's state x1..x4"),
-    ("y_d", "yd[]", "", "reference y_d and its derivatives at the last sample"),
+    ("x", "latest.x[]", "x", "last sample's state x1..x4"),
+    ("y_d", "yd[]", "x", "reference y_d and its derivatives at the last sample"),
     ("theta_f", "ctl.theta_f[]", "", "f estimates (H weights, then the bias)"),
     ("theta_g", "ctl.theta_g[]", "", "g estimates (H weights, then the bias)"),
     ("t_ctl_us", "t_ctl_us", "us", "controller clock of the last controlled sample"),
@@ -87,6 +107,13 @@ MEASUREMENTS: list[tuple[str, str, str, str]] = [
     ("mag_limited_steps", "ctl.count.mag_limited_steps", "", "steps at the magnitude limit"),
     ("slew_limited_steps", "ctl.count.slew_limited_steps", "", "steps at the slew limit"),
     ("frozen_steps", "ctl.count.frozen_steps", "", "steps the anti-windup held"),
+    ("rx_samples", "rx.stats.samples", "", "complete plant samples accepted"),
+    ("rx_bad_crc", "rx.stats.bad_crc", "", "plant frames refused: CRC mismatch"),
+    ("rx_bad_counter", "rx.stats.bad_counter", "", "plant frames refused: counter or repeat"),
+    ("rx_bad_length", "rx.stats.bad_length", "", "plant frames refused: length not 8"),
+    ("rx_bad_value", "rx.stats.bad_value", "", "plant frames refused: value or NStates"),
+    ("rx_unknown_id", "rx.stats.unknown_id", "", "frames of no plant frame of this order"),
+    ("rx_incomplete", "rx.stats.incomplete", "", "samples abandoned with parts missing"),
     ("deadline_misses", "hal.deadline_misses", "", "periods the loop overran"),
     ("error_frames", "hal.error_frames", "", "CAN error frames seen"),
     ("tx_dropped", "hal.tx_dropped", "", "frames the driver could not queue"),
@@ -94,18 +121,19 @@ MEASUREMENTS: list[tuple[str, str, str, str]] = [
     ("xcp_errors", "xcp.stats.errors", "", "XCP error packets sent"),
     ("xcp_denied", "xcp.stats.denied", "", "XCP accesses outside the table refused"),
     ("xcp_bad_keys", "xcp.stats.bad_keys", "", "wrong XCP keys"),
+    ("xcp_unlocks", "xcp.stats.unlocks", "", "XCP resources unlocked"),
     ("xcp_cal_writes", "xcp.stats.cal_writes", "", "DOWNLOADs accepted"),
     ("xcp_cal_refused", "xcp.stats.cal_refused", "", "DOWNLOADs and page switches refused"),
     ("xcp_daq_packets", "xcp.stats.daq_packets", "", "DAQ packets sent"),
     ("xcp_daq_overload", "xcp.stats.daq_overload", "", "DAQ packets that did not fit"),
     ("bus_load", "xcp.load_pct", "%", "worst-case bus load of the traffic and the running "
      "DAQ lists"),
-    ("bus_base_bits", "xcp.cfg.base_bits_per_s", "bit/s", "worst-case bits/s of the traffic "
-     "that is not DAQ"),
+    ("bus_base_bits", "xcp.cfg.base_bits_per_s", "bit/s", "worst-case bits/s but DAQ's"),
     ("bus_bitrate", "xcp.cfg.bitrate", "bit/s", "the bitrate the budget is computed for"),
     ("bus_max_load", "xcp.cfg.max_load_pct", "%", "the load DAQ may bring the total to"),
     ("cal_applied", "cal_applied", "", "calibrations that took effect"),
     ("cal_page", "cal_page", "", "page the controller runs on (0 reference, 1 working)"),
+    ("epk", "epk", "", "the image's build identity (the A2L's EPK), NUL-padded ASCII"),
 ]
 
 # Characteristics: (name, path, unit, comment, lower, upper)
@@ -126,29 +154,6 @@ CHARACTERISTICS: list[tuple[str, str, str, str, float, float]] = [
 ]
 
 FAULT_STATES = ((0, "RUNNING"), (1, "WAITING"), (2, "STALE"))
-
-
-def _strip(die: Any) -> Any:
-    while die.tag in ("DW_TAG_typedef", "DW_TAG_const_type", "DW_TAG_volatile_type"):
-        die = die.get_DIE_from_attribute("DW_AT_type")
-    return die
-
-
-def _find_struct(elf_path: Path, name: str) -> Any:
-    from elftools.common.exceptions import ELFError
-    with open(elf_path, "rb") as fh:
-        try:
-            elf = ELFFile(fh)
-        except ELFError as e:
-            raise ValueError(f"{elf_path}: not a readable ELF ({e})") from None
-        if not elf.has_dwarf_info():
-            raise ValueError(f"{elf_path}: no DWARF (build it with -g)")
-        for cu in elf.get_dwarf_info().iter_CUs():
-            for die in cu.get_top_DIE().iter_children():
-                at = die.attributes.get("DW_AT_name")
-                if die.tag == "DW_TAG_typedef" and at is not None and at.value == name.encode():
-                    return _Layout.of(_strip(die))
-    raise ValueError(f"{elf_path}: no type {name} in its DWARF")
 
 
 @dataclasses.dataclass
@@ -202,9 +207,132 @@ class _Layout:
         return off, lay
 
 
+def _strip(die: Any) -> Any:
+    while die.tag in ("DW_TAG_typedef", "DW_TAG_const_type", "DW_TAG_volatile_type"):
+        die = die.get_DIE_from_attribute("DW_AT_type")
+    return die
+
+
+def _open(fh: Any, elf_path: Path) -> ELFFile:
+    from elftools.common.exceptions import ELFError
+    try:
+        return ELFFile(fh)
+    except ELFError as e:
+        raise ValueError(f"{elf_path}: not a readable ELF ({e})") from None
+
+
+@functools.lru_cache(maxsize=32)
+def _structs(elf_path: Path, mtime_ns: int, names: tuple[str, ...]) -> dict[str, _Layout]:
+    """The typedef'd structs of names in the ELF's DWARF (one pass over the units)."""
+    found: dict[str, _Layout] = {}
+    with open(elf_path, "rb") as fh:
+        elf = _open(fh, elf_path)
+        if not elf.has_dwarf_info():
+            raise ValueError(f"{elf_path}: no DWARF (build it with -g)")
+        for cu in elf.get_dwarf_info().iter_CUs():
+            for die in cu.get_top_DIE().iter_children():
+                at = die.attributes.get("DW_AT_name")
+                name = at.value.decode() if at is not None else ""
+                if die.tag == "DW_TAG_typedef" and name in names and name not in found:
+                    found[name] = _Layout.of(_strip(die))
+            if len(found) == len(names):
+                break
+    return found
+
+
+def _find_struct(elf_path: Path, name: str) -> _Layout:
+    """The layout of the typedef'd struct name in the ELF's DWARF."""
+    got = _structs(Path(elf_path).resolve(), Path(elf_path).stat().st_mtime_ns, (name,))
+    if name not in got:
+        raise ValueError(f"{elf_path}: no type {name} in its DWARF")
+    return got[name]
+
+
+def _symbol(elf_path: Path, name: str) -> tuple[int, bytes | None] | None:
+    """A symbol's address and, where the image holds them, its bytes (None for .bss); None
+    when the ELF has no such symbol, or is position-independent (its addresses are not the
+    running ones: the slave then counts from app_t's first byte, as with no symbol)."""
+    with open(elf_path, "rb") as fh:
+        elf = _open(fh, elf_path)
+        tab: Any = elf.get_section_by_name(".symtab")
+        syms = tab.get_symbol_by_name(name) if tab is not None else None
+        if not syms or elf["e_type"] == "ET_DYN":
+            return None
+        sym = syms[0]
+        addr, size = int(sym["st_value"]), int(sym["st_size"])
+        for sec in elf.iter_sections():
+            lo = int(sec["sh_addr"])
+            if sec["sh_flags"] & 0x2 and lo <= addr < lo + int(sec["sh_size"]):  # SHF_ALLOC
+                if sec["sh_type"] == "SHT_NOBITS":
+                    return addr, None
+                return addr, sec.data()[addr - lo:addr - lo + size]
+        return addr, None
+
+
+@dataclasses.dataclass(frozen=True)
+class Image:
+    """What an ELF says of itself for XCP."""
+    base: int                 # XCP address of app_t's first byte (rbfctl_app's ELF address)
+    epk: str | None           # the build identity (rbfctl_epk), None if the image has none
+    epk_address: int | None   # XCP address of app_t.epk, where the slave shows it
+    cal_address: int          # the calibration region (the working page app_t.cal)
+    cal_size: int
+    table: tuple[tuple[int, int, int], ...]  # the access table: (offset, size, access)
+
+
+def image(elf: str | Path) -> Image:
+    """The XCP facts of an image: its base, EPK, calibration region and access table."""
+    path = Path(elf)
+    app = _find_struct(path, "app_t")
+    sym = _symbol(path, APP_SYMBOL)
+    base = sym[0] if sym is not None else 0  # an older or PIE image: offsets
+    if base >= 1 << 32:
+        raise ValueError(f"{path}: {APP_SYMBOL} at 0x{base:X}, above 4 GiB: XCP addresses are "
+                         "32 bits (link the firmware non-PIE)")
+    epk_sym = _symbol(path, EPK_SYMBOL)
+    epk = None
+    if epk_sym is not None and epk_sym[1] is not None:
+        epk = epk_sym[1].split(b"\0", 1)[0].decode("ascii")
+    epk_addr = base + app.member("epk")[0] if "epk" in app.members else None
+    cal_off, cal = app.member("cal")
+    return Image(base, epk, epk_addr, base + cal_off, cal.size, _table(path))
+
+
+def _table(path: Path) -> tuple[tuple[int, int, int], ...]:
+    """The firmware's access table, read from the image (empty if it does not export it):
+    as many entries as app_xcp_objects holds (app_xcp_n_objects, where the linker kept it,
+    must say the same)."""
+    rows, count = _symbol(path, TABLE_SYMBOL), _symbol(path, TABLE_COUNT_SYMBOL)
+    if rows is None or rows[1] is None:
+        return ()
+    entry = _find_struct(path, "xcp_object_t")
+    n = len(rows[1]) // entry.size
+    if count is not None and count[1] is not None:
+        assert int.from_bytes(count[1][:2], "little") == n, f"{path}: {TABLE_COUNT_SYMBOL}"
+    out = []
+    for i in range(n):
+        raw = rows[1][i * entry.size:(i + 1) * entry.size]
+        f = {k: int.from_bytes(raw[o:o + lay.size], "little")
+             for k, (o, lay) in entry.members.items()}
+        out.append((f["addr"], f["size"], f["access"]))
+    return tuple(out)
+
+
+def config_period_s(elf: str | Path) -> float | None:
+    """The control period Ts of the configuration compiled into the image (the MCU's
+    fw_config), None for an image that reads its configuration at start (Linux)."""
+    path = Path(elf)
+    sym = _symbol(path, CONFIG_SYMBOL)
+    if sym is None or sym[1] is None:
+        return None
+    off, lay = _find_struct(path, "app_config_t").member("ctl.ts_s")
+    return float(struct.unpack("<" + _TYPES[(lay.kind, lay.size)][1],
+                               sym[1][off:off + lay.size])[0])
+
+
 def member(elf: str | Path, path: str) -> int:
-    """The offset of any member of app_t in elf (also those outside the access table)."""
-    return _find_struct(Path(elf), "app_t").member(path)[0]
+    """The XCP address of any member of app_t in elf (also those outside the access table)."""
+    return image(elf).base + _find_struct(Path(elf), "app_t").member(path)[0]
 
 
 def plant_units(units: dict[str, Any] | None) -> dict[str, str]:
@@ -216,26 +344,47 @@ def plant_units(units: dict[str, Any] | None) -> dict[str, str]:
     return {"N": u, "N/s": f"{u}/s" if u else "1/s", "m/s": s}
 
 
+def state_units(units: dict[str, Any] | None) -> list[str]:
+    """The units of x1..x4: a design's (meta.units.states, "" past its order), else the
+    DBC's PLANT_X1..PLANT_X4 signals (the paper plant's)."""
+    if units:
+        given = [str(s["unit"]) for s in units["states"]]
+        return (given + [""] * 4)[:4]
+    import cantools
+
+    from host_sim.support.paths import DBC
+    db: Any = cantools.database.load_file(str(DBC))
+    return [db.get_message_by_name(f"PLANT_X{i}").get_signal_by_name(f"X{i}").unit or ""
+            for i in range(1, 5)]
+
+
 def objects(elf: str | Path, units: dict[str, Any] | None = None) -> dict[str, XcpObject]:
-    """Every object of MEASUREMENTS and CHARACTERISTICS, by A2L name, as laid out in elf;
-    units: a design's meta.units (plant_units), for its plant's own units."""
+    """Every object of MEASUREMENTS and CHARACTERISTICS, by A2L name, as laid out in elf, at
+    its XCP address; units: a design's meta.units (plant_units), for its plant's own units."""
     app = _find_struct(Path(elf), "app_t")
+    base = image(elf).base
     out: dict[str, XcpObject] = {}
     swap = plant_units(units)
+    xs = state_units(units) + [""] * 8  # y_d^(i) has x_(i+1)'s unit; none past x4
 
     def add(name: str, path: str, unit: str, comment: str, cal: bool, lo: float, hi: float,
             values: tuple = ()) -> None:
-        base = path[:-2] if path.endswith("[]") else path
-        off, lay = app.member(base)
-        items = [(name, path, off, lay)]
+        base_path = path[:-2] if path.endswith("[]") else path
+        off, lay = app.member(base_path)
+        if name == "epk":  # a byte string: one object of MATRIX_DIM chars
+            assert lay.element is not None and lay.element.size == 1
+            out[name] = XcpObject(name, path, base + off, _TYPES[(lay.element.kind, 1)][0],
+                                  f"{lay.count}s", unit, comment, count=lay.count)
+            return
+        items = [(name, path, off, lay, swap.get(unit, unit))]
         if path.endswith("[]"):
             assert lay.element is not None
-            items = [(f"{name}_{i}", f"{base}[{i}]", off + i * lay.element.size, lay.element)
+            items = [(f"{name}_{i}", f"{base_path}[{i}]", off + i * lay.element.size,
+                      lay.element, xs[i] if unit == "x" else swap.get(unit, unit))
                      for i in range(lay.count)]
-        for n, p, o, el in items:
+        for n, p, o, el, un in items:
             a2l_type, fmt = _TYPES[(el.kind, el.size)]
-            out[n] = XcpObject(n, p, o, a2l_type, fmt, swap.get(unit, unit), comment, cal, lo,
-                               hi, values)
+            out[n] = XcpObject(n, p, base + o, a2l_type, fmt, un, comment, cal, lo, hi, values)
 
     for name, path, unit, comment in MEASUREMENTS:
         add(name, path, unit, comment, False, -1e30, 1e30,
@@ -246,108 +395,3 @@ def objects(elf: str | Path, units: dict[str, Any] | None = None) -> dict[str, X
         add(name, path, unit, comment, True, lo, hi)
     return out
 
-
-def _compu_name(unit: str) -> str:
-    """An A2L identifier for the unit's conversion method (letters, digits and _ only)."""
-    if not unit:
-        return "CM_IDENT"
-    text = unit.replace("/", "_per_").replace("^", "").replace(" ", "_")
-    return "CM_" + "".join(c if (c.isascii() and (c.isalnum() or c == "_")) else "_"
-                           for c in text)
-
-
-def write(elf: str | Path, out: str | Path, can_id_cmd: int = 0x7F0, can_id_res: int = 0x7F1,
-          bitrate: int = 1_000_000, period_us: int = 1000,
-          units: dict[str, Any] | None = None) -> int:
-    """Write the A2L of elf to out (atomically); returns the number of objects. units: a
-    design's meta.units, for the plant's own units (plant_units)."""
-    from host_sim.support.atomic import write_text_atomic
-    objs = objects(elf, units)
-    unit_names = sorted({o.unit for o in objs.values()})
-    lines = [
-        "ASAP2_VERSION 1 71",
-        f'/begin PROJECT rbfctl "switching robust adaptive RBF controller, firmware {__version__}"',
-        f'  /begin HEADER "generated by python -m host_sim a2l from {Path(elf).name}"',
-        f'    VERSION "{__version__}"',
-        "  /end HEADER",
-        '  /begin MODULE rbfctl "XCP address = byte offset into the firmware\'s app_t"',
-        '    /begin MOD_COMMON ""',
-        "      BYTE_ORDER MSB_LAST",
-        "      ALIGNMENT_BYTE 1",
-        "      ALIGNMENT_WORD 1",
-        "      ALIGNMENT_LONG 1",
-        "      ALIGNMENT_FLOAT32_IEEE 1",
-        "      ALIGNMENT_FLOAT64_IEEE 1",
-        "    /end MOD_COMMON",
-        "    /begin IF_DATA XCP",
-        "      /begin PROTOCOL_LAYER 0x0100 1000 1000 0 0 0 0 0 8 8 BYTE_ORDER_MSB_LAST "
-        "ADDRESS_GRANULARITY_BYTE",
-        "        OPTIONAL_CMD GET_COMM_MODE_INFO",
-        "        OPTIONAL_CMD GET_ID",
-        "        OPTIONAL_CMD GET_SEED",
-        "        OPTIONAL_CMD UNLOCK",
-        "        OPTIONAL_CMD SET_MTA",
-        "        OPTIONAL_CMD UPLOAD",
-        "        OPTIONAL_CMD SHORT_UPLOAD",
-        "        OPTIONAL_CMD DOWNLOAD",
-        "        OPTIONAL_CMD SET_CAL_PAGE",
-        "        OPTIONAL_CMD GET_CAL_PAGE",
-        "        OPTIONAL_CMD GET_DAQ_CLOCK",
-        "        OPTIONAL_CMD GET_DAQ_PROCESSOR_INFO",
-        "        OPTIONAL_CMD GET_DAQ_RESOLUTION_INFO",
-        "        OPTIONAL_CMD FREE_DAQ",
-        "        OPTIONAL_CMD ALLOC_DAQ",
-        "        OPTIONAL_CMD ALLOC_ODT",
-        "        OPTIONAL_CMD ALLOC_ODT_ENTRY",
-        "      /end PROTOCOL_LAYER",
-        "      /begin DAQ DYNAMIC 4 1 0 OPTIMISATION_TYPE_DEFAULT ADDRESS_EXTENSION_FREE "
-        "IDENTIFICATION_FIELD_TYPE_ABSOLUTE GRANULARITY_ODT_ENTRY_SIZE_DAQ_BYTE 7 "
-        "NO_OVERLOAD_INDICATION",
-        "        /begin TIMESTAMP_SUPPORTED 1 SIZE_DWORD UNIT_1US TIMESTAMP_FIXED",
-        "        /end TIMESTAMP_SUPPORTED",
-        f'        /begin EVENT "control period" "ctl" 0 DAQ 4 {period_us} 3 0',
-        "        /end EVENT",
-        "      /end DAQ",
-        "      /begin XCP_ON_CAN 0x0100",
-        f"        CAN_ID_MASTER 0x{can_id_cmd:X}",
-        f"        CAN_ID_SLAVE 0x{can_id_res:X}",
-        f"        BAUDRATE {bitrate}",
-        "        MAX_DLC_REQUIRED",
-        "      /end XCP_ON_CAN",
-        "    /end IF_DATA",
-    ]
-    for u in unit_names:
-        lines += [f'    /begin COMPU_METHOD {_compu_name(u)} "{u or "no unit"}" IDENTICAL '
-                  f'"%.6" "{u}"', "    /end COMPU_METHOD"]
-    lines += ['    /begin COMPU_METHOD CM_FAULT_STATE "application state" TAB_VERB "%.0" ""',
-              "      COMPU_TAB_REF VT_FAULT_STATE", "    /end COMPU_METHOD",
-              '    /begin COMPU_VTAB VT_FAULT_STATE "application state" TAB_VERB '
-              f"{len(FAULT_STATES)}",
-              *[f'      {v} "{s}"' for v, s in FAULT_STATES], "    /end COMPU_VTAB"]
-    layouts = sorted({o.a2l_type for o in objs.values() if o.calibration})
-    for t in layouts:
-        lines += [f"    /begin RECORD_LAYOUT RL_{t} FNC_VALUES 1 {t} ROW_DIR DIRECT",
-                  "    /end RECORD_LAYOUT"]
-    for o in objs.values():
-        conv = "CM_FAULT_STATE" if o.values else _compu_name(o.unit)
-        if o.calibration:
-            lines += [f'    /begin CHARACTERISTIC {o.name} "{o.comment} ({o.path})" VALUE '
-                      f"0x{o.address:X} RL_{o.a2l_type} 0 {conv} {o.lower:g} {o.upper:g}",
-                      "    /end CHARACTERISTIC"]
-        else:
-            lo, hi = _type_limits(o)
-            lines += [f'    /begin MEASUREMENT {o.name} "{o.comment} ({o.path})" {o.a2l_type} '
-                      f"{conv} 0 0 {lo:g} {hi:g}",
-                      f"      ECU_ADDRESS 0x{o.address:X}", "    /end MEASUREMENT"]
-    lines += ["  /end MODULE", "/end PROJECT", ""]
-    write_text_atomic(Path(out), "\n".join(lines))
-    return len(objs)
-
-
-def _type_limits(o: XcpObject) -> tuple[float, float]:
-    if o.fmt in "fd":
-        return -1e30, 1e30
-    bits = 8 * o.size
-    if o.fmt.isupper():
-        return 0.0, float(2 ** bits - 1)
-    return float(-(2 ** (bits - 1))), float(2 ** (bits - 1) - 1)

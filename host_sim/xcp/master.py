@@ -113,8 +113,8 @@ class Session:
                                                           if near else ""))
         return self.objects[name]
 
-    def read(self, name: str) -> float | int:
-        """The object's current value (SHORT_UPLOAD)."""
+    def read(self, name: str) -> float | int | bytes:
+        """The object's current value (SHORT_UPLOAD); a string's (the EPK) bytes."""
         o = self.obj(name)
         return struct.unpack("<" + o.fmt, self.read_raw(o.address, o.size))[0]
 
@@ -168,6 +168,10 @@ class DaqCollector:
             def finalize(self) -> None:
                 pass
 
+        for o in objects:
+            if o.fmt not in _DAQ_TYPE:
+                raise ValueError(f"{o.name} is not a number ({o.comment}): read it with "
+                                 "`xcp read`; a DAQ list records numbers")
         self.names = [o.name for o in objects]
         self.lists = [DaqList(name=name, event_num=0, stim=False, enable_timestamps=timestamps,
                               measurements=[(o.name, o.address, 0, _DAQ_TYPE[o.fmt])

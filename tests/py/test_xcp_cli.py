@@ -51,7 +51,7 @@ SCRIPT = textwrap.dedent("""
     sleep 0.3
     X="{py} -m host_sim xcp --secret-file {secret}"
     step() {{ echo "== $*"; "$@" 2>&1; echo "rc=$?"; }}
-    step $X read k_s fault_state
+    step $X read k_s fault_state epk
     step $X write k_s=31.5
     step $X read k_s cal_applied
     step $X write u_safe=1e9
@@ -77,6 +77,7 @@ def test_the_command_line_over_the_stand_in(tmp_path) -> None:
     b = out.split("== ")[1:]  # one block per step, in the script's order
     assert len(b) == 10, out
     assert "k_s = 20 1/s" in b[0] and "fault_state = 1 (WAITING)" in b[0]  # no sample yet
+    assert 'epk = "rbfctl ' in b[0] and " linux " in b[0]  # the build identity, as text
     assert "k_s = 31.5: accepted" in b[1] and "rc=0" in b[1]
     assert "k_s = 31.5 1/s" in b[2] and "cal_applied = 1" in b[2]
     assert "refused by the firmware" in b[3] and "rc=2" in b[3]

@@ -1,5 +1,6 @@
 """XCP without a bus: the A2L files of both images parse with an independent parser and agree
-with the DWARF; the master's seed & key (siphash24) is the firmware's (C, through ctypes)."""
+with the ELF (its symbols and DWARF); the master's seed & key (siphash24) is the firmware's
+(C, through ctypes). The A2L against a2ltool and the slave's answers: test_a2l_tools.py."""
 from __future__ import annotations
 
 import ctypes
@@ -8,25 +9,43 @@ import os
 import pytest
 
 from conftest import REPO
-from host_sim.xcp import a2l, key
+from host_sim.xcp import a2l, a2l_write, key
 
 HOST_ELF = REPO / "build" / "host" / "firmware"
 TARGET_ELF = REPO / "build" / "target" / "rbfctl.elf"
 LIB = REPO / "build" / "host" / "libctl_sil.so"
 
 
+def _elf_symbol(elf, name: str) -> int:
+    from elftools.elf.elffile import ELFFile
+    with open(elf, "rb") as fh:
+        return ELFFile(fh).get_section_by_name(".symtab").get_symbol_by_name(name)[0][
+            "st_value"]
+
+
+def _offset(elf, path: str) -> int:
+    """The DWARF's offset of a member path of app_t ("latest.x[1]")."""
+    member, _, index = path.partition("[")
+    off, lay = a2l._find_struct(elf, "app_t").member(member)
+    return off + (int(index[:-1]) * lay.element.size if index else 0)
+
+
 @pytest.mark.parametrize("elf", [HOST_ELF, TARGET_ELF], ids=["host", "stm32f4"])
 def test_the_a2l_parses_and_matches_the_dwarf(tmp_path, elf) -> None:
-    """pya2ldb reads back every MEASUREMENT and CHARACTERISTIC at the DWARF's address, type
-    and limits, with units, the fault state's verbal table and the XCP_ON_CAN block."""
+    """pya2ldb reads back every MEASUREMENT and CHARACTERISTIC at rbfctl_app's ELF address +
+    the DWARF's offset, with its SYMBOL_LINK, type and limits, with units, the fault state's
+    verbal table, the EPK and its address, the calibration segment and the XCP_ON_CAN
+    block."""
     import pya2l
     import pya2l.model as model
     if not elf.exists():
         pytest.skip(f"{elf} not built (make all / make target)")
     out = tmp_path / "rbfctl.a2l"
-    n = a2l.write(elf, out, can_id_cmd=0x6A0, can_id_res=0x6A1)
+    n = a2l_write.write(elf, out, can_id_cmd=0x6A0, can_id_res=0x6A1)
     objs = a2l.objects(elf)
+    im = a2l.image(elf)
     assert n == len(objs) > 100
+    assert im.base == _elf_symbol(elf, "rbfctl_app") and 0 < im.base < 1 << 32
     os.chdir(tmp_path)  # pya2ldb may write next to its input
     s = pya2l.import_a2l(str(out), in_memory=True, progress_bar=False, loglevel="ERROR")
     meas = {m.name: m for m in s.query(model.Measurement).all()}
@@ -38,18 +57,58 @@ def test_the_a2l_parses_and_matches_the_dwarf(tmp_path, elf) -> None:
             assert (c.address, c.type, c.lowerLimit, c.upperLimit) == (
                 o.address, "VALUE", o.lower, o.upper)
             assert c.deposit == f"RL_{o.a2l_type}"
+            link = c.symbol_link
         else:
             m = meas[name]
             assert (m.ecu_address.address, m.datatype) == (o.address, o.a2l_type)
+            link = m.symbol_link
+        assert (link.symbolName, link.offset) == (f"rbfctl_app.{o.path}", 0)
+        assert o.address == im.base + _offset(elf, o.path)
+    assert meas["epk"].matrix_dim.numbers == [objs["epk"].count] and objs["epk"].size == 48
+    assert meas["ticks"].upperLimit == 4294967295 and meas["fault_state"].upperLimit == 2
     assert objs["k_s"].unit == "1/s" and chars["k_s"].conversion == "CM_1_per_s"
+    assert [meas[f"x_{i}"].conversion for i in range(4)] == [
+        "CM_m", "CM_m_per_s", "CM_m_per_s2", "CM_m_per_s3"]
     units = {cm.name: cm.unit for cm in s.query(model.CompuMethod).all()}
-    assert units["CM_m_per_s"] == "m/s" and units["CM_N"] == "N"
+    assert units["CM_m_per_s"] == "m/s" and units["CM_N"] == "N" and units["CM_pct"] == "%"
     vtab = s.query(model.CompuVtab).one()
     assert [(p.inVal, p.outVal) for p in vtab.pairs] == [(0, "RUNNING"), (1, "WAITING"),
                                                            (2, "STALE")]
+    mp = s.query(model.ModPar).one()
+    assert mp.epk.identifier == im.epk and im.epk.startswith("rbfctl ")
+    assert [e.address for e in mp.addr_epk] == [objs["epk"].address] == [im.epk_address]
+    assert [(g.name, g.address, g.size) for g in mp.memory_segment] == [
+        ("cal", im.cal_address, im.cal_size)]
     raw = " ".join(i.raw for i in s.query(model.IfData).all())
     assert "CAN_ID_MASTER 0x6A0" in raw and "CAN_ID_SLAVE 0x6A1" in raw
+    assert "/begin SEGMENT 0 2 0 0 0" in raw and s.query(model.A2ml).count() == 1
     assert objs["theta_f_16"].address == objs["theta_f_0"].address + 16 * 4
+    assert a2l.member(elf, "xcp.cfg.secret") > im.base  # outside the table, still addressed
+
+
+def test_the_event_cycle_is_the_configurations_ts(tmp_path) -> None:
+    """The MCU image's A2L takes its Ts from the configuration compiled in (fw_config);
+    --params a PARAMS.json's ts_s; --period-us overrides both."""
+    import subprocess
+    import sys
+    if not TARGET_ELF.exists():
+        pytest.skip("make target first")
+    assert a2l.config_period_s(TARGET_ELF) == pytest.approx(1e-3, rel=1e-6)
+    assert a2l.config_period_s(HOST_ELF) is None  # Linux reads its PARAMS.json at start
+    params = REPO / "host_sim" / "scenarios" / "paper_params.json"
+    runs = {"compiled in": [str(TARGET_ELF)], "params": [str(HOST_ELF), "--params",
+                                                         str(params)],
+            "override": [str(HOST_ELF), "--params", str(params), "--period-us", "2500"]}
+    events = {}
+    for what, args in runs.items():
+        out = tmp_path / f"{what}.a2l"
+        proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", *args, "-o", str(out)],
+                              capture_output=True, text=True, cwd=REPO, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        events[what] = next(line.split()[-4:] for line in out.read_text().splitlines()
+                            if "/begin EVENT" in line)
+    assert events == {"compiled in": ["4", "1", "6", "0"], "params": ["4", "1", "6", "0"],
+                      "override": ["4", "25", "5", "0"]}  # 1 x 1 ms; 25 x 100 us
 
 
 def test_host_and_target_layouts_differ_where_the_abi_does() -> None:
@@ -119,8 +178,8 @@ def test_a_bad_secret_file_says_what_is_wrong(tmp_path, text, what) -> None:
 
 def test_the_a2l_of_a_design_carries_its_plants_units(tmp_path) -> None:
     """--params a design's PARAMS.json: u, u_c, u_min... in the plant's input unit (A^2 for
-    the levitated ball), S and Phi in x_n's (m/s), instead of the paper's N; a PARAMS.json
-    without meta.units is a one-line error."""
+    the levitated ball), S and Phi in x_n's (m/s), the states in theirs, instead of the
+    paper's N; a PARAMS.json without meta.units (the paper's) keeps the paper's units."""
     import subprocess
     import sys
 
@@ -139,10 +198,19 @@ def test_the_a2l_of_a_design_carries_its_plants_units(tmp_path) -> None:
     assert '/begin COMPU_METHOD CM_A2 "A^2"' in text
     assert "MEASUREMENT u \"command applied" in text and "FLOAT32_IEEE CM_A2 " in text
     assert "CM_N " not in text and 'COMPU_METHOD CM_m_per_s "m/s"' in text
-    bare = tmp_path / "bare.json"
-    bare.write_text((REPO / "host_sim" / "scenarios" / "paper_params.json").read_text())
-    proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", str(elf), "-o",
-                           str(tmp_path / "x.a2l"), "--params", str(bare)],
+    units = params_mod.load(p)["meta"]["units"]
+    objs = a2l.objects(elf, units)
+    assert [objs[f"x_{i}"].unit for i in range(2)] == [s["unit"] for s in units["states"]]
+    assert objs["x_3"].unit == "" and objs["y_d_1"].unit == objs["x_1"].unit
+    paper = tmp_path / "paper.a2l"
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", str(elf), "-o", str(paper),
+                           "--params", str(REPO / "host_sim" / "scenarios" /
+                                           "paper_params.json")],
                           capture_output=True, text=True, cwd=REPO, timeout=120)
-    assert proc.returncode == 2 and "no meta.units" in proc.stderr
+    assert proc.returncode == 0, proc.stderr
+    assert 'COMPU_METHOD CM_N "N"' in paper.read_text()
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "a2l", str(elf), "-o",
+                           str(tmp_path / "x.a2l"), "--period-us", "0"],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 2 and "must be positive" in proc.stderr
     assert not (tmp_path / "x.a2l").exists()
