@@ -113,8 +113,9 @@ class Session:
                                                           if near else ""))
         return self.objects[name]
 
-    def read(self, name: str) -> float | int | bytes:
-        """The object's current value (SHORT_UPLOAD); a string's (the EPK) bytes."""
+    def read(self, name: str) -> Any:
+        """The object's current value (SHORT_UPLOAD): a float or an int, or the bytes of a
+        string (the EPK, fmt "48s")."""
         o = self.obj(name)
         return struct.unpack("<" + o.fmt, self.read_raw(o.address, o.size))[0]
 

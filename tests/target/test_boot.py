@@ -68,7 +68,8 @@ def _epk(elf: Path) -> str:
         sym = f.get_section_by_name(".symtab").get_symbol_by_name("rbfctl_epk")[0]
         addr, size = sym["st_value"], sym["st_size"]
         for sec in f.iter_sections():
-            if sec["sh_addr"] <= addr < sec["sh_addr"] + sec["sh_size"] and sec["sh_type"] != "SHT_NOBITS":
+            inside = sec["sh_addr"] <= addr < sec["sh_addr"] + sec["sh_size"]
+            if inside and sec["sh_type"] != "SHT_NOBITS":
                 off = addr - sec["sh_addr"]
                 return sec.data()[off:off + size].rstrip(b"\0").decode()
     raise AssertionError("no rbfctl_epk in the image")
