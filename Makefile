@@ -43,7 +43,7 @@ HAL_CFLAGS := $(BASE_CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py test-hil cppcheck lint target-check target target-boot pil bench \
+.PHONY: all test test-c test-py test-hil cppcheck lint target-check target target-boot pil bench seedkey \
         paper designs hil fuzz fuzz-burst clean distclean help FORCE
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
@@ -162,6 +162,9 @@ help:
 	@echo "make pil        the control core on an emulated Cortex-M4F over recorded vectors"
 	@echo "                (PLANT=my_plant.toml: that plant file's design only)"
 	@echo "make target-boot  boot the image in qemu: safe state without a bxCAN model"
+	@echo "make seedkey    the XCP seed & key library CANape, INCA and pyxcp load: the .so, and"
+	@echo "                the Windows DLLs where MinGW-w64 is installed (the secret is read at"
+	@echo "                run time from RBFCTL_XCP_SECRET_FILE; SEEDKEY_SECRET=FILE compiles it in)"
 	@echo "make bench      benchmarks: controller step (ctl_bench, callgrind), SIL run, numpy"
 	@echo "                comparison; it also builds the MCU image (make target), runs the PIL"
 	@echo "                and a HIL run (in the emulated kernel where there is no vcan)"
@@ -320,7 +323,7 @@ test-c: $(TEST_BIN)
 cppcheck:
 	cppcheck --quiet --error-exitcode=1 --std=c99 --enable=warning,style,performance,portability \
 	  --inline-suppr --suppress=missingIncludeSystem $(FW_INC) -I$(GEN) -Itools/c -Ihal \
-	  -Ihal/linux firmware tools/c tools/canshim hal
+	  -Ihal/linux -Itools/seedkey firmware tools/c tools/canshim tools/seedkey hal
 
 # The firmware sources must compile cleanly for the Cortex-M4F too (full target build: issue 4).
 target-check: $(GEN)/rbfctl_can.h

@@ -21,6 +21,9 @@ APT_PACKAGES=(
   qemu-system-arm                     # make pil: the control core on an emulated Cortex-M4F
   chromium                            # the live view's test: a headless browser screenshot
   rt-tests                            # cyclictest: the machine's own timer latency in rtbench
+  # make seedkey: the seed & key DLLs for Windows tools, 64 and 32 bit (the win32 thread
+  # model only: about 610 MB installed, 105 MB fetched; gcc-mingw-w64 adds posix, 973 MB)
+  gcc-mingw-w64-x86-64-win32 gcc-mingw-w64-i686-win32
 )
 
 say() { printf '[setup] %s\n' "$*"; }
