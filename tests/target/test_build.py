@@ -74,6 +74,7 @@ def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: st
     assert proc.returncode == 0, proc.stdout + proc.stderr
     report = json.loads((tgt / "report.json").read_text())
     assert report["flash_bytes"] < 1024 * 1024 and report["tick_stack_bytes"] < 1024
+    assert report["xcp_seeds"].startswith("the RNG peripheral")  # the report names the source
     config = (tgt / "fw_config.c").read_text()
     assert f".order = {params['order']}U" in config
     sys.path.insert(0, str(REPO / "tools" / "target"))

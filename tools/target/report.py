@@ -305,9 +305,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"xcp: flash {xcp['flash_bytes']} B ({', '.join(XCP_OBJECTS)}), RAM "
               f"{xcp['ram_bytes']} B (app_t's xcp, cal and cal_ref, {xcp['tx_frames']} more "
               "frames of the transmit queue)")
+    seeds = seed_source(a.tool_prefix, a.elf)
+    print(f"xcp seeds: {seeds}")
     if a.json:
         a.json.write_text(json.dumps({
-            "xcp": xcp,
+            "xcp": xcp, "xcp_seeds": seeds,
             "flash_bytes": flash, "ram_bytes": ram, "sections": sizes,
             "tick_stack_bytes": tick_total, "tick_path": tick.path,
             "main_stack_bytes": main_r.bytes,
@@ -318,6 +320,20 @@ def main(argv: list[str] | None = None) -> int:
     for f in failures:
         print(f"report: FAIL: {f}", file=sys.stderr)
     return 1 if failures else 0
+
+
+def seed_source(prefix: str, elf: Path) -> str:
+    """Where the image's XCP seeds come from, by the functions it links (hal_random.c): the
+    RNG peripheral, with the .noinit fallback the boot banner names when the RNG gives
+    nothing; or neither."""
+    nm = subprocess.run([prefix + "nm", str(elf)], capture_output=True, text=True, check=True)
+    names = {ln.split()[-1].split(".")[0] for ln in nm.stdout.splitlines() if ln.strip()}
+    if {"hal_random", "rng_word"} <= names:  # rng_word may be a .constprop clone
+        return ("the RNG peripheral (RNG at 0x50060800, hal_random.c), and its .noinit fallback "
+                "when the RNG gives nothing good (the boot banner says which ran)")
+    if "hal_random" in names:
+        return "hal_random without the RNG peripheral: the fallback only"
+    return "no random source linked"
 
 
 XCP_OBJECTS = ("xcp.o", "xcp_daq.o", "xcp_budget.o", "xcp_memory.o", "siphash.o", "app_xcp.o",
