@@ -199,10 +199,11 @@ static const char *run_lockstep(app_t *app, const options_t *o, uint64_t end)
     return "signal";
 }
 
-/* Real time, between two ticks: frames are taken as they come, so an XCP command is answered
- * at once (app_bridge_drain sends the response), not with the next tick; a sample is kept
- * for the tick as before. The last guard_us before the deadline are left to the timer's
- * sleep, whose wake-up is the precise one. */
+/* Real time, between two ticks, with XCP on: frames are taken as they come, so an XCP
+ * command is answered at once (app_bridge_drain sends the response), not with the next
+ * tick; a sample is kept for the tick as before. The last guard_us before the deadline are
+ * left to the timer's sleep, whose wake-up is the precise one. Without XCP the loop sleeps
+ * to the deadline and reads the frames at the tick (no wake-up per frame). */
 static int answer_until_deadline(app_t *app, uint32_t guard_us)
 {
     const uint64_t deadline = hal_linux_timer_deadline_us();
@@ -223,7 +224,7 @@ static const char *run_realtime(app_t *app, uint64_t end, uint32_t period_us, ui
     const uint32_t guard_us = spin_us + REALTIME_GUARD_US;
     hal_timer_on_tick(realtime_tick, &tick);
     while (stop_signal == 0) {
-        if (answer_until_deadline(app, guard_us) < 0) {
+        if (app->xcp_on && (answer_until_deadline(app, guard_us) < 0)) {
             return "CAN read error";
         }
         (void)hal_timer_wait(); /* runs realtime_tick(); returns early on a signal */

@@ -214,7 +214,9 @@ def test_frames_lost_in_the_receive_queue_are_counted(make_rig) -> None:
     """A burst faster than a slow loop reads: what the kernel drops from the socket's queue
     (SO_MEMINFO) is counted, so received + lost accounts for every frame sent. It used to be
     lost silently (1.4% of a 60,000-frame flood)."""
-    rig = make_rig(lockstep=False, extra=["--rate", "100"])  # 64 frames per 10 ms tick
+    # 64 frames per 10 ms tick; without XCP, whose commands the loop would otherwise read
+    # between ticks as they come, so the burst piles up in the queue for the tick
+    rig = make_rig(lockstep=False, extra=["--rate", "100", "--no-xcp"])
     sent = 20000
     subprocess.run(["cangen", CHANNEL, "-g", "0", "-I", "150", "-L", "8", "-D", "i",
                     "-n", str(sent)], check=True, timeout=300)

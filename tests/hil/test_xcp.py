@@ -111,14 +111,17 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
             s.write("u_min", -new_max)  # u_min first: the range stays valid at every write
             s.write("u_max", new_max)  # takes effect at the next tick (a sample's, or a
             u_new = _step(rig, x)      # lockstep time-out's: tests/c/test_app_xcp.c has that)
-            assert s.read("cal_applied") == 1
+            # one calibration, or two where a lockstep time-out's tick came between the two
+            # writes (the emulated kernel runs at about 1.5 % of real speed)
+            applied = s.read("cal_applied")
+            assert applied in (1, 2)
             assert abs(u_new) <= new_max * (1 + 1e-6) and abs(u_new) < abs(u_same)
             s.set_page(0)  # back to the configuration: the old limit again
             u_back = _step(rig, x)
             assert abs(u_back) > new_max
         summary = rig.stop()
         assert summary["controlled"] == 8
-        assert summary["cal_applied"] == 2  # the range, then page 0 (the refused phi is not)
+        assert summary["cal_applied"] == applied + 1  # the range, then page 0 (not phi)
         assert "calibrations applied" in summary["stderr"]
     finally:
         if rig.fw.proc.poll() is None:

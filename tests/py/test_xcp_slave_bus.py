@@ -31,7 +31,7 @@ needs_shim = pytest.mark.skipif(not (SHIM.exists() and can_unshare()),
 
 # Run inside the namespace, with the firmware up; prints one JSON object.
 CLIENT = textwrap.dedent('''
-    import json, sys, time
+    import json, struct, sys, time
     import can
     from host_sim.bus.protocol import sample_frames
     CMD, RES = 0x7F0, 0x7F1
@@ -46,15 +46,16 @@ CLIENT = textwrap.dedent('''
                 return list(m.data)
         return None
 
-    def lockstep_sample(k):
-        """Sample k of a plant at rest, then its FW_ACTUATOR (0x180): one lockstep period."""
-        for f in sample_frames(k & 0xFF, 1000 * (k + 1), [0.0, 0.0]):
+    def lockstep_sample(k, x=(0.0, 0.0)):
+        """Sample k of a plant in state x (at rest), then its FW_ACTUATOR (0x180): one
+        lockstep period; the command u."""
+        for f in sample_frames(k & 0xFF, 1000 * (k + 1), list(x)):
             bus.send(f)
         end = time.monotonic() + 1.0
         while time.monotonic() < end:
             m = bus.recv(timeout=max(0.0, end - time.monotonic()))
             if m is not None and m.arbitration_id == 0x180:
-                return
+                return struct.unpack_from("<f", bytes(m.data), 2)[0]
         raise SystemExit(f"no FW_ACTUATOR for sample {k}")
 
     out = {}
@@ -79,6 +80,55 @@ CLIENT = textwrap.dedent('''
         out["seed_after_samples"] = ask(0xF8, 0, 4)
         time.sleep(max(0.0, t_bad + 4.2 - time.monotonic()))  # --xcp-lockout-ms 4000
         out["seed_after_time"] = ask(0xF8, 0, 4)
+    elif mode == "daq":
+        from host_sim.xcp import a2l, key
+        s_addr = a2l.objects(sys.argv[2])["S"].address
+        seed = ask(0xF8, 0, 4)
+        k = key.key_for(bytes.fromhex(open("s.hex").read().strip()), bytes(seed[2:8]), 4)
+        out["unlock"] = ask(0xF7, 6, *k)
+        ask(0xD6)  # FREE_DAQ
+        ask(0xD5, 0, 2, 0)  # ALLOC_DAQ: 2 lists
+        ask(0xD4, 0, 0, 0, 1)  # ALLOC_ODT: list 0, 1 ODT
+        ask(0xD4, 0, 1, 0, 1)  # list 1, 1 ODT
+        ask(0xD3, 0, 0, 0, 0, 2)  # ALLOC_ODT_ENTRY: list 0, ODT 0, 2 entries
+        ask(0xD3, 0, 1, 0, 0, 2)
+        # list 0: the timestamp first, then the entries: 4 bytes leave no room for it
+        out["mode_ts"] = ask(0xE0, 0x10, 0, 0, 0, 0, 1, 0)
+        ask(0xE2, 0, 0, 0, 0, 0)
+        out["write_4_after_ts"] = ask(0xE1, 0xFF, 4, 0, *s_addr.to_bytes(4, "little"))
+        out["write_3_after_ts"] = ask(0xE1, 0xFF, 3, 0, *s_addr.to_bytes(4, "little"))
+        # list 1: 7 bytes of entries first, then the timestamp: refused the other way round
+        ask(0xE2, 0, 1, 0, 0, 0)
+        out["write_4"] = ask(0xE1, 0xFF, 4, 0, *s_addr.to_bytes(4, "little"))
+        out["write_3"] = ask(0xE1, 0xFF, 3, 0, *s_addr.to_bytes(4, "little"))
+        out["mode_ts_after"] = ask(0xE0, 0x10, 1, 0, 0, 0, 1, 0)
+    elif mode == "limits":
+        import struct
+        from host_sim.bus.protocol import decode_actuator
+        from host_sim.xcp import a2l, key
+        objs = a2l.objects(sys.argv[2])
+        seed = ask(0xF8, 0, 1)
+        k = key.key_for(bytes.fromhex(open("s.hex").read().strip()), bytes(seed[2:8]), 1)
+        out["unlock"] = ask(0xF7, 6, *k)
+        for n in range(5):  # far from the reference: a large command
+            u_before = lockstep_sample(n, [0.3, 0.0])
+        out["u_before"] = u_before
+        # no more samples: the firmware holds the command, lockstep time-out by time-out;
+        # meanwhile, in one calibration between two ticks (100 ms apart), the slew limit
+        # down to 100/s (0.1 a period) and the range narrowed to [-1e-5, 1e-5]
+        for name, v in (("slew_per_s", 100.0), ("u_min", -1e-5), ("u_max", 1e-5)):
+            out[name] = ask(0xF6, 0, 0, 0, *objs[name].address.to_bytes(4, "little"))
+            out[name] = ask(0xF0, 4, *struct.pack("<f", v))
+        m = bus.recv(timeout=2.0)
+        while m is None or m.arbitration_id != 0x180:
+            m = bus.recv(timeout=2.0)
+        a = decode_actuator(m)
+        out["u_after"], out["status_after"] = a.u, a.status
+        m = bus.recv(timeout=2.0)
+        while m is None or m.arbitration_id != 0x180:
+            m = bus.recv(timeout=2.0)
+        a = decode_actuator(m)
+        out["u_next"], out["status_next"] = a.u, a.status
     elif mode == "seed":
         for k in range(5):
             lockstep_sample(k)
@@ -108,9 +158,9 @@ SCRIPT = textwrap.dedent("""
     export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
     for run in {runs}; do
       {fw} -c vcan0 --params {params} {mode_args} --no-rt --quiet --xcp-secret-file {secret} \\
-          --xcp-lockout-ms 4000 --duration 30 2>>{tmp}/fw.err & fw=$!
+          --xcp-lockout-ms 4000 --lockstep-timeout-ms 100 --duration 30 2>>{tmp}/fw.err & fw=$!
       sleep 0.3
-      {py} {tmp}/client.py {client_mode} {fw}
+      (cd {tmp} && {py} {tmp}/client.py {client_mode} {fw})
       kill -INT $fw; wait $fw
     done
     kill $hub; wait $hub 2>/dev/null
@@ -145,6 +195,30 @@ def test_short_unknown_and_lockout_over_the_bus(tmp_path) -> None:
     assert d["samples_took_s"] < 4.0, d
     assert d["seed_after_samples"][:2] == [0xFE, 0x24]
     assert d["seed_after_time"][:2] == [0xFF, 6]  # ... 4 s of the clock did
+
+
+@needs_shim
+def test_a_timestamp_and_a_full_odt_are_refused_in_either_order(tmp_path) -> None:
+    [d] = _run(tmp_path, "daq", "--lockstep")
+    assert d["unlock"][0] == 0xFF
+    assert d["mode_ts"][0] == 0xFF
+    assert d["write_4_after_ts"][:2] == [0xFE, 0x2A]  # ERR_DAQ_CONFIG: 1 + 4 + 4 > 8
+    assert d["write_3_after_ts"][0] == 0xFF  # the 3 bytes the timestamp leaves
+    assert d["write_4"][0] == 0xFF and d["write_3"][0] == 0xFF  # 7 bytes, no timestamp
+    assert d["mode_ts_after"][:2] == [0xFE, 0x2A]  # and now no room for one
+
+
+@needs_shim
+def test_a_range_narrowed_over_xcp_holds_from_the_next_period(tmp_path) -> None:
+    """The command held between samples (lockstep time-outs) meets a range narrowed by one
+    calibration at the very next tick: a move of about 10 where the slew allows 0.1 is a
+    jump, flagged with the magnitude limit; the tick after keeps to the range, unflagged."""
+    [d] = _run(tmp_path, "limits", "--lockstep")
+    assert d["unlock"][0] == 0xFF and d["slew_per_s"][0] == 0xFF, d
+    assert d["u_min"][0] == 0xFF and d["u_max"][0] == 0xFF, d
+    assert abs(d["u_before"]) > 0.1, d  # a large command before
+    assert abs(d["u_after"]) <= 1e-5 and d["status_after"] & 0x41 == 0x41, d  # MAG + JUMP
+    assert abs(d["u_next"]) <= 1e-5 and not d["status_next"] & 0x40, d  # the jump: once
 
 
 @needs_shim
