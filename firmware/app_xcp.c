@@ -85,12 +85,13 @@ static uint64_t xcp_clock(void *user)
     return a->xcp_clock();
 }
 
-/* The XCP address of a: its address where that fits 32 bits (the MCU image, the non-PIE Linux
- * firmware: the ELF's link address, which the A2L holds), else 0 (offsets into app_t). */
+/* The XCP address of a: its address where the whole app_t fits below 2^32 (the MCU image, the
+ * non-PIE Linux firmware: the ELF's link address, which the A2L holds), else 0 (offsets into
+ * app_t). */
 static uint32_t xcp_base(const app_t *a)
 {
     const uintptr_t p = (uintptr_t)a;
-    return (p <= (uintptr_t)UINT32_MAX) ? (uint32_t)p : 0U;
+    return (p <= (uintptr_t)(UINT32_MAX - sizeof *a)) ? (uint32_t)p : 0U;
 }
 
 void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
@@ -103,7 +104,6 @@ void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
     ctl_tuning_get(&a->ctl.p, &a->cal);
     a->cal_ref = a->cal;
     a->cal_page = 1U;
-    a->xcp_on = cfg->enabled;
     x.id_cmd = cfg->id_cmd;
     x.id_res = cfg->id_res;
     memcpy(x.secret, cfg->secret, sizeof x.secret);
@@ -137,8 +137,14 @@ void app_xcp_init(app_t *a, const app_xcp_config_t *cfg)
     x.cal_page = cal_page;
     x.user = a;
     x.name = "rbfctl";
-    /* cannot fail with XCP on: every field was made valid above (off, the clock may be NULL) */
-    (void)xcp_init(&a->xcp, &x);
+    /* with XCP on every field was made valid above; off, the clock may be NULL: either way
+     * the slave answers only when it could be set up */
+    a->xcp_on = cfg->enabled && xcp_init(&a->xcp, &x);
+    /* no copy of the secret and the random bytes left on the stack (volatile: not elided) */
+    volatile uint8_t *wipe = (volatile uint8_t *)&x;
+    for (size_t i = 0U; i < sizeof x; i++) {
+        wipe[i] = 0U;
+    }
 }
 
 void app_xcp_apply(app_t *a)

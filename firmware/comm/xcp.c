@@ -58,10 +58,13 @@ static bool read_mem(xcp_t *x, uint32_t addr, uint8_t len, uint8_t *dst)
 {
     bool good = xcp_inside(x, addr, len, XCP_ACCESS_READ | XCP_ACCESS_CAL);
     if (good) {
-        if ((x->xcp_page == 0U) && in_cal(x, addr, len)) {
-            memcpy(dst, &x->cfg.cal_reference[addr - x->cfg.cal_addr], len);
-        } else {
-            memcpy(dst, &x->cfg.memory[addr], len);
+        /* byte by byte: a read may span an object next to the calibration region and the
+         * region itself, whose bytes then come from the page selected for XCP access */
+        for (uint32_t i = 0U; i < len; i++) {
+            const uint32_t at = addr + i;
+            dst[i] = ((x->xcp_page == 0U) && in_cal(x, at, 1U))
+                         ? x->cfg.cal_reference[at - x->cfg.cal_addr]
+                         : x->cfg.memory[at];
         }
     } else {
         x->stats.denied++;
@@ -77,6 +80,7 @@ static void upload(xcp_t *x, uint8_t n, xcp_reply_t *r)
         const char *name = (x->cfg.name != NULL) ? x->cfg.name : "";
         const uint32_t size = name_length(name);
         if ((x->mta > size) || (n > size - x->mta)) {
+            x->stats.denied++; /* past the name: refused and counted like any other access */
             r->err = XCP_ERR_ACCESS_DENIED;
         } else {
             memcpy(&r->f->data[1], &name[x->mta], n);

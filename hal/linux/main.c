@@ -246,6 +246,8 @@ app_t rbfctl_app;
 /* The image's build identity, the A2L's EPK (RBFCTL_BUILD_ID: a hash of the sources, made by
  * the Makefile). */
 const char rbfctl_epk[] = "rbfctl " RBFCTL_VERSION " linux " RBFCTL_BUILD_ID;
+/* all of it fits app_t.epk, which XCP reads: the A2L's EPK is the whole string */
+CTL_STATIC_ASSERT(sizeof rbfctl_epk <= APP_EPK_LEN, epk_fits_app_t);
 
 int main(int argc, char **argv)
 {
@@ -269,7 +271,7 @@ int main(int argc, char **argv)
     cfg.xcp.id_res = (uint32_t)o.xcp_res_id;
     cfg.xcp.bitrate = (o.bitrate > 0.0) ? (uint32_t)o.bitrate : 1000000U;
     cfg.xcp.max_load_pct = (uint8_t)o.xcp_max_load;
-    cfg.xcp.lockout_ms = (uint16_t)o.xcp_lockout_ms;
+    cfg.xcp.lockout_ms = (uint16_t)ceil(o.xcp_lockout_ms); /* 0.5 ms: 1 ms, not none */
     cfg.xcp.clock_us = hal_time_us;
     cfg.xcp.random = hal_random;
     cfg.xcp.epk = rbfctl_epk;

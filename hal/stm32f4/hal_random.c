@@ -73,19 +73,26 @@ static bool from_rng(uint8_t out[], unsigned n)
 
 static void from_noinit(uint8_t out[], unsigned n)
 {
-    uint8_t key[SIPHASH_KEY_LEN] = {0U};
+    static const uint8_t key[SIPHASH_KEY_LEN] = {'r', 'b', 'f', 'c', 't', 'l', ' ', 's',
+                                                 'e', 'e', 'd', ' ', 'p', 'o', 'o', 'l'};
+    uint32_t msg[POOL_WORDS + 3U];
     pool.starts++;
+    msg[0] = pool.starts;
+    msg[1] = TIM5->CNT;
     for (unsigned i = 0U; i < POOL_WORDS; i++) {
-        key[4U * i % SIPHASH_KEY_LEN] ^= (uint8_t)pool.pool[i];
+        msg[3U + i] = pool.pool[i];
     }
-    const uint32_t msg[3] = {pool.starts, TIM5->CNT, pool.pool[0]};
-    for (unsigned i = 0U; i < n; i += 8U) {
-        key[15] = (uint8_t)(i / 8U);
+    /* the whole pool, the start counter and the time base go into every block; the pool is
+     * then rewritten from the hash, so the next start begins from other words */
+    for (unsigned i = 0U; (i < n) || (i < 8U * POOL_WORDS); i += 8U) {
+        msg[2] = i / 8U;
         const uint64_t h = siphash24(key, (const uint8_t *)msg, sizeof msg);
         for (unsigned k = 0U; (k < 8U) && (i + k < n); k++) {
             out[i + k] = (uint8_t)(h >> (8U * k));
         }
-        pool.pool[(i / 8U) % POOL_WORDS] ^= (uint32_t)(h >> 32U);
+        if (i / 8U < POOL_WORDS) {
+            pool.pool[i / 8U] ^= (uint32_t)(h >> 32U) ^ (uint32_t)h;
+        }
     }
 }
 

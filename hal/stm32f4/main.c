@@ -37,6 +37,8 @@ app_t rbfctl_app;
 /* The image's build identity, the A2L's EPK (RBFCTL_BUILD_ID: a hash of the sources and the
  * configuration, made by the Makefile). */
 const char rbfctl_epk[] = "rbfctl " RBFCTL_VERSION " stm32f4 " RBFCTL_BUILD_ID;
+/* all of it fits app_t.epk, which XCP reads: the A2L's EPK is the whole string */
+CTL_STATIC_ASSERT(sizeof rbfctl_epk <= APP_EPK_LEN, epk_fits_app_t);
 static clock_tree_t clk;
 
 /* The control tick, in the SysTick interrupt: frames in, one period of the application, frames

@@ -9,6 +9,7 @@ wake-up, well under a period; the MCU answers in its control tick (docs/xcp.md).
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -31,7 +32,7 @@ class RoundTrips:
         if not self.us:
             return float("nan")
         s = sorted(self.us)
-        return s[min(len(s) - 1, max(0, int(round(q * len(s) + 0.5)) - 1))]
+        return s[min(len(s) - 1, max(0, math.ceil(q * len(s)) - 1))]
 
     def line(self, where: str) -> str:
         """The bench's form: `xcp: command round trip p50 X us, p99 Y us (...)`."""
@@ -42,7 +43,10 @@ class RoundTrips:
 
 def _ask(bus: can.BusABC, cmd_id: int, res_id: int, data: bytes,
          timeout: float) -> tuple[bytes | None, float]:
-    """Send data on cmd_id; the first answer on res_id and the round trip in us."""
+    """Send data on cmd_id; the first answer on res_id and the round trip in us (an answer
+    still queued from an earlier command that timed out is dropped first)."""
+    while bus.recv(timeout=0.0) is not None:
+        pass
     t0 = time.perf_counter()
     bus.send(can.Message(arbitration_id=cmd_id, data=data, is_extended_id=False))
     end = t0 + timeout

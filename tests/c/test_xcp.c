@@ -360,6 +360,29 @@ static void calibration_goes_through_the_hooks_and_the_pages(void **state)
     assert_int_equal(r.data[3], 1U); /* unchanged */
 }
 
+static void a_read_across_the_start_of_the_pages_takes_each_byte_from_its_page(void **state)
+{
+    (void)state;
+    proto_frame_t r;
+    xcp_config_t c;
+    /* the object right before the calibration region readable too: one read spans both */
+    static const xcp_object_t touching[] = {
+        {0U, 16U, XCP_ACCESS_READ}, {16U, 4U, XCP_ACCESS_READ}, {20U, 12U, XCP_ACCESS_CAL}};
+    make_config(&c, 0U, 0U);
+    c.objects = touching;
+    c.n_objects = 3U;
+    assert_true(xcp_init(&slave, &c));
+    mem.hidden = 0x44332211U;
+    connect_unlock();
+    CMD(&r, 0xEB, 0x02, 0, 0); /* XCP reads page 0, the reference */
+    assert_int_equal(CMD(&r, 0xF4, 7, 0, 0, 17, 0, 0, 0), 8U);
+    static const uint8_t want[7] = {0x22, 0x33, 0x44, 0xAB, 0xAB, 0xAB, 0xAB};
+    assert_memory_equal(&r.data[1], want, 7); /* 17..19 the memory, 20..23 the reference */
+    CMD(&r, 0xEB, 0x02, 0, 1); /* and the working page */
+    assert_int_equal(CMD(&r, 0xF4, 7, 0, 0, 17, 0, 0, 0), 8U);
+    assert_memory_equal(&r.data[4], (const uint8_t *)&mem.cal[0], 4);
+}
+
 static bool implemented(uint8_t code)
 {
     static const uint8_t codes[] = {0xFF, 0xFE, 0xFD, 0xFC, 0xFB, 0xFA, 0xF8, 0xF7, 0xF6,
@@ -515,6 +538,7 @@ int main(void)
         cmocka_unit_test(memory_outside_the_table_is_refused),
         cmocka_unit_test(addresses_are_memory_addresses_from_base),
         cmocka_unit_test(calibration_goes_through_the_hooks_and_the_pages),
+        cmocka_unit_test(a_read_across_the_start_of_the_pages_takes_each_byte_from_its_page),
         cmocka_unit_test(a_truncated_command_is_a_syntax_error_and_does_nothing),
         cmocka_unit_test(unimplemented_commands_are_unknown_whatever_is_locked),
         cmocka_unit_test(malformed_commands_do_not_crash),

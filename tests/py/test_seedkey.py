@@ -205,19 +205,23 @@ def test_a_secret_file_too_big_to_be_one_is_refused(lib: ctypes.CDLL, tmp_path: 
     assert compute(lib, DAQ, b"abcdef")[0] == ACK
 
 
-@pytest.mark.parametrize("case", ["unset", "empty", "missing file", "directory"])
+@pytest.mark.parametrize("case", ["unset", "empty", "missing file", "directory", "fifo"])
 def test_no_secret_file_is_no_privilege(lib: ctypes.CDLL, tmp_path: Path,
                                         monkeypatch: pytest.MonkeyPatch, case: str) -> None:
+    """No secret, no key, at once: a FIFO is refused, not opened (that would wait for a
+    writer, and the tool's unlock with it)."""
+    import os
+    os.mkfifo(tmp_path / "fifo")
     if case == "unset":
         monkeypatch.delenv(ENV, raising=False)
     else:
         monkeypatch.setenv(ENV, {"empty": "", "missing file": str(tmp_path / "none.hex"),
-                                 "directory": str(tmp_path)}[case])
+                                 "directory": str(tmp_path), "fifo": str(tmp_path / "fifo")}[case])
     assert compute(lib, CALPAG, b"abcdef") == (NOT_AVAILABLE, 128, b"\xee" * 128)
     problem = lib.RBFCTL_SeedKeyProblem()
     assert problem is not None and ENV.encode() in problem
     assert (b"is not set" in problem) == (case in ("unset", "empty"))
-    assert (b"cannot be read" in problem) == (case in ("missing file", "directory"))
+    assert (b"cannot be read" in problem) == (case in ("missing file", "directory", "fifo"))
 
 
 def test_a_changed_secret_file_takes_effect_at_the_next_call(lib: ctypes.CDLL,

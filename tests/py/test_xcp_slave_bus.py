@@ -235,3 +235,11 @@ def test_in_real_time_an_answer_leaves_before_the_next_tick(tmp_path) -> None:
     # asked right after a tick of a 100 ms period: answered within its first half, not by the
     # next tick (the Linux firmware waited for it before: a round trip of about a period)
     assert None not in waits and max(waits) < 0.05, waits
+
+
+def test_the_ping_percentiles_are_nearest_rank() -> None:
+    from host_sim.xcp.latency import RoundTrips
+    r = RoundTrips([float(i) for i in range(1, 101)], 0)  # 1..100 us
+    assert r.percentile(0.5) == 50.0 and r.percentile(0.99) == 99.0  # not the maximum
+    assert r.percentile(1.0) == 100.0 and r.percentile(0.0) == 1.0
+    assert RoundTrips([], 3).percentile(0.5) != RoundTrips([], 3).percentile(0.5)  # NaN

@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "siphash.h"
 #include "xcp.h"
@@ -95,6 +96,10 @@ static secret_status_t get_secret(uint8_t secret[SIPHASH_KEY_LEN])
     const char *path = getenv(SECRET_ENV);
     if ((path == NULL) || (path[0] == '\0')) {
         return SECRET_UNSET;
+    }
+    struct stat info;
+    if ((stat(path, &info) != 0) || !S_ISREG(info.st_mode)) {
+        return SECRET_UNREADABLE; /* a FIFO or a terminal would block the tool's unlock */
     }
     FILE *f = fopen(path, "rb");
     if (f == NULL) {

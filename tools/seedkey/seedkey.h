@@ -14,7 +14,9 @@
  * --secret-file` read (host_sim/xcp/key.py). Set the variable before starting the tool, for
  * example on Windows `setx RBFCTL_XCP_SECRET_FILE C:\keys\rbfctl.hex`. Nothing is cached:
  * a changed file takes effect at the next unlock, and the library wipes its copies of the
- * secret before it returns (the file is read unbuffered).
+ * secret before it returns (the file is read unbuffered; what SipHash leaves of its working
+ * state on the stack is not wiped). Only a regular file is read: a FIFO or a terminal is
+ * refused rather than waited for.
  *
  * Build (Makefile): `make seedkey` writes
  *   build/host/librbfctl_seedkey.so   Linux (also part of `make`)
