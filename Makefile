@@ -30,7 +30,7 @@ LDLIBS := -lm
 FW_SRC   := $(sort $(wildcard $(addsuffix /*.c,$(FW_DIRS))))
 FW_OBJ   := $(addprefix $(BUILD)/fw/,$(notdir $(FW_SRC:.c=.o))) $(BUILD)/fw/rbfctl_can.o
 DBC      := firmware/comm/rbfctl.dbc
-CONFIG_SRC := config/params_json.c config/json_strict.c
+CONFIG_SRC := config/params_json.c config/params_file.c config/json_strict.c
 CONFIG_OBJ := $(patsubst config/%.c,$(BUILD)/config/%.o,$(CONFIG_SRC))
 HOST_SRC := tools/c/ctl_record.c
 HOST_OBJ := $(CONFIG_OBJ) $(patsubst tools/c/%.c,$(BUILD)/tools/%.o,$(HOST_SRC))
@@ -275,7 +275,7 @@ lint:
 FUZZ_SECONDS ?= 60
 FUZZ_NAMES := params replay can step
 FUZZ_DIR   := build/fuzz
-FUZZ_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c config/params_json.c config/json_strict.c \
+FUZZ_SRC   := $(FW_SRC) $(GEN)/rbfctl_can.c config/params_json.c config/params_file.c config/json_strict.c \
               tools/c/replay.c tools/c/ctl_record.c
 FUZZ_CLANG := $(shell command -v clang 2>/dev/null)
 FUZZ_LIBFUZZER := $(if $(FUZZ_CLANG),$(shell echo 'int LLVMFuzzerTestOneInput(const char *d, long n){(void)d;(void)n;return 0;}' \

@@ -31,7 +31,19 @@ bool params_from_json(const char *text, size_t len, app_config_t *cfg, char *err
  */
 void params_format_where(const ctl_where_t *w, char *out, size_t len);
 
-/** Read and parse a file. On failure returns false and writes a message (with the path). */
+/** The most bytes a PARAMS.json may have: 4 MiB, host_sim's PARAMS_LIMIT
+ *  (host_sim/support/files.py); a 64-neuron file is about 60 KB. */
+#define PARAMS_FILE_LIMIT 4194304U
+
+/**
+ * Read and parse a file. Only a regular file of at most PARAMS_FILE_LIMIT bytes is read: a
+ * device (/dev/zero), a FIFO, a socket or a directory is refused before it is read (a FIFO
+ * is opened without waiting for a writer), as is a file over the limit, also one that grows
+ * past it while it is read. On failure returns false and writes a message that starts with
+ * the path: "PATH: is a FIFO, not a parameter file", "PATH: 5000000 bytes, more than a
+ * parameter file may have (4194304 bytes)", "PATH: cannot open (does the file exist?)", or
+ * the loader's own message (params_from_json).
+ */
 bool params_load_file(const char *path, app_config_t *cfg, char *err, size_t errlen);
 
 #endif /* PARAMS_JSON_H */

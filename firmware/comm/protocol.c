@@ -69,8 +69,9 @@ static bool decode_part(const proto_rx_t *rx, uint32_t id, const uint8_t data[],
         tmp->time_us = m.time_us;
         tmp->flags = (uint8_t)((m.lockstep != 0U) ? PROTO_FLAG_LOCKSTEP : 0U) |
                      (uint8_t)((m.restart != 0U) ? PROTO_FLAG_RESTART : 0U);
-        ok = (m.n_states == rx->order) &&
-             rbfctl_can_plant_time_flags_reserved_is_in_range(m.flags_reserved);
+        /* FlagsReserved must be 0. Not the generated _is_in_range(): cantools reads the
+         * DBC's range [0|0] as no range at all and checks only value <= 63. */
+        ok = (m.n_states == rx->order) && (m.flags_reserved == 0U);
     } else {
         /* PLANT_X1..X4 share one layout; the generated X1 unpacker serves all four */
         struct rbfctl_can_plant_x1_t m;
@@ -78,7 +79,9 @@ static bool decode_part(const proto_rx_t *rx, uint32_t id, const uint8_t data[],
         *part = 1U + (id - PROTO_ID_PLANT_X1);
         *counter = m.counter;
         tmp->x[*part - 1U] = m.x1;
-        ok = ctl_is_finite(m.x1) && rbfctl_can_plant_x1_x1_is_in_range(m.x1);
+        /* Reserved must be 0, as FlagsReserved: its generated range check is none */
+        ok = ctl_is_finite(m.x1) && rbfctl_can_plant_x1_x1_is_in_range(m.x1) &&
+             (m.reserved == 0U);
     }
     return ok;
 }

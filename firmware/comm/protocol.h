@@ -18,7 +18,8 @@
  *   until then the old counter history stands, so a lone restart frame cannot open the
  *   door to a replayed old sample;
  * - a NaN, infinite or out-of-range value (the DBC's ranges), NStates != order, or a
- *   reserved PLANT_TIME flag set, spoils the whole sample (bad_value);
+ *   reserved PLANT_TIME flag set (FlagsReserved, bits 58..63: any of the six), spoils the
+ *   whole sample (bad_value);
  * - a sample whose frames did not all arrive before the next counter is counted incomplete.
  * Rejected frames never reach the controller. Not reentrant for one proto_rx_t; call from
  * one context (the receive loop or the CAN interrupt's deferred handler).
@@ -68,7 +69,7 @@ typedef struct {
     uint32_t bad_crc;     /**< CRC mismatch */
     uint32_t bad_counter; /**< repeated or stale counter, or a part received twice */
     uint32_t bad_length;  /**< length != 8 */
-    uint32_t bad_value;   /**< NaN/Inf/out of range/wrong NStates */
+    uint32_t bad_value;   /**< NaN/Inf/out of range/wrong NStates/reserved flag set */
     uint32_t unknown_id;  /**< not a plant frame of this order */
     uint32_t incomplete;  /**< samples abandoned with parts missing */
 } proto_rx_stats_t;

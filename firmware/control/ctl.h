@@ -33,7 +33,10 @@
  * reference value, or a time not after the previous accepted sample, is rejected: the step
  * returns a CTL_REJECT_* code, applies the safe output, leaves the estimates untouched and
  * counts it. A step whose law evaluates to a non-finite number (overflow from huge inputs)
- * is treated the same way. The safe output (ctl_safe_step) holds the last applied command
+ * is treated the same way (CTL_REJECT_NUMERIC); never at rest: a set ctl_validate() accepts
+ * steps without it wherever |S| <= S_LIM with k^T e = 0 and y_d^(n) = 0 (the state on a
+ * constant reference, S = 0, among them), whatever the state and the estimates within
+ * Omega_delta (see ctl_validate_at). The safe output (ctl_safe_step) holds the last applied command
  * for safe_hold_periods periods, then moves it to u_safe by at most slew_per_s * Ts a period:
  * actuators are slew-limited for a reason. With safe_jump (an emergency stop) it goes to
  * u_safe at once, and CTL_FLAG_JUMP says so in the period it moves the command.
@@ -89,7 +92,9 @@ typedef enum {
     CTL_ERR_SAFE_OUTPUT = -17, /**< u_safe outside [u_min, u_max] */
     CTL_ERR_OMEGA_OVERFLOW = -30,  /**< lower - delta or upper + delta is not a finite float */
     CTL_ERR_SWITCH_OVERFLOW = -31, /**< sum M_i, or D_f sum M_f / g_m, or D_g sum M_g / g_m of
-                                        (19) is not a finite float */
+                                        (19) is not a finite float, or u_sw (19) at the
+                                        largest |u_c| (CTL_ERR_UC_OVERFLOW), or u_c + u_sw
+                                        there, overflows; field d_f or d_g */
     CTL_ERR_LAMBDA_OVERFLOW = -32, /**< binom(n-1, i) lambda^i (the metric's coefficients) or
                                         lambda^n overflows */
     CTL_ERR_SLEW_STEP = -33,       /**< slew_per_s * ts_s, the largest step per period, is
@@ -102,6 +107,30 @@ typedef enum {
     CTL_ERR_SWITCH_MODE = -36,     /**< switching_mode is neither discrete nor paper */
     CTL_ERR_ACTUATOR_RANGE = -37,  /**< u_min >= u_max: the actuator range is empty */
     CTL_ERR_INPUT_SIGN = -38,      /**< input_sign is neither +1 nor -1 */
+    /* The law's bounds (ctl_validate_at: "what a step computes"): each names the field. */
+    CTL_ERR_G_MIN_BOX = -39,       /**< g_m > sum_i max(|a_gi|, |b_gi|): no estimate in the g
+                                        box reaches g_m, |theta_g^T xi_g| < g_m everywhere
+                                        (A1 with A4); field g_m */
+    CTL_ERR_F_HAT_OVERFLOW = -40,  /**< the largest |f_hat|, sum_i max(|a_fi - delta|,
+                                        |b_fi + delta|) over Omega_delta, overflows; field:
+                                        the f bound of the largest term */
+    CTL_ERR_DEN_OVERFLOW = -41,    /**< the largest denominator of (18), sum_i max(b_gi +
+                                        delta, g_m), or the correction (20)-(21) overflows:
+                                        |C_i| <= g_m / min |theta_gi| + 1 over Omega_delta,
+                                        and, for a negative entry, its numerator g_m + |a_gi -
+                                        delta|; field: g.upper[i] (the denominator), the end
+                                        nearest zero, or g.lower[i] (the numerator) */
+    CTL_ERR_UC_OVERFLOW = -42,     /**< the largest |u_c| in the region, (max |f_hat| +
+                                        K_S S_LIM + D) / g_m, overflows; field: the largest
+                                        of the three (the f bound, k_s or d) */
+    CTL_ERR_RATE_OVERFLOW = -43,   /**< an adaptation rate (17) in the region overflows:
+                                        gamma_fi (S_LIM - Phi), or gamma_gi (S_LIM - Phi)
+                                        (g_m / min |theta_gi| + 1) |u_c|, when adapt is on;
+                                        field f.gamma[i] or g.gamma[i] */
+    CTL_ERR_SLEW_RESOLUTION = -44, /**< slew_per_s * ts_s cannot move a command of magnitude
+                                        max(|u_min|, |u_max|) in single precision (u + step
+                                        == u there: the command could never move); field
+                                        actuator.slew_per_s */
     CTL_REJECT_NONFINITE = -20, /**< step: NaN or Inf in x or yd; safe output */
     CTL_REJECT_TIME = -21,      /**< step: t not after the previous accepted t; safe output */
     CTL_REJECT_NUMERIC = -22    /**< step: the law overflowed to a non-finite value; safe output */
@@ -271,7 +300,18 @@ typedef struct {
  * metric's coefficients, the switching gain, the slew step), without touching any controller.
  * Checks run in this order: scalars (order first), network sizes, finiteness, widths, f box,
  * g box (each: order, theta0 inside, delta, gamma, Omega_delta), g sign, switching mode and
- * actuator, derived quantities.
+ * actuator (the slew step: finite, >= FLT_MIN, and moving a command of the largest magnitude
+ * of the range: CTL_ERR_SLEW_RESOLUTION), derived quantities: the metric's coefficients, the
+ * gains of (19), then the law's bounds over the region where the step must compute (|S| <=
+ * S_LIM, k^T e = 0, y_d^(n) = 0, any state, any estimates within Omega_delta; every regressor
+ * entry is in [0, 1]): g_m within reach of the g box (CTL_ERR_G_MIN_BOX), the largest |f_hat|
+ * (CTL_ERR_F_HAT_OVERFLOW), the denominator of (18) and the correction (20)-(21)
+ * (CTL_ERR_DEN_OVERFLOW), the largest |u_c| (CTL_ERR_UC_OVERFLOW), the switching term (19)
+ * at it and u_c + u_sw (CTL_ERR_SWITCH_OVERFLOW), and, with adapt, the rates of (17)
+ * (CTL_ERR_RATE_OVERFLOW). The bounds are worst cases (the denominator at its least, g_m),
+ * so a set close to single-precision overflow may be refused though no step of it would
+ * overflow. An XCP retune runs this check in the control tick: no loop in it is longer than
+ * CTL_MAX_THETA (or CTL_MAX_NEURONS * CTL_MAX_ORDER for the widths).
  * @param where  out, may be NULL: the field at fault
  * @return CTL_OK or the first CTL_ERR_* found
  */

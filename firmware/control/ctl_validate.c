@@ -37,15 +37,29 @@ static int first_nonfinite(const float v[], unsigned count)
     return at;
 }
 
+/* The per-weight vectors of a network, in the order they are checked (a table of names,
+ * not of pointers, so that no table sits on the stack of the control tick's retune check). */
+static const char *const net_vector_names[4] = {"theta0", "lower", "upper", "gamma"};
+
+static const float *net_vector(const ctl_net_params_t *np, unsigned k)
+{
+    const float *v = np->gamma;
+    if (k == 0U) {
+        v = np->theta0;
+    } else if (k == 1U) {
+        v = np->lower;
+    } else if (k == 2U) {
+        v = np->upper;
+    } else {
+        /* gamma */
+    }
+    return v;
+}
+
 static ctl_status_t net_params_finite(const ctl_net_params_t *np, char net, unsigned order,
                                       ctl_where_t *w)
 {
     const unsigned h = np->n_neurons;
-    const struct {
-        const char *name;
-        const float *v;
-    } vec[] = {{"theta0", np->theta0}, {"lower", np->lower}, {"upper", np->upper},
-               {"gamma", np->gamma}};
     if (!ctl_is_finite(np->delta)) {
         return found(w, CTL_ERR_NONFINITE, net, "delta", -1, -1);
     }
@@ -59,10 +73,10 @@ static ctl_status_t net_params_finite(const ctl_net_params_t *np, char net, unsi
             return found(w, CTL_ERR_NONFINITE, net, "sigma", (int)i, js);
         }
     }
-    for (unsigned k = 0U; k < sizeof vec / sizeof vec[0]; k++) {
-        const int at = first_nonfinite(vec[k].v, h + 1U);
+    for (unsigned k = 0U; k < 4U; k++) {
+        const int at = first_nonfinite(net_vector(np, k), h + 1U);
         if (at >= 0) {
-            return found(w, CTL_ERR_NONFINITE, net, vec[k].name, at, -1);
+            return found(w, CTL_ERR_NONFINITE, net, net_vector_names[k], at, -1);
         }
     }
     return CTL_OK;
@@ -172,6 +186,16 @@ static ctl_status_t validate_scalars(const ctl_params_t *p, ctl_where_t *w)
     return st;
 }
 
+/* Whether the slew step moves a command of the largest magnitude the range allows: u + step
+ * must differ from u in single precision at |u| = max(|u_min|, |u_max|), where the spacing
+ * of floats is widest, or the slew limit would hold the command there for ever. */
+static bool slew_step_moves(const ctl_params_t *p)
+{
+    const float u = (fabsf(p->u_min) > fabsf(p->u_max)) ? fabsf(p->u_min) : fabsf(p->u_max);
+    const float moved = u + (p->slew_per_s * p->ts_s); /* rounded to float (C99 6.3.1.8) */
+    return moved > u;
+}
+
 static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
 {
     ctl_status_t st = CTL_OK;
@@ -195,10 +219,170 @@ static ctl_status_t validate_actuator(const ctl_params_t *p, ctl_where_t *w)
         st = found(w, CTL_ERR_ACTUATOR, 0, "actuator.antiwindup", -1, -1);
     } else if (!(p->slew_per_s * p->ts_s >= FLT_MIN) || !ctl_is_finite(p->slew_per_s * p->ts_s)) {
         st = found(w, CTL_ERR_SLEW_STEP, 0, "actuator.slew_per_s", -1, -1);
+    } else if (!slew_step_moves(p)) {
+        st = found(w, CTL_ERR_SLEW_RESOLUTION, 0, "actuator.slew_per_s", -1, -1);
     } else if ((p->u_safe < p->u_min) || (p->u_safe > p->u_max)) {
         st = found(w, CTL_ERR_SAFE_OUTPUT, 0, "u_safe", -1, -1);
     } else {
         /* actuator fine */
+    }
+    return st;
+}
+
+/* ---- the law's bounds ---------------------------------------------------------------------
+ * A set that validates steps without CTL_REJECT_NUMERIC at rest, and wherever |S| <= S_LIM,
+ * k^T e = 0 and y_d^(n) = 0, for any state and any estimates within Omega_delta (ctl.h).
+ * Every regressor entry is in [0, 1] (Gaussians and the bias), so |theta^T xi| <= sum_i
+ * max |theta_i| over Omega_delta, and every term of the denominator, max(theta_gi xi_gi,
+ * g_m), is in [g_m, max(b_gi + delta, g_m)]. Rounding is monotone, so a bound computed in
+ * float, in the step's order of operations, that is finite bounds what the step computes
+ * (to a rounding at the very end of the range). Written without calls (no fmaxf, no
+ * ctl_is_finite): ctl_validate_at() runs in the control tick for an XCP retune, and so its
+ * frame stays small. */
+
+static bool bounded(float v) /* finite: false for NaN and for +-Inf */
+{
+    return fabsf(v) <= FLT_MAX;
+}
+
+static float larger(float a, float b)
+{
+    return (a > b) ? a : b;
+}
+
+/* The ends of entry i of a network's Omega_delta, [a_i - delta, b_i + delta], by magnitude:
+ * *near the one nearest zero, the result the other. */
+static float omega_far(const ctl_net_params_t *np, unsigned i, float *near)
+{
+    const float lo = fabsf(np->lower[i] - np->delta);
+    const float hi = fabsf(np->upper[i] + np->delta);
+    *near = (lo < hi) ? lo : hi;
+    return larger(lo, hi);
+}
+
+/* sum_i max(|a_i - delta|, |b_i + delta|): the largest |theta^T xi| over Omega_delta. *at is
+ * the entry of the largest term (the bound to name). */
+static float omega_abs_sum(const ctl_net_params_t *np, int *at)
+{
+    float sum = 0.0f;
+    float largest = -1.0f;
+    for (unsigned i = 0U; i <= (unsigned)np->n_neurons; i++) {
+        float near = 0.0f;
+        const float m = omega_far(np, i, &near);
+        sum += m;
+        if (m > largest) {
+            largest = m;
+            *at = (int)i;
+        }
+    }
+    return sum;
+}
+
+/* Which end of entry i is the larger in magnitude: "lower" or "upper". */
+static const char *far_end(const ctl_net_params_t *np, unsigned i)
+{
+    return (fabsf(np->lower[i] - np->delta) > fabsf(np->upper[i] + np->delta)) ? "lower"
+                                                                                : "upper";
+}
+
+/* The correction (20)-(21) divides by theta_gi: |C_i| and |xi_gi + C_i| are at most
+ * g_m / min |theta_gi| + 1 over Omega_delta (a corrected term has xi_gi + C_i = g_m /
+ * theta_gi), which excludes zero (validate_g_sign). */
+static float correction_bound(const ctl_params_t *p, unsigned i)
+{
+    float near = 0.0f;
+    (void)omega_far(&p->g, i, &near);
+    return (p->g_m / near) + 1.0f;
+}
+
+/* The denominator of (18) and the correction (20)-(21), entry by entry. C_i's numerator
+ * g_m - theta_gi xi_gi is at most g_m for a positive entry (corrected only when theta_gi
+ * xi_gi <= g_m), g_m + |a_gi - delta| for a negative one. */
+static ctl_status_t den_bounds(const ctl_params_t *p, ctl_where_t *w)
+{
+    float den_max = 0.0f;
+    for (unsigned i = 0U; i <= (unsigned)p->g.n_neurons; i++) {
+        const float lo = p->g.lower[i] - p->g.delta;
+        den_max += larger(p->g.upper[i] + p->g.delta, p->g_m);
+        if (!bounded(den_max)) {
+            return found(w, CTL_ERR_DEN_OVERFLOW, 'g', "upper", (int)i, -1);
+        }
+        if (!bounded(correction_bound(p, i))) { /* named: the end nearest zero */
+            return found(w, CTL_ERR_DEN_OVERFLOW, 'g', (lo > 0.0f) ? "lower" : "upper",
+                         (int)i, -1);
+        }
+        if ((lo < 0.0f) && !bounded(p->g_m - lo)) {
+            return found(w, CTL_ERR_DEN_OVERFLOW, 'g', "lower", (int)i, -1);
+        }
+    }
+    return CTL_OK;
+}
+
+/* The largest |u_c| in the region, (max |f_hat| + K_S S_LIM + D) / g_m (the denominator is
+ * >= g_m), into *uc_max; CTL_ERR_UC_OVERFLOW naming the largest of the three. */
+static ctl_status_t uc_bound(const ctl_params_t *p, float f_max, int f_at, float *uc_max,
+                             ctl_where_t *w)
+{
+    const float ks_s = p->k_s * p->s_lim;
+    *uc_max = (f_max + ks_s + p->d) / p->g_m;
+    if (bounded(*uc_max)) {
+        return CTL_OK;
+    }
+    if (!bounded(ks_s) || ((ks_s >= f_max) && (ks_s >= p->d))) {
+        return found(w, CTL_ERR_UC_OVERFLOW, 0, "k_s", -1, -1);
+    }
+    if (p->d >= f_max) {
+        return found(w, CTL_ERR_UC_OVERFLOW, 0, "d", -1, -1);
+    }
+    return found(w, CTL_ERR_UC_OVERFLOW, 'f', far_end(&p->f, (unsigned)f_at), f_at, -1);
+}
+
+/* The rates of (17), when it runs: |S_Delta| <= S_LIM - Phi, xi_f in [0, 1], |xi_g + C| as
+ * correction_bound(). */
+static ctl_status_t rate_bounds(const ctl_params_t *p, float uc_max, ctl_where_t *w)
+{
+    const float band = p->s_lim - p->phi;
+    for (unsigned i = 0U; p->adapt && (i <= (unsigned)p->f.n_neurons); i++) {
+        if (!bounded(p->f.gamma[i] * band)) {
+            return found(w, CTL_ERR_RATE_OVERFLOW, 'f', "gamma", (int)i, -1);
+        }
+    }
+    for (unsigned i = 0U; p->adapt && (i <= (unsigned)p->g.n_neurons); i++) {
+        if (!bounded(((p->g.gamma[i] * band) * correction_bound(p, i)) * uc_max)) {
+            return found(w, CTL_ERR_RATE_OVERFLOW, 'g', "gamma", (int)i, -1);
+        }
+    }
+    return CTL_OK;
+}
+
+static ctl_status_t validate_law_bounds(const ctl_params_t *p, float sum_mf, float sum_mg,
+                                        ctl_where_t *w)
+{
+    int f_at = 0;
+    float uc_max = 0.0f;
+    /* (A1) with (A4): some estimate in the g box must reach g_m, |theta_g^T xi_g| <= sum M_gi */
+    if (p->g_m > sum_mg) {
+        return found(w, CTL_ERR_G_MIN_BOX, 0, "g_m", -1, -1);
+    }
+    const float f_max = omega_abs_sum(&p->f, &f_at);
+    if (!bounded(f_max)) {
+        return found(w, CTL_ERR_F_HAT_OVERFLOW, 'f', far_end(&p->f, (unsigned)f_at), f_at, -1);
+    }
+    ctl_status_t st = den_bounds(p, w);
+    if (st == CTL_OK) {
+        st = uc_bound(p, f_max, f_at, &uc_max, w);
+    }
+    if (st == CTL_OK) {
+        /* u_sw (19) at the largest |u_c| (the discrete action is bounded by it; the paper's
+         * relay applies it from |S| > S_LIM on), and u_c + u_sw */
+        const float sw_g = ((p->d_g * sum_mg) * uc_max) / p->g_m;
+        const float sw = (p->d_f * sum_mf + (p->d_g * sum_mg) * uc_max) / p->g_m;
+        if (!bounded(sw) || !bounded(uc_max + sw)) {
+            st = found(w, CTL_ERR_SWITCH_OVERFLOW, 0, bounded(sw_g) ? "d_f" : "d_g", -1, -1);
+        }
+    }
+    if (st == CTL_OK) {
+        st = rate_bounds(p, uc_max, w);
     }
     return st;
 }
@@ -222,7 +406,7 @@ static ctl_status_t validate_derived(const ctl_params_t *p, ctl_where_t *w)
     if (!g_ok) {
         return found(w, CTL_ERR_SWITCH_OVERFLOW, 0, "d_g", -1, -1);
     }
-    return CTL_OK;
+    return validate_law_bounds(p, sum_mf, sum_mg, w);
 }
 
 ctl_status_t ctl_validate_at(const ctl_params_t *p, ctl_where_t *where)
@@ -302,7 +486,8 @@ const char *ctl_status_str(ctl_status_t status)
     case CTL_ERR_INPUT_SIGN: s = "actuator input_sign must be 1 or -1"; break;
     case CTL_ERR_OMEGA_OVERFLOW: s = "a box widened by delta overflows single precision"; break;
     case CTL_ERR_SWITCH_OVERFLOW:
-        s = "the switching gain (19), D_f sum M_f / g_m or D_g sum M_g / g_m, overflows";
+        s = "the switching gain (19), D_f sum M_f / g_m or D_g sum M_g / g_m, or u_c + u_sw at "
+            "the largest |u_c|, overflows";
         break;
     case CTL_ERR_LAMBDA_OVERFLOW: s = "lambda^(n-1) overflows single precision"; break;
     case CTL_ERR_REFERENCE:
@@ -311,6 +496,28 @@ const char *ctl_status_str(ctl_status_t status)
     case CTL_ERR_SWITCH_MODE: s = "switching_mode must be \"discrete\" or \"paper\""; break;
     case CTL_ERR_APP_CONFIG: s = "app.stale_periods and app.telemetry_divider must be >= 1"; break;
     case CTL_ERR_SLEW_STEP: s = "slew_per_s * ts_s, the step per period, is 0 or overflows"; break;
+    case CTL_ERR_G_MIN_BOX:
+        s = "g_m is above the g box: |theta_g^T xi_g| <= sum_i max(|lower_i|, |upper_i|) < g_m";
+        break;
+    case CTL_ERR_F_HAT_OVERFLOW:
+        s = "the largest |f_hat|, sum_i max(|lower_i - delta|, |upper_i + delta|), overflows";
+        break;
+    case CTL_ERR_DEN_OVERFLOW:
+        s = "the g box gives a denominator of (18), or a correction C of (20)-(21), "
+            "g_m / min |theta_g| over Omega_delta, that overflows";
+        break;
+    case CTL_ERR_UC_OVERFLOW:
+        s = "the largest |u_c| within |S| <= s_lim, (max |f_hat| + k_s s_lim + d) / g_m, "
+            "overflows";
+        break;
+    case CTL_ERR_RATE_OVERFLOW:
+        s = "an adaptation rate (17) within |S| <= s_lim overflows: gamma (s_lim - phi) "
+            "|xi + C| |u_c|";
+        break;
+    case CTL_ERR_SLEW_RESOLUTION:
+        s = "slew_per_s * ts_s, the step per period, is below the float spacing at "
+            "max(|u_min|, |u_max|): the command could never move";
+        break;
     case CTL_REJECT_NONFINITE: s = "input rejected: NaN or Inf in x or yd"; break;
     case CTL_REJECT_TIME: s = "input rejected: time not after the previous sample"; break;
     case CTL_REJECT_NUMERIC: s = "step rejected: law overflowed"; break;

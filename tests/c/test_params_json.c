@@ -1,7 +1,15 @@
-/** @file test_params_json.c @brief PARAMS.json loader: good files load, bad ones name the field. */
+/** @file test_params_json.c @brief PARAMS.json loader: good files load, bad ones name the
+ *  field, and a file that is no parameter file (a device, a FIFO, a directory, one over
+ *  PARAMS_FILE_LIMIT) is refused before it is read, naming the path and the limit. */
+#define _XOPEN_SOURCE 700 /* mkdtemp, mkfifo, setrlimit, alarm: the hostile files (a host test) */
+
 #include "test_common.h"
 
 #include <stdio.h>
+#include <stdlib.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include "params_json.h"
 
@@ -250,6 +258,94 @@ static void missing_file_says_so(void **state)
     assert_non_null(strstr(err, "/nonexistent/params.json: cannot open"));
 }
 
+static void expect_file_refused(const char *path, const char *needle)
+{
+    static app_config_t p;
+    char err[512] = "";
+    if (params_load_file(path, &p, err, sizeof err)) {
+        fail_msg("%s: loaded, expected '%s'", path, needle);
+    }
+    if ((strstr(err, path) != err) || (strstr(err, needle) == NULL)) {
+        fail_msg("'%s' does not start with the path %s and name '%s'", err, path, needle);
+    }
+}
+
+/* A copy of the good text padded with spaces (still one JSON document) to size bytes. */
+static void write_padded(const char *path, size_t size)
+{
+    const char *text = GOOD_HEAD GOOD_F GOOD_G;
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(text, 1U, strlen(text), f), strlen(text));
+    for (size_t n = strlen(text); n < size; n++) {
+        assert_int_equal(fputc(' ', f), ' ');
+    }
+    assert_int_equal(fclose(f), 0);
+}
+
+/* /dev/zero used to be read without end (realloc doubling until memory ran out), a FIFO
+ * without a writer blocked the open for ever, a directory gave "read error" and a file of
+ * any size was read whole. Each is refused now, before it is read, naming the path and why
+ * (the same limit as host_sim's PARAMS_LIMIT, host_sim/support/files.py). Bounded here as
+ * the Python suite bounds its readers: the address space to 1 GiB and 30 s of time, so that
+ * an unbounded reader fails this test instead of taking the machine's memory or hanging. */
+static struct rlimit as_before;
+static char dir[] = "/tmp/rbfctl-params-XXXXXX";
+
+static int bound_the_process(void **state)
+{
+    (void)state;
+    if (getrlimit(RLIMIT_AS, &as_before) != 0) {
+        return -1;
+    }
+    struct rlimit as = as_before;
+    if ((as.rlim_cur == RLIM_INFINITY) || (as.rlim_cur > ((rlim_t)1 << 30))) {
+        as.rlim_cur = (rlim_t)1 << 30;
+    }
+    if ((as.rlim_max != RLIM_INFINITY) && (as.rlim_cur > as.rlim_max)) {
+        as.rlim_cur = as.rlim_max;
+    }
+    (void)alarm(30U);
+    return ((setrlimit(RLIMIT_AS, &as) == 0) && (mkdtemp(dir) != NULL)) ? 0 : -1;
+}
+
+/* Whatever the test left, and the process unbounded again. */
+static int unbound_the_process(void **state)
+{
+    (void)state;
+    char path[128];
+    (void)snprintf(path, sizeof path, "%s/fifo.json", dir);
+    (void)unlink(path);
+    (void)snprintf(path, sizeof path, "%s/big.json", dir);
+    (void)unlink(path);
+    (void)rmdir(dir);
+    (void)alarm(0U);
+    return (setrlimit(RLIMIT_AS, &as_before) == 0) ? 0 : -1;
+}
+
+static void hostile_files_are_refused(void **state)
+{
+    (void)state;
+    char path[128];
+    expect_file_refused("/dev/zero", "/dev/zero: is a device, not a parameter file");
+    expect_file_refused(dir, ": is a directory, not a parameter file");
+    (void)snprintf(path, sizeof path, "%s/fifo.json", dir);
+    assert_int_equal(mkfifo(path, 0600), 0);
+    expect_file_refused(path, ": is a FIFO, not a parameter file");
+    assert_int_equal(unlink(path), 0);
+    /* over the limit by one byte: refused; at the limit: loaded */
+    (void)snprintf(path, sizeof path, "%s/big.json", dir);
+    write_padded(path, (size_t)PARAMS_FILE_LIMIT + 1U);
+    expect_file_refused(path, ": 4194305 bytes, more than a parameter file may have (4194304 "
+                              "bytes)");
+    write_padded(path, (size_t)PARAMS_FILE_LIMIT);
+    static app_config_t cfg;
+    char err[512] = "";
+    if (!params_load_file(path, &cfg, err, sizeof err)) {
+        fail_msg("a file of exactly PARAMS_FILE_LIMIT bytes: %s", err);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -260,6 +356,8 @@ int main(void)
         cmocka_unit_test(bad_texts_name_the_field),
         cmocka_unit_test(strict_json_rules),
         cmocka_unit_test(missing_file_says_so),
+        cmocka_unit_test_setup_teardown(hostile_files_are_refused, bound_the_process,
+                                        unbound_the_process),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -131,6 +131,57 @@ static void bad_values_spoil_the_sample(void **state)
     assert_int_equal(rx.stats.samples, 1);
 }
 
+/* FlagsReserved (PLANT_TIME bits 58..63, byte 7 bits 2..7) must be 0: the DBC's range [0|0]
+ * reads to cantools as no range, so the generated check accepted 0..63 and used the sample.
+ * Each reserved bit alone spoils the sample (bad_value), and the next good one is used. */
+static void each_reserved_plant_time_flag_spoils_the_sample(void **state)
+{
+    (void)state;
+    proto_sample_t s;
+    uint8_t counter = 1U;
+    for (unsigned bit = 0U; bit < 6U; bit++) {
+        const uint8_t flags = (uint8_t)(1U << (2U + bit));
+        proto_frame_t f;
+        proto_encode_plant_time(&f, counter, 1000U, 2U, flags);
+        assert_int_equal(f.data[7], flags); /* signal bit 58 + bit of the frame, CRC sealed */
+        assert_false(send_sample(counter, 1000U * counter, 0.5f, 0.25f, flags, &s));
+        assert_int_equal(rx.stats.bad_value, bit + 1U);
+        assert_int_equal(rx.stats.samples, bit);
+        counter++;
+        assert_true(send_sample(counter, 1000U * counter, 0.5f, 0.25f, PROTO_FLAG_LOCKSTEP, &s));
+        assert_int_equal(s.counter, counter);
+        assert_int_equal(rx.stats.bad_value, bit + 1U);
+        counter++;
+    }
+    /* all six at once, and with the defined flags, too */
+    assert_false(send_sample(counter, 0U, 0.0f, 0.0f, 0xFFU, &s));
+    assert_int_equal(rx.stats.bad_value, 7);
+    assert_int_equal(rx.stats.samples, 6);
+}
+
+static void a_state_frame_with_its_reserved_bytes_set_spoils_the_sample(void **state)
+{
+    (void)state;
+    proto_sample_t s;
+    proto_frame_t f[3];
+    for (unsigned byte = 2U; byte < 4U; byte++) { /* Reserved: bits 16..31 of PLANT_X1..X4 */
+        const uint8_t counter = (uint8_t)(1U + 2U * (byte - 2U));
+        proto_encode_plant_time(&f[0], counter, 1000U * counter, 2U, 0U);
+        proto_encode_plant_x(&f[1], 0U, counter, 0.5f);
+        proto_encode_plant_x(&f[2], 1U, counter, 0.25f);
+        f[2].data[byte] = 0x01U;
+        f[2].data[1] = proto_frame_crc(f[2].id, f[2].data); /* sealed: only the value is bad */
+        bool done = false;
+        for (unsigned i = 0U; i < 3U; i++) {
+            done = proto_rx_frame(&rx, f[i].id, f[i].len, f[i].data, &s) || done;
+        }
+        assert_false(done);
+        assert_int_equal(rx.stats.bad_value, byte - 1U);
+        assert_true(send_sample((uint8_t)(counter + 1U), 1000U * (counter + 1U), 0.5f, 0.25f,
+                                0U, &s));
+    }
+}
+
 static void incomplete_samples_are_counted(void **state)
 {
     (void)state;
@@ -168,6 +219,8 @@ int main(void)
         cmocka_unit_test_setup(counters_must_advance, setup),
         cmocka_unit_test_setup(a_lone_restart_frame_does_not_admit_an_old_sample, setup),
         cmocka_unit_test_setup(bad_values_spoil_the_sample, setup),
+        cmocka_unit_test_setup(each_reserved_plant_time_flag_spoils_the_sample, setup),
+        cmocka_unit_test_setup(a_state_frame_with_its_reserved_bytes_set_spoils_the_sample, setup),
         cmocka_unit_test_setup(incomplete_samples_are_counted, setup),
         cmocka_unit_test(actuator_frame_layout),
     };

@@ -55,6 +55,38 @@ def test_a_configuration_the_firmware_rejects_builds_no_image(tmp_path: Path) ->
         assert not (tgt / "rbfctl.elf").exists() and not (tgt / "fw_config.c").exists()
 
 
+def test_a_deep_target_params_path_stays_out_of_the_image(tmp_path: Path) -> None:
+    """make target TARGET_PARAMS=PATH used to compile the path into the image (the boot
+    banner's name of the configuration: a 151-character path pushed the flash over its
+    budget). Only the file name is kept (tools/target/make_config.py): from a PARAMS.json
+    more than 200 characters deep the image holds no part of its directory, and its flash is
+    the same, to the byte, as the image's from a short path to the same file name."""
+    text = (REPO / "host_sim" / "scenarios" / "paper_params.json").read_text()
+    short = tmp_path / "s" / "paper_params.json"
+    deep = tmp_path.joinpath(*(f"deep-directory-{i:02d}-of-a-long-path" for i in range(8)),
+                             "paper_params.json")
+    assert len(str(deep)) >= 200
+    images: dict[Path, bytes] = {}
+    flash: dict[Path, int] = {}
+    for params in (short, deep):
+        params.parent.mkdir(parents=True)
+        params.write_text(text)
+        tgt = tmp_path / f"target-{params.parent.name}"
+        proc = subprocess.run(["make", "-s", "-C", str(REPO), f"TGT={tgt}",
+                               f"TARGET_PARAMS={params}", "target"], capture_output=True,
+                              text=True)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        assert str(params) in _source(tgt)  # the configuration asked for was compiled in
+        images[params] = (tgt / "rbfctl.bin").read_bytes()
+        flash[params] = json.loads((tgt / "report.json").read_text())["flash_bytes"]
+    image = images[deep]
+    assert b"paper_params.json" in image  # the banner's file name: the search finds strings
+    for part in (str(deep.parent), str(tmp_path), "deep-directory-", "of-a-long-path"):
+        assert part.encode() not in image, part
+    assert flash[deep] == flash[short], (flash[deep], flash[short])
+    assert len(image) == len(images[short])
+
+
 @pytest.mark.parametrize("name", ["cruise", "msd", "dcmotor3", "twomass", "heater", "maglev"])
 def test_the_image_builds_within_budget_for_every_order(tmp_path: Path, name: str) -> None:
     """make target with a controller designed for a library plant of each order 1..4, and
