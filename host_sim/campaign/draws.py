@@ -10,7 +10,6 @@ from __future__ import annotations
 import copy
 import json
 import math
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -18,21 +17,22 @@ import numpy as np
 
 from host_sim.schemas import common as schema
 from host_sim.schemas.campaign import CampaignFile
+from host_sim.schemas.scenario import before_the_end
+from host_sim.support import files
 
 
 def load(path: str | Path) -> dict[str, Any]:
-    """A campaign file, checked, with its paths made absolute (a plain, picklable dict)."""
-    from host_sim.sil.params import read_bytes
+    """A campaign file, checked, with its paths made absolute (a plain, picklable dict).
+    The scenario, its case, the plant file and the controller are loaded and checked
+    against the campaign here (setup()), so a bad campaign fails before anything runs."""
     path = Path(path)
-    try:
-        data = tomllib.loads(read_bytes(path, "campaign file").decode("utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    data = files.load_toml(path, "campaign file")
     c = schema.validate(CampaignFile, data, path).model_dump()
     c["scenario"] = str((path.parent / c["scenario"]).resolve())
     if c["params"] is not None:
         c["params"] = str((path.parent / c["params"]).resolve())
     c["path"] = str(path)
+    setup(c)
     return c
 
 
@@ -54,23 +54,63 @@ def _load_setup(c: dict[str, Any]) -> tuple[Any, Any, Any, dict[str, Any]]:
     from host_sim.plant import plantfile
     from host_sim.sil import params as params_mod
     from host_sim.sil import scenario
-    sc = scenario.load(c["scenario"])
+    where = c["path"]
+    try:
+        sc = scenario.load(c["scenario"])
+    except ValueError as exc:
+        raise ValueError("\n".join(f"{where}: scenario: {line}"
+                                    for line in str(exc).splitlines())) from None
     if sc.plant.get("model") != "file":
-        raise ValueError(f"{c['path']}: the scenario's plant must be a plant file (model = "
+        raise ValueError(f"{where}: the scenario's plant must be a plant file (model = "
                          "\"file\"): campaigns sample its parameter ranges")
+    try:
+        case = sc.case(c["case"])
+    except ValueError as exc:
+        raise ValueError(f"{where}: case: {exc}") from None
     if c["duration_s"] is not None:
         sc.duration_s = float(c["duration_s"])
     if c["transient_s"] is not None:
         sc.transient_s = float(c["transient_s"])
+    try:
+        before_the_end(sc.transient_s, sc.duration_s)
+    except ValueError as exc:
+        raise ValueError(f"{where}: transient_s: {sc.transient_s:g} s {exc}") from None
     model = plantfile.find(str(sc.plant["file"]))
+    _check_sampling(c, model)
     noise = c["sampling"]["measurement_noise"]
     if noise is not None:
-        if len(noise) != model.order:
-            raise ValueError(f"{c['path']}: sampling.measurement_noise needs {model.order} "
-                             f"values (one per state of {model.name}), got {len(noise)}")
         sc.disturbance = {**sc.disturbance, "measurement_noise": [float(w) for w in noise]}
-    params = params_mod.load(c["params"]) if c["params"] else sc.params()
-    return sc, sc.case(c["case"]), model, params
+    if c["params"]:
+        try:
+            params = params_mod.load(c["params"])
+        except ValueError as exc:
+            raise ValueError("\n".join(f"{where}: params: {line}"
+                                        for line in str(exc).splitlines())) from None
+    else:
+        params = sc.params(check=False)
+    sc.check_run(params, duration_from=where if c["duration_s"] is not None else None)
+    return sc, case, model, params
+
+
+def _check_sampling(c: dict[str, Any], model: Any) -> None:
+    """[sampling] against the plant file: one value per state, and each parameter's range,
+    widened by the stress, still finite (ValueError naming the campaign file and the key)."""
+    s, where, n = c["sampling"], c["path"], model.order
+    if len(s["x0_spread"]) > n:
+        raise ValueError(f"{where}: sampling.x0_spread: {len(s['x0_spread'])} values for the "
+                         f"{n} states of {model.name}")
+    noise = s["measurement_noise"]
+    if noise is not None and len(noise) != n:
+        raise ValueError(f"{where}: sampling.measurement_noise needs {n} values (one per "
+                         f"state of {model.name}), got {len(noise)}")
+    stress = float(s["stress"])
+    for k, p in model.spec.parameters.items():
+        lo, hi = p.range
+        mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo) * stress  # as sample() draws
+        if not math.isfinite((mid + half) - (mid - half)):
+            raise ValueError(f"{where}: sampling.stress: {stress:g} widens the range of "
+                             f"parameter '{k}' [{lo:g}, {hi:g}] of {model.path} beyond the "
+                             "largest number")
 
 
 def sample(c: dict[str, Any], model: Any, base_x0: list[float], index: int) -> dict[str, Any]:

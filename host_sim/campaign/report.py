@@ -7,7 +7,6 @@ import copy
 import json
 import math
 import time
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -17,12 +16,13 @@ from host_sim.campaign.analysis import clopper_pearson, failure_region
 from host_sim.campaign.draws import setup
 from host_sim.campaign.figures import failure_figure, metric_figure, worst_figure
 from host_sim.support.atomic import output_dir, write_text_atomic
+from host_sim.support.files import load_toml
 
 
 def replay_scenario(c: dict[str, Any], row: dict[str, Any], path: Path) -> None:
     """A scenario that `host_sim run` replays run row exactly (the scenario's, with the
     run's parameters, initial state, disturbance scale and noise seed)."""
-    sc_src = tomllib.loads(Path(c["scenario"]).read_text(encoding="utf-8"))
+    sc_src = load_toml(c["scenario"], "scenario file")
     sc = copy.deepcopy(sc_src)
     base = Path(c["scenario"]).parent
     sc["params"] = c["params"] or str((base / sc["params"]).resolve())

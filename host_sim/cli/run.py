@@ -44,6 +44,8 @@ def run(a: argparse.Namespace) -> int:
     from host_sim.sil.runner import run_case
     sc = scenario.load(a.scenario)
     base = params.load(a.params) if a.params else sc.params()
+    if a.params:
+        sc.check_run(base)  # the run's length and reference at the other file's Ts
     cases = [sc.case(n) for n in a.case] if a.case else sc.cases
     out = output_dir(a.out)
     rows = []

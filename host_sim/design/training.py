@@ -19,7 +19,6 @@ initial model (34) and takes the parameter bounds "from the initial training". T
 from __future__ import annotations
 
 import itertools
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,6 +29,7 @@ from host_sim.plant.dynamics import MassSpringDamper
 from host_sim.schemas import common as schema
 from host_sim.schemas import training as training_schema
 from host_sim.sil import params as params_mod
+from host_sim.support import files
 
 PHYS = ("m", "b", "k0", "k1", "k")
 
@@ -214,11 +214,6 @@ def train(config: dict[str, Any], source: str | Path = "training file") -> Train
 
 
 def load_training_file(path: str | Path) -> dict[str, Any]:
-    """Parse a training TOML file with a message naming the file on errors."""
-    path = Path(path)
-    try:
-        return tomllib.loads(params_mod.read_bytes(path, "training file").decode("utf-8"))
-    except UnicodeDecodeError as exc:
-        raise ValueError(f"{path}: not UTF-8 text (byte {exc.start})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    """Parse a training TOML file (a bounded regular file, nested as a person writes it) with
+    a message naming the file on errors."""
+    return files.load_toml(path, "training file")

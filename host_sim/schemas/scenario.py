@@ -1,15 +1,73 @@
 """Schema of scenario files (TOML), see host_sim/scenarios/paper.toml."""
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import AfterValidator, Field, ValidationInfo, field_validator, model_validator
 
 from .common import Reference, Strict, closest_key
-from .params import OVERRIDABLE
+from .params import FLT_MAX, OVERRIDABLE
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
+
+# What one run can do: its control periods, the plant's RK4 sub-steps in each, and the
+# periods the firmware accepts (ctl_validate(): CTL_TS_MIN_S, CTL_TS_MAX_S). A run of
+# MAX_STEPS periods keeps its log of about 30 numbers a period, some 2 GB.
+MAX_STEPS = 10_000_000
+MAX_SUBSTEPS = 1000
+TS_MIN_S, TS_MAX_S = 1e-6, 3600.0
+MAX_DURATION_S = MAX_STEPS * TS_MAX_S          # no period makes a longer run short enough
+OMEGA_MAX = math.pi / TS_MIN_S                 # Nyquist of the shortest period
+DIST_OMEGA_MAX = math.pi * MAX_SUBSTEPS / TS_MIN_S  # ... of the finest plant integration
+
+
+def _duration(v: float) -> float:
+    if v > MAX_DURATION_S:
+        raise ValueError(f"more than any run can last: at most {MAX_DURATION_S:g} s "
+                         f"({MAX_STEPS} steps of the longest period the firmware accepts, "
+                         f"{TS_MAX_S:g} s)")
+    return v
+
+
+def _substeps(v: int) -> int:
+    if v > MAX_SUBSTEPS:
+        raise ValueError(f"at most {MAX_SUBSTEPS} RK4 sub-steps per control period")
+    return v
+
+
+def _f32(v: float) -> float:
+    if abs(v) > FLT_MAX:
+        raise ValueError(f"beyond single precision, which the firmware's reference is "
+                         f"(|value| at most {FLT_MAX:.6g})")
+    return v
+
+
+def _omega(limit: float, what: str) -> Callable[[float], float]:
+    def check(v: float) -> float:
+        if abs(v) > limit:
+            raise ValueError(f"above the Nyquist frequency of {what} ({limit:.6g} rad/s)")
+        return v
+    return check
+
+
+Duration = Annotated[float, Field(gt=0), AfterValidator(_duration)]
+Substeps = Annotated[int, Field(ge=1), AfterValidator(_substeps)]
+F32 = Annotated[float, AfterValidator(_f32)]
+Omega = Annotated[float, AfterValidator(_omega(
+    OMEGA_MAX, f"the shortest control period the firmware accepts, pi / {TS_MIN_S:g} s"))]
+DisturbanceOmega = Annotated[float, AfterValidator(_omega(
+    DIST_OMEGA_MAX, f"the finest plant integration, pi * {MAX_SUBSTEPS} sub-steps / "
+                    f"{TS_MIN_S:g} s"))]
+
+
+def before_the_end(transient: float, duration: float | None) -> None:
+    """transient_s must leave a part of the run after it (ValueError otherwise)."""
+    if duration is not None and not transient < duration:
+        raise ValueError(f"must be less than duration_s = {duration:g} s: the metrics after "
+                         "the transient need a part of the run after it")
 
 
 class MsdPlant(Strict):
@@ -51,11 +109,34 @@ class Pulse(Strict):
     amplitude: float
     rise_s: NonNegative = 0.0
 
-    @model_validator(mode="after")
-    def _ordered(self) -> Pulse:
-        if self.end_s < self.start_s:
-            raise ValueError(f"end_s = {self.end_s} is before start_s = {self.start_s}")
-        return self
+    @field_validator("end_s")
+    @classmethod
+    def _after_the_start(cls, v: float, info: ValidationInfo) -> float:
+        start = info.data.get("start_s")
+        if start is not None and v < start:
+            raise ValueError(f"end_s = {v} is before start_s = {start}")
+        if start is not None and v == start:
+            raise ValueError(f"end_s = {v} is the same as start_s: the pulse has no length")
+        return v
+
+    @field_validator("rise_s")
+    @classmethod
+    def _ramps_fit(cls, v: float, info: ValidationInfo) -> float:
+        start, end = info.data.get("start_s"), info.data.get("end_s")
+        if start is not None and end is not None and 2.0 * v > end - start:
+            raise ValueError(f"the two ramps must fit in the pulse: at most (end_s - "
+                             f"start_s) / 2 = {0.5 * (end - start):g} s")
+        return v
+
+
+class ScenarioReference(Reference):
+    """[reference], as the firmware's reference takes it: single-precision values, and
+    frequencies that some control period the firmware accepts can sample."""
+
+    amplitude: Annotated[list[F32], Field(max_length=4)]
+    omega_rad_s: Annotated[list[Omega], Field(max_length=4)]
+    phase_rad: Annotated[list[F32], Field(max_length=4)]
+    offset: F32 = 0.0
 
 
 class Disturbance(Strict):
@@ -63,7 +144,7 @@ class Disturbance(Strict):
 
     bias: float = 0.0
     sine_amplitude: list[float] = []
-    sine_omega_rad_s: list[float] = []
+    sine_omega_rad_s: list[DisturbanceOmega] = []
     sine_phase_rad: list[float] = []
     noise: NonNegative = 0.0
     seed: int = 0
@@ -105,14 +186,20 @@ class ScenarioFile(Strict):
 
     name: str | None = None
     description: str = ""
-    duration_s: Positive
-    substeps: Annotated[int, Field(ge=1)] = 4
+    duration_s: Duration
+    substeps: Substeps = 4
     transient_s: NonNegative = 0.0
     params: str
     plant: Annotated[MsdPlant | LinearPlant | FilePlant, Field(discriminator="model")]
-    reference: Reference
+    reference: ScenarioReference
     disturbance: Disturbance = Disturbance()
     cases: Annotated[list[Case], Field(min_length=1)] = [Case(name="default")]
+
+    @field_validator("transient_s")
+    @classmethod
+    def _transient_before_the_end(cls, v: float, info: ValidationInfo) -> float:
+        before_the_end(v, info.data.get("duration_s"))
+        return v
 
     @model_validator(mode="after")
     def _unique_cases(self) -> ScenarioFile:

@@ -1,11 +1,16 @@
 """Schema of the training file (TOML), see host_sim/scenarios/paper_train.toml."""
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
-from .common import Range, Reference, Strict
+from .common import Range, Strict
+from .params import MAX_NEURONS
+from .scenario import TS_MAX_S, TS_MIN_S, ScenarioReference
+
+MAX_SAMPLES = 250_000  # training samples on the grid over the domain (500 x 500)
 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
@@ -56,6 +61,22 @@ class Network(Strict):
     box_margin: NonNegative = 0.1
     delta_fraction: Positive = 0.1
 
+    @field_validator("grid")
+    @classmethod
+    def _neurons_the_firmware_holds(cls, v: list[int] | None) -> list[int] | None:
+        if v is not None and math.prod(v) > MAX_NEURONS:
+            raise ValueError(f"{' x '.join(map(str, v))} = {math.prod(v)} neurons, more than "
+                             f"the firmware's network holds ({MAX_NEURONS})")
+        return v
+
+    @field_validator("samples")
+    @classmethod
+    def _samples_a_fit_can_take(cls, v: list[int]) -> list[int]:
+        if math.prod(v) > MAX_SAMPLES:
+            raise ValueError(f"{' x '.join(map(str, v))} = {math.prod(v)} training samples, "
+                             f"more than a fit takes ({MAX_SAMPLES})")
+        return v
+
     @model_validator(mode="after")
     def _placement_needs_its_key(self) -> Network:
         if self.centres == "grid" and self.grid is None:
@@ -81,7 +102,7 @@ class Actuator(Strict):
 class Controller(Strict):
     """[controller]: the paper's parameters and the choices it leaves open."""
 
-    ts_s: Positive
+    ts_s: Annotated[float, Field(ge=TS_MIN_S, le=TS_MAX_S)]  # what ctl_validate() accepts
     lambda_: float = Field(alias="lambda")
     k_s: float
     phi: float
@@ -106,7 +127,7 @@ class TrainingFile(Strict):
     ranges: Ranges = Ranges()
     network: Network
     controller: Controller
-    reference: Reference
+    reference: ScenarioReference
 
 
 def as_dict(t: TrainingFile) -> dict[str, Any]:

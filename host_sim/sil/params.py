@@ -13,22 +13,17 @@ from typing import Any
 
 from host_sim.schemas import common as schema
 from host_sim.schemas import params as params_schema
+from host_sim.support import files
 from host_sim.support.atomic import write_text_atomic
 
 FORMAT = params_schema.FORMAT
 OVERRIDABLE = params_schema.OVERRIDABLE
 
 
-def read_bytes(path: Path, what: str = "parameter file") -> bytes:
-    """A file's bytes, with errors that say what the path is instead (ValueError)."""
-    try:
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such {what}") from None
-    except IsADirectoryError:
-        raise ValueError(f"{path}: is a directory, not a file") from None
-    except PermissionError:
-        raise ValueError(f"{path}: permission denied") from None
+def read_bytes(path: str | Path, what: str = "parameter file") -> bytes:
+    """A PARAMS.json's bytes: a regular file of at most PARAMS_LIMIT bytes, with errors that
+    say what the path is instead (ValueError; host_sim.support.files.read_bytes)."""
+    return files.read_bytes(path, what, files.PARAMS_LIMIT)
 
 
 def parse(data: bytes, source: str | Path, firmware_check: bool = True) -> dict[str, Any]:

@@ -12,8 +12,11 @@ from pathlib import Path
 
 import siphash24
 
+from host_sim.support.files import read_text
+
 SECRET_LEN = 16
 KEY_LEN = 6
+SECRET_FILE_LIMIT = 4096  # bytes: 32 digits and what whitespace a person puts around them
 
 
 def parse_secret(text: str, where: str = "secret") -> bytes:
@@ -30,8 +33,9 @@ def parse_secret(text: str, where: str = "secret") -> bytes:
 
 
 def read_secret(path: str | Path) -> bytes:
-    """The secret in a file (see the module docstring)."""
-    return parse_secret(Path(path).read_text(encoding="ascii"), str(path))
+    """The secret in a file (see the module docstring): a regular file of at most
+    SECRET_FILE_LIMIT bytes (ValueError naming the file otherwise)."""
+    return parse_secret(read_text(path, "seed & key secret file", SECRET_FILE_LIMIT), str(path))
 
 
 def key_for(secret: bytes, seed: bytes, resource: int) -> bytes:

@@ -55,7 +55,7 @@ def test_train_and_run_one_case(tmp_path) -> None:
 
 
 @pytest.mark.parametrize("args, message", [
-    (["check", "host_sim"], "host_sim: is a directory, not a file"),
+    (["check", "host_sim"], "host_sim: is a directory, not a parameter file"),
     (["run", str(PAPER_SCENARIO), "--case", "adapt", "--out", "README.md"],
      "README.md: exists and is not a folder"),
     (["train", str(PAPER_TRAINING), "-o", "host_sim"], "host_sim: is a folder"),
