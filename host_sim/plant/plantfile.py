@@ -2,99 +2,52 @@
 
 x1' = x2, ..., x_{n-1}' = x_n, x_n' = f(x, p) + g(x, p) u + d, where f and g are expressions in
 the states x1..xn and the named parameters p (host_sim/schemas/plant.py has the schema;
-host_sim/plants/ the library). The expressions are parsed by sympy after a check that they
-hold nothing but numbers, the names the file declares, arithmetic and the functions of
-FUNCTIONS; then lambdified, once with math (for the simulation, on floats) and once with numpy
-(for training, on arrays of samples). A plant that expressions cannot describe names a Python
-class instead, python = "package.module:Class", with this protocol:
+host_sim/plants/ the library). A plant file is input from someone else: it is read with
+host_sim.support.files (a regular file, bounded), its expressions are bounded and parsed by
+host_sim.plant.expressions (sympy under a time limit), then lambdified, once with math (for
+the simulation, on floats) and once with numpy (for training and the checks, on arrays of
+samples). A plant that expressions cannot describe names a Python class instead,
+python = "package.module:Class" (host_sim.plant.python_plant), with this protocol:
 
     class MyPlant:
         def f(self, x, p): ...   # x: the n states (floats or numpy arrays), p: name -> value
         def g(self, x, p): ...   # both return a float, or an array like x[0]
 
-Both kinds are checked on load: f and g finite, and g of one sign and away from zero, at every
-corner of the operating region and of the parameter ranges (and their centres).
+Both kinds are checked on load over the whole operating region and the parameter ranges
+(host_sim.plant.region_check): f finite, g of one sign and away from zero, and for
+expressions no denominator, log, root or tan that leaves its domain. The parameter values a
+scenario gives are checked the same way over the region when a plant is made of them.
+Every failure is one ValueError naming the file, the table and the field.
 """
 from __future__ import annotations
 
-import importlib
-import io
 import itertools
+import keyword
 import math
-import tokenize
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import sympy
-from sympy.parsing.sympy_parser import parse_expr, standard_transformations
 from sympy.printing.numpy import NumPyPrinter
 from sympy.printing.pycode import PythonCodePrinter
 
+from host_sim.plant import expressions, python_plant
+from host_sim.plant import region_check as rc
 from host_sim.plant.dynamics import PhaseVariablePlant
-from host_sim.schemas import common as schema
-from host_sim.schemas.plant import PlantFile
+from host_sim.plant.expressions import FUNCTIONS, parse_expression
+from host_sim.schemas.plant import PlantFile, validate
+from host_sim.support.files import load_toml
 from host_sim.support.paths import PLANTS
 
+__all__ = ["FUNCTIONS", "LIBRARY", "MAX_CORNERS", "PlantModel", "check_model", "find",
+           "lambdify", "library", "load", "parse_expression"]
+
 LIBRARY = PLANTS
-FUNCTIONS: dict[str, Any] = {
-    "sqrt": sympy.sqrt, "exp": sympy.exp, "log": sympy.log, "sin": sympy.sin,
-    "cos": sympy.cos, "tan": sympy.tan, "tanh": sympy.tanh, "atan": sympy.atan,
-    "Abs": sympy.Abs, "sign": sympy.sign, "Min": sympy.Min, "Max": sympy.Max, "pi": sympy.pi,
-}
-_OPERATORS = {"+", "-", "*", "/", "**", "(", ")", ","}
-
-
-def _check_tokens(text: str, names: set[str], where: str) -> None:
-    """Only numbers, the declared names, FUNCTIONS and arithmetic: nothing for eval to abuse."""
-    try:
-        tokens = list(tokenize.generate_tokens(io.StringIO(text).readline))
-    except (tokenize.TokenError, SyntaxError) as exc:
-        raise ValueError(f"{where}: cannot read the expression {text!r}: {exc}") from None
-    for tok in tokens:
-        if tok.type in (tokenize.NEWLINE, tokenize.NL, tokenize.ENDMARKER):
-            continue
-        if tok.type == tokenize.NUMBER:
-            if "j" in tok.string.lower():
-                raise ValueError(f"{where}: complex number {tok.string!r} in {text!r}")
-            continue
-        if tok.type == tokenize.NAME:
-            if tok.string not in names and tok.string not in FUNCTIONS:
-                raise ValueError(f"{where}: unknown symbol {tok.string!r} in {text!r}; the "
-                                 f"states are x1..xn, the parameters {sorted(names)}, the "
-                                 f"functions {sorted(FUNCTIONS)}")
-            continue
-        if tok.type == tokenize.OP and tok.string in _OPERATORS:
-            continue
-        raise ValueError(f"{where}: {tok.string!r} is not allowed in an expression ({text!r})")
-
-
-def parse_expression(text: str, symbols: Mapping[str, sympy.Symbol], where: str) -> sympy.Expr:
-    """A sympy expression from text, in the given symbols only (ValueError naming where)."""
-    _check_tokens(text, set(symbols), where)
-    local = {**FUNCTIONS, **symbols}
-    glob = {"__builtins__": {}, "Integer": sympy.Integer, "Float": sympy.Float,
-            "Rational": sympy.Rational, "Symbol": sympy.Symbol}
-    try:
-        expr = parse_expr(text, local_dict=local, global_dict=glob,
-                          transformations=standard_transformations)
-    except (SyntaxError, TypeError, ValueError, ZeroDivisionError) as exc:
-        raise ValueError(f"{where}: cannot parse {text!r}: {exc}") from None
-    if not isinstance(expr, sympy.Expr):
-        raise ValueError(f"{where}: {text!r} is not an expression")
-    unknown = {str(s) for s in expr.free_symbols} - set(symbols)
-    if unknown:
-        raise ValueError(f"{where}: unknown symbols {sorted(unknown)} in {text!r}")
-    if expr.has(sympy.zoo, sympy.nan, sympy.oo, -sympy.oo, sympy.I):
-        raise ValueError(f"{where}: {text!r} is not finite or not real (it simplifies to "
-                         f"{expr})")
-    return expr
-
-
-Func = Callable[..., Any]
+MAX_CORNERS = 20_000  # corners(): beyond this (many parameters), a sample of them
+_RESERVED = set(FUNCTIONS) | {"Integer", "Float", "Rational", "Symbol"}
 
 
 class _IntegerPowers(PythonCodePrinter):
@@ -119,12 +72,20 @@ class _NumPyPrinter(_IntegerPowers, NumPyPrinter):
     """lambdify's printer for modules="numpy", with products for integer powers."""
 
 
+Func = Callable[..., Any]
+
+
 def lambdify(args: list[sympy.Symbol], expr: sympy.Expr, modules: str) -> Func:
     """sympy.lambdify for "math" (floats) or "numpy" (arrays), integer powers as products."""
     cls = _MathPrinter if modules == "math" else _NumPyPrinter
     printer = cls({"fully_qualified_modules": False, "inline": True,  # as lambdify's own
                    "allow_unknown_functions": True})
     return sympy.lambdify(args, expr, modules=modules, printer=printer)
+
+
+def _states_at(x: Sequence[Any]) -> str:
+    return ", ".join(f"x{i + 1}={float(v):.6g}" for i, v in enumerate(x)
+                     if np.ndim(v) == 0) or "arrays of states"
 
 
 @dataclass
@@ -139,6 +100,10 @@ class PlantModel:
     g_expr: sympy.Expr | None = None
     fast: tuple[Func, Func] | None = None  # f, g lambdified with math: (x1..xn, p1..pm)
     vector: tuple[Func, Func] | None = None  # f, g lambdified with numpy: (x1..xn, p1..pm)
+    instance: Any = None  # the python = "module:Class" plant's instance
+    hazards: list[Any] | None = field(default=None, repr=False)  # check_model's, once
+    checked: set[tuple[tuple[str, float], ...]] = field(default_factory=set, repr=False)
+    # the parameter values plant() has checked
 
     def depends_on_state(self, which: str) -> bool:
         """Whether f ('f') or g ('g') depends on the states (True when unknown: a class)."""
@@ -161,111 +126,223 @@ class PlantModel:
         return {k: v.nominal for k, v in self.spec.parameters.items()}
 
     def values(self, overrides: Mapping[str, float] | None = None) -> dict[str, float]:
-        """Nominal values with some replaced (an unknown name is an error)."""
+        """Nominal values with some replaced (an unknown name or a value that is no finite
+        number is an error)."""
         out = self.nominal()
         for k, v in (overrides or {}).items():
             if k not in out:
                 raise ValueError(f"{self.path}: no parameter {k!r}; the parameters are "
                                  f"{sorted(out)}")
-            out[k] = float(v)
+            try:
+                out[k] = float(v)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.path}: parameters: {k} = {v!r} is not a "
+                                 "number") from None
+            if not math.isfinite(out[k]):
+                raise ValueError(f"{self.path}: parameters: {k} = {out[k]} is not a finite "
+                                 "number")
         return out
 
+    def _failed(self, which: str, x: Sequence[Any], exc: BaseException) -> ValueError:
+        where = "dynamics" if self.f_expr is not None else "python"
+        return ValueError(f"{self.path}: {where}.{which} cannot be evaluated at "
+                          f"{_states_at(x)}: {type(exc).__name__}: {exc}")
+
     def plant(self, values: Mapping[str, float] | None = None) -> PhaseVariablePlant:
-        """The simulation plant with these parameter values (default: nominal)."""
+        """The simulation plant with these parameter values (default: nominal); values that
+        are not the nominal ones are checked over the region first."""
         p = self.values(values)
+        nominal = self.nominal()
+        changed = {k: v for k, v in p.items() if v != nominal[k]}
+        key = tuple(sorted(p.items()))
+        if changed and key not in self.checked:
+            check_model(self, p, shown=changed)
+            self.checked.add(key)
         if self.fast is not None:  # positional, parameters bound: about twice as fast
             fm, gm = self.fast
             pv = [p[k] for k in self.spec.parameters]
-            return PhaseVariablePlant(self.order, lambda x: fm(*x, *pv),
-                                      lambda x: gm(*x, *pv), name=self.name)
-        f, g = self.f, self.g
-        return PhaseVariablePlant(self.order, lambda x: f(x, p), lambda x: g(x, p),
-                                  name=self.name)
+
+            def f(x: Sequence[float]) -> float:
+                try:
+                    return fm(*x, *pv)
+                except (ArithmeticError, ValueError) as exc:
+                    raise self._failed("f", x, exc) from None
+
+            def g(x: Sequence[float]) -> float:
+                try:
+                    return gm(*x, *pv)
+                except (ArithmeticError, ValueError) as exc:
+                    raise self._failed("g", x, exc) from None
+
+            return PhaseVariablePlant(self.order, f, g, name=self.name)
+        fc, gc = self.f, self.g
+
+        def fp(x: Sequence[float]) -> float:
+            try:
+                return fc(x, p)
+            except Exception as exc:  # noqa: BLE001 - the plant class's own code
+                raise self._failed("f", x, exc) from None
+
+        def gp(x: Sequence[float]) -> float:
+            try:
+                return gc(x, p)
+            except Exception as exc:  # noqa: BLE001
+                raise self._failed("g", x, exc) from None
+
+        return PhaseVariablePlant(self.order, fp, gp, name=self.name)
 
     def corners(self) -> list[tuple[list[float], dict[str, float]]]:
-        """States and parameter values at every corner (and centre) of region and ranges."""
-        axes = [list(s.region) + [0.5 * (s.region[0] + s.region[1])] for s in self.spec.states]
+        """States and parameter values at every corner (and centre) of region and ranges,
+        each value once per axis; where there are more than MAX_CORNERS, the lowest and the
+        highest corner, the centre (at the nominal values) and random corners and centres
+        (seed 0) instead."""
+        axes = [list(dict.fromkeys([s.region[0], s.region[1], 0.5 * (s.region[0] +
+                                                                    s.region[1])]))
+                for s in self.spec.states]
         names = list(self.spec.parameters)
-        prange = [list(self.spec.parameters[k].range) + [self.spec.parameters[k].nominal]
-                  for k in names]
-        out = []
-        for xs in itertools.product(*axes):
-            for ps in itertools.product(*prange) if names else [()]:
-                out.append((list(xs), dict(zip(names, ps))))
-        return out
+        axes += [list(dict.fromkeys([*self.spec.parameters[k].range,
+                                     self.spec.parameters[k].nominal])) for k in names]
+        n = self.order
+        if math.prod(len(a) for a in axes) <= MAX_CORNERS:
+            points = [list(c) for c in itertools.product(*axes)]
+        else:
+            rng = np.random.default_rng(0)
+            points = [[a[0] for a in axes], [a[1] if len(a) > 1 else a[0] for a in axes],
+                      [a[-1] for a in axes]]
+            points += [[a[int(rng.integers(len(a)))] for a in axes]
+                       for _ in range(MAX_CORNERS - len(points))]
+        return [(c[:n], dict(zip(names, c[n:]))) for c in points]
 
 
-def _lambdified(expr: sympy.Expr, xs: list[sympy.Symbol], ps: list[sympy.Symbol]) -> Func:
-    fm = lambdify(xs + ps, expr, modules="math")
-    fn = lambdify(xs + ps, expr, modules="numpy")
-    return _caller(fm, fn, [str(p) for p in ps])
-
-
-def _caller(fm: Func, fn: Func, names: list[str]) -> Func:
+def _caller(fm: Func, fn: Func, names: list[str], model: Callable[[], PlantModel],
+            which: str) -> Func:
     def call(x: Sequence[Any], p: Mapping[str, float]) -> Any:
         args = list(x) + [p[k] for k in names]
         if isinstance(x, np.ndarray) or any(isinstance(v, np.ndarray) for v in x):
             return np.broadcast_to(fn(*args), np.shape(x[0])).astype(float)
-        return fm(*args)
+        try:
+            return fm(*args)
+        except (ArithmeticError, ValueError) as exc:
+            raise model()._failed(which, x, exc) from None
 
     return call
 
 
-def _check(model: PlantModel) -> None:
-    """f and g finite, g of one sign and away from zero, over the region and the ranges."""
-    signs = set()
-    for x, p in model.corners():
-        try:
-            fv, gv = float(model.f(x, p)), float(model.g(x, p))
-        except (ValueError, ZeroDivisionError, OverflowError, TypeError) as exc:
-            raise ValueError(f"{model.path}: f or g cannot be evaluated at x = {x}, p = {p}: "
-                             f"{exc}") from None
-        for name, v in (("f", fv), ("g", gv)):
-            if not math.isfinite(v):
-                raise ValueError(f"{model.path}: {name} is not finite ({v}) at x = {x}, "
-                                 f"p = {p}")
-        if gv == 0.0:
-            raise ValueError(f"{model.path}: g is 0 at x = {x}, p = {p}; the law needs |g| "
-                             ">= g_m > 0 (A1)")
-        signs.add(gv > 0)
-    if len(signs) > 1:
-        raise ValueError(f"{model.path}: g changes sign over the operating region and the "
-                         "parameter ranges; the law needs one sign (A1, A7)")
+def _space(model: PlantModel, values: Mapping[str, float] | None) -> rc.Space:
+    """The states' region and the parameters' ranges (or the values, each fixed)."""
+    boxes: list[tuple[float, float, list[float]]] = [(s.region[0], s.region[1], [])
+                                                      for s in model.spec.states]
+    wide = [f"states[{i}].region" for i, s in enumerate(model.spec.states)
+            if not math.isfinite(s.region[1] - s.region[0])]
+    wide += [f"parameters.{k}.range" for k, par in model.spec.parameters.items()
+             if not math.isfinite(par.range[1] - par.range[0])]
+    if wide:
+        raise ValueError(f"{model.path}: {wide[0]}: wider than a double holds (1.8e308)")
+    for k, par in model.spec.parameters.items():
+        if values is None:
+            boxes.append((par.range[0], par.range[1], [par.nominal]))
+        else:
+            boxes.append((values[k], values[k], []))
+    names = [f"x{i + 1}" for i in range(model.order)] + list(model.spec.parameters)
+    return rc.make_space(names, boxes)
+
+
+def _columns(fn: Func) -> rc.Fn:
+    """A function of (x1..xn, p1..pm) as the region check calls it: one array per axis."""
+    return lambda cols: fn(*cols)
+
+
+def check_model(model: PlantModel, values: Mapping[str, float] | None = None,
+                shown: Mapping[str, float] | None = None) -> None:
+    """f and g over the operating region and the parameter ranges, or over the region at
+    the parameter values given (shown: the ones to name in a message); ValueError naming
+    the file, the field, the function and the point."""
+    prefix = str(model.path)
+    if shown:
+        prefix += ": with " + ", ".join(f"{k}={float(v):g}" for k, v in shown.items())
+    sp = _space(model, values)
+    pts = rc.samples(sp)
+    n, names = model.order, list(model.spec.parameters)
+    p = dict(values) if values is not None else model.nominal()
+    centre = [0.5 * (s.region[0] + s.region[1]) for s in model.spec.states]
+    if model.f_expr is not None and model.g_expr is not None:
+        exprs = {"f": model.f_expr, "g": model.g_expr}
+        where = {w: f"{prefix}: dynamics.{w}" for w in exprs}
+        syms = [sympy.Symbol(s, real=True) for s in sp.names]
+
+        def idx(e: sympy.Expr) -> tuple[int, ...]:
+            return tuple(i for i, s in enumerate(syms) if s in e.free_symbols)
+
+        with expressions.time_limit(rc.CHECK_SECONDS, prefix + ": dynamics", "the region check"):
+            if model.hazards is None:
+                found = []
+                for w, e in exprs.items():
+                    for kind, term, outer in expressions.hazards(e):
+                        axis = syms.index(term) if term in syms else None
+                        found.append(rc.Hazard(w, kind, str(term), str(outer),
+                                               _columns(lambdify(syms, term, "numpy")),
+                                               idx(term), axis))
+                model.hazards = found
+            assert model.vector is not None
+            fns = {"f": _columns(model.vector[0]), "g": _columns(model.vector[1])}
+            rc.check(sp, pts, where, fns, {w: idx(e) for w, e in exprs.items()}, model.hazards)
+        for w in exprs:  # the simulation's functions, once, at the centre (a named error)
+            v = getattr(model, w)(centre, p)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{where[w]}: {w} is {v!r} at {_states_at(centre)}, not a "
+                                 "finite number")
+    else:
+        spec = str(model.spec.python)
+        label = f"{prefix}: python = {spec!r}"
+        with expressions.time_limit(python_plant.CLASS_SECONDS, label, "the plant class"):
+            states = pts[:, :n]
+            python_plant.check_shapes(model.instance, spec, prefix, centre, p, states)
+            fns = {w: python_plant.sample_function(model.instance, w, n, names,
+                                                   f"{label}: {w}(x, p)") for w in ("f", "g")}
+            every = tuple(range(len(sp.names)))
+            rc.check(sp, pts, {"f": label, "g": label}, fns, {"f": every, "g": every}, [])
+
+
+def _expression_model(path: Path, spec: PlantFile) -> PlantModel:
+    assert spec.dynamics is not None
+    for k in spec.parameters:
+        if keyword.iskeyword(k) or k in _RESERVED:
+            raise ValueError(f"{path}: parameters.{k}: {k!r} is a Python keyword or a name an "
+                             "expression uses: name the parameter otherwise")
+    xs = [sympy.Symbol(f"x{i + 1}", real=True) for i in range(spec.order)]
+    ps = [sympy.Symbol(k, real=True) for k in spec.parameters]
+    symbols = {str(s): s for s in xs + ps}
+    out: dict[str, Any] = {}
+    for w in ("f", "g"):
+        where = f"{path}: dynamics.{w}"
+        with expressions.time_limit(expressions.PARSE_SECONDS, where):
+            e = parse_expression(getattr(spec.dynamics, w), symbols, where)
+            try:
+                out[w] = (e, lambdify(xs + ps, e, modules="math"),
+                          lambdify(xs + ps, e, modules="numpy"))
+            except (Exception, RecursionError) as exc:  # noqa: BLE001 - sympy's printers
+                raise ValueError(f"{where}: cannot compile {expressions.short(str(e))}: "
+                                 f"{type(exc).__name__}: {exc}") from None
+    names = [str(p) for p in ps]
+    box: list[PlantModel] = []
+    (fe, fm, fn), (ge, gm, gn) = out["f"], out["g"]
+    model = PlantModel(path, spec, _caller(fm, fn, names, lambda: box[0], "f"),
+                       _caller(gm, gn, names, lambda: box[0], "g"), fe, ge, (fm, gm), (fn, gn))
+    box.append(model)
+    return model
 
 
 def load(path: str | Path) -> PlantModel:
     """Read, compile and check a plant file (ValueError names the file and what is wrong)."""
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such plant file") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{path}: not a valid TOML file: {exc}") from None
-    spec = schema.validate(PlantFile, data, path)
-    n = spec.order
-    xs = [sympy.Symbol(f"x{i + 1}", real=True) for i in range(n)]
-    ps = [sympy.Symbol(k, real=True) for k in spec.parameters]
-    symbols = {str(s): s for s in xs + ps}
+    spec = validate(load_toml(path, "plant file"), path)
     if spec.dynamics is not None:
-        f_expr = parse_expression(spec.dynamics.f, symbols, f"{path}: dynamics.f")
-        g_expr = parse_expression(spec.dynamics.g, symbols, f"{path}: dynamics.g")
-        model = PlantModel(path, spec, _lambdified(f_expr, xs, ps), _lambdified(g_expr, xs, ps),
-                           f_expr, g_expr, (lambdify(xs + ps, f_expr, modules="math"),
-                                            lambdify(xs + ps, g_expr, modules="math")),
-                           (lambdify(xs + ps, f_expr, modules="numpy"),
-                            lambdify(xs + ps, g_expr, modules="numpy")))
+        model = _expression_model(path, spec)
     else:
         assert spec.python is not None
-        mod_name, cls_name = spec.python.split(":")
-        try:
-            obj = getattr(importlib.import_module(mod_name), cls_name)()
-        except (ImportError, AttributeError) as exc:
-            raise ValueError(f"{path}: python = {spec.python!r}: {exc}") from None
-        if not (callable(getattr(obj, "f", None)) and callable(getattr(obj, "g", None))):
-            raise ValueError(f"{path}: {spec.python} must have methods f(x, p) and g(x, p)")
-        model = PlantModel(path, spec, obj.f, obj.g)
-    _check(model)
+        obj = python_plant.instantiate(spec.python, str(path))
+        model = PlantModel(path, spec, obj.f, obj.g, instance=obj)
+    check_model(model)
     return model
 
 

@@ -2,11 +2,15 @@
 host_sim/plants/msd.toml and docs/your-plant.md."""
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from pathlib import Path
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, model_validator
+import pydantic
+from pydantic import Field, create_model, model_validator
 
-from .common import Range, Reference, Strict
+from .common import Range, Reference, Strict, describe
+
+MAX_PARAMETERS = 16  # a plant a person describes; design refits at 2**16 corners at most
 
 NAME = Annotated[str, Field(pattern=r"^[A-Za-z][A-Za-z0-9_]*$")]
 
@@ -106,7 +110,7 @@ class PlantFile(Strict):
     order: Annotated[int, Field(ge=1, le=4)]
     input: Input = Input()
     states: list[State]
-    parameters: dict[NAME, Parameter] = {}
+    parameters: Annotated[dict[NAME, Parameter], Field(max_length=MAX_PARAMETERS)] = {}
     dynamics: Dynamics | None = None
     python: Annotated[str, Field(pattern=r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")] | None = None
     target: Target
@@ -124,3 +128,36 @@ class PlantFile(Strict):
         if clash:
             raise ValueError(f"parameters: {sorted(clash)} are state names")
         return self
+
+
+def _named(data: Any) -> type[Strict]:
+    """PlantFile with a field per parameter the data names (aliases, so any name fits), for
+    the error messages only (its fields', without PlantFile's checks across them):
+    common.describe spells a key of a model's field, not a key of a dict, so
+    'parameters.m.nominal' needs m to be a field."""
+    params = data.get("parameters") if isinstance(data, dict) else None
+    if not isinstance(params, dict) or not params or len(params) > MAX_PARAMETERS or \
+            not all(isinstance(k, str) for k in params):
+        return PlantFile
+    fields: dict[str, Any] = {f"p{i}": (Parameter, Field(alias=k)) for i, k in
+                              enumerate(params)}
+    table = create_model("Parameters", __base__=Strict, **fields)
+    others: dict[str, Any] = {k: (f.annotation, f) for k, f in PlantFile.model_fields.items()
+                              if k != "parameters"}
+    return create_model("PlantFile", __base__=Strict, parameters=(table, ...), **others)
+
+
+def validate(data: Any, path: Path | str) -> PlantFile:
+    """data as a PlantFile, or one ValueError whose lines name the file, the table and the
+    key, a parameter by its name (parameters.m.nominal)."""
+    try:
+        return PlantFile.model_validate(data)
+    except pydantic.ValidationError as exc:
+        first = exc
+    named = _named(data)
+    if named is not PlantFile:
+        try:
+            named.model_validate(data)
+        except pydantic.ValidationError as exc:
+            raise ValueError(describe(exc, named, path)) from None
+    raise ValueError(describe(first, PlantFile, path))

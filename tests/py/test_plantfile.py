@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -59,9 +61,10 @@ def test_an_expression_plant_loads_and_steps(tmp_path) -> None:
     ('f = "-a*x1 - c*x2"', 'f = "x3"', "unknown symbol 'x3'"),
     ('f = "-a*x1 - c*x2"', 'f = "-a*x1 +"', "cannot parse"),
     ('f = "-a*x1 - c*x2"', 'f = "1/(x1 - x1)"', "is not finite"),
-    ('g = "b"', 'g = "x1"', "g is 0 at"),
+    ('g = "b"', 'g = "x1"', r"dynamics\.g: g changes sign or reaches 0 inside the region: "
+                            r"g\(x1=0\) = 0"),
     ('g = "b"', 'g = "b*x1 + 1.5"', "g changes sign"),
-    ('g = "b"', 'g = "sqrt(x1)"', "cannot be evaluated"),
+    ('g = "b"', 'g = "sqrt(x1)"', r"g takes sqrt\(x1\), whose base x1 is negative"),
     ('order = 2', 'order = 3', "order 3 needs 3 states"),
     ('order = 2', 'order = 5', "order: Input should be less than or equal to 4"),
     ('a = { nominal = 2.0, range = [1.0, 3.0] }', 'a = { nominal = 5.0, range = [1.0, 3.0] }',
@@ -131,3 +134,103 @@ def test_plants_lists_the_library() -> None:
     proc = subprocess.run([sys.executable, "-m", "host_sim", "plants", "nosuch"],
                           capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 2 and "neither a plant file nor a library plant" in proc.stderr
+
+
+# a parameter in a denominator that reaches zero ------------------------------------------
+
+@pytest.mark.parametrize("b", ["b = { nominal = 0.0, range = [0.0, 2.0] }",
+                               "b = { nominal = 1.0, range = [0.0, 2.0] }",
+                               "b = { nominal = 1.0, range = [-1.0, 2.0] }"])
+def test_a_parameter_that_reaches_zero_in_a_denominator_is_named(tmp_path, b: str) -> None:
+    """A ZeroDivisionError (or 'f or g cannot be evaluated', naming neither) before."""
+    path = _write(tmp_path, BASE.replace('g = "b"', 'g = "1/b"').replace(
+        "b = { nominal = 1.0, range = [0.5, 2.0] }", b))
+    with pytest.raises(ValueError,
+                       match=r"dynamics\.g: g divides by b, which .* b=0(?![.\d])") as exc:
+        plantfile.load(path)
+    assert str(exc.value).startswith(f"{path}: dynamics.g: ")
+
+
+def test_a_scenario_value_that_divides_by_zero_is_named(tmp_path) -> None:
+    """The scenario's [plant] parameters set m = 0 for cruise (g = 1/m): a ZeroDivisionError
+    in the first step of the simulation today."""
+    m = plantfile.find("cruise")
+    with pytest.raises(ValueError, match=r"cruise\.toml: with m=0: dynamics\.f: f divides by m, "
+                                         r"which is 0 at m=0"):
+        m.plant({"m": 0.0})
+    with pytest.raises(ValueError, match=r"cruise\.toml: parameters: m = nan is not a finite"):
+        m.plant({"m": float("nan")})
+
+
+def test_a_region_wider_than_a_double_is_named(tmp_path) -> None:
+    path = _write(tmp_path, BASE.replace("[-1.0, 1.0]", "[-1e308, 1e308]", 1))
+    with pytest.raises(ValueError, match=r"states\[0\]\.region: wider than a double holds"):
+        plantfile.load(path)
+
+
+# the schema's messages name the parameter (each failed before: 'parameters.nominal') --------
+
+@pytest.mark.parametrize("old, new, where", [
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = nan, range = [0.5, 2.0]",
+     "parameters.b.nominal: Input should be a finite number"),
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = inf, range = [0.5, 2.0]",
+     "parameters.b.nominal: Input should be a finite number"),
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = 1.0, range = [2.0, 0.5]",
+     "parameters.b.range: range [2.0, 0.5] is reversed"),
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = 1.0, range = [0.5, nan]",
+     "parameters.b.range[1]: Input should be a finite number"),
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = 5.0, range = [0.5, 2.0]",
+     "parameters.b: nominal 5.0 is outside range [0.5, 2.0]"),
+    ("nominal = 1.0, range = [0.5, 2.0]", "nominal = 1.0, range = [0.5, 2.0], unt = \"s\"",
+     "parameters.b: unknown key 'unt'; did you mean 'unit'?"),
+])
+def test_a_bad_parameter_is_named(tmp_path, old: str, new: str, where: str) -> None:
+    path = _write(tmp_path, BASE.replace(old, new))
+    with pytest.raises(ValueError) as exc:
+        plantfile.load(path)
+    assert str(exc.value).startswith(f"{path}: {where}"), str(exc.value)
+
+
+def test_too_many_parameters_are_refused(tmp_path) -> None:
+    """42 parameters: 3**43 corners, 15 GB and counting before."""
+    many = "".join(f"p{i} = {{ nominal = 1.0, range = [0.5, 2.0] }}\n" for i in range(40))
+    path = _write(tmp_path, BASE.replace("[target]", many + "[target]"))
+    with pytest.raises(ValueError, match="parameters: .*at most 16"):
+        plantfile.load(path)
+
+
+def test_sixteen_parameters_load_quickly_and_their_corners_are_bounded(tmp_path) -> None:
+    many = "".join(f"p{i} = {{ nominal = 1.0, range = [0.5, 2.0] }}\n" for i in range(13))
+    g = "b + " + " + ".join(f"p{i}" for i in range(13))
+    path = _write(tmp_path, BASE.replace('g = "b"', f'g = "{g}"').replace(
+        "[target]", many + "[target]"))
+    t0 = time.process_time()
+    m = plantfile.load(path)
+    assert time.process_time() - t0 < 2.0
+    corners = m.corners()
+    assert len(corners) <= plantfile.MAX_CORNERS
+    assert ([-1.0, -1.0], {k: v.range[0] for k, v in m.spec.parameters.items()}) in corners
+
+
+# what is not a plant file ([Errno 21] before) ------------------------------------------------
+
+def test_a_directory_is_not_a_plant_file(tmp_path) -> None:
+    (tmp_path / "d.toml").mkdir()
+    with pytest.raises(ValueError, match=r"d\.toml: is a directory, not a plant file"):
+        plantfile.load(tmp_path / "d.toml")
+    proc = subprocess.run([sys.executable, "-m", "host_sim", "plants", str(tmp_path)],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip() == (f"host_sim: error: {tmp_path}: is a directory, not a plant "
+                                   "file")
+
+
+# the library still loads, its check well under a second -----------------------------------
+
+@pytest.mark.parametrize("path", sorted((REPO / "host_sim" / "plants").glob("*.toml")),
+                         ids=lambda p: p.stem)
+def test_every_library_plant_loads_and_its_region_check_is_quick(path: Path) -> None:
+    m = plantfile.load(path)
+    t0 = time.process_time()
+    plantfile.check_model(m)
+    assert time.process_time() - t0 < 0.5
