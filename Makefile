@@ -308,6 +308,8 @@ fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	  grep -E "^Done|^driver:|stat::number_of_executed_units|stat::peak_rss" $(FUZZ_DIR)/fuzz-$(n).log || true; \
 	  $(if $(FUZZ_LIBFUZZER),$(FUZZ_DIR)/fuzz_$(n) -merge=1 tests/fuzz/corpus/$(n) $(FUZZ_DIR)/work-$(n) \
 	    > $(FUZZ_DIR)/merge-$(n).log 2>&1 && grep -E "MERGE-OUTER: [0-9]+ new files" $(FUZZ_DIR)/merge-$(n).log;,) )
+	@echo "== fuzz_files, $(FUZZ_SECONDS) s (plant files, scenarios, campaigns: tests/fuzz/fuzz_files.py)"
+	$(PY) tests/fuzz/fuzz_files.py --seconds $(FUZZ_SECONDS) --out $(FUZZ_DIR)
 fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	@set -e; $(foreach n,$(FUZZ_NAMES),\
 	  rm -rf $(FUZZ_DIR)/scratch-$(n); mkdir -p $(FUZZ_DIR)/scratch-$(n); \
@@ -315,6 +317,7 @@ fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	    $(FUZZ_DIR)/scratch-$(n) tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) > $(FUZZ_DIR)/burst-$(n).log 2>&1 \
 	    || { tail -n 40 $(FUZZ_DIR)/burst-$(n).log; echo "fuzz_$(n): FAILED (log: $(FUZZ_DIR)/burst-$(n).log)"; exit 1; }; \
 	  echo "fuzz_$(n): 5 s, $$(grep -Eo '([0-9]+ runs)' $(FUZZ_DIR)/burst-$(n).log | tail -n 1), no property failed";)
+	$(PY) tests/fuzz/fuzz_files.py --seconds 5 --out $(FUZZ_DIR)
 
 test-c: $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done

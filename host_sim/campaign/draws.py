@@ -10,6 +10,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
@@ -28,9 +29,10 @@ def load(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     data = files.load_toml(path, "campaign file")
     c = schema.validate(CampaignFile, data, path).model_dump()
-    c["scenario"] = str((path.parent / c["scenario"]).resolve())
+    # realpath, not resolve(): a symbolic link loop is the read's error to report
+    c["scenario"] = os.path.realpath(path.parent / c["scenario"])
     if c["params"] is not None:
-        c["params"] = str((path.parent / c["params"]).resolve())
+        c["params"] = os.path.realpath(path.parent / c["params"])
     c["path"] = str(path)
     setup(c)
     return c

@@ -7,7 +7,7 @@ from pydantic import AfterValidator, Field, ValidationInfo, field_validator
 
 from .common import Strict, ordered_pair
 from .params import FLT_MAX
-from .scenario import MAX_DURATION_S, Duration, before_the_end
+from .scenario import MAX_DURATION_S, Duration, FileStem, PathText, before_the_end
 
 MAX_RUNS = 1_000_000
 MAX_STRESS = 100.0   # ranges widened at most 100 times about their centres
@@ -31,7 +31,7 @@ def _spread(v: float) -> float:
     if v > FLT_MAX:
         raise ValueError("beyond single precision, which the controller sees the state in "
                          f"(at most {FLT_MAX:.6g})")
-    return v
+    return v + 0.0  # -0.0 as 0.0: numpy's uniform(-w, w) refuses high < low by sign
 
 
 Scale = Annotated[list[Annotated[float, AfterValidator(_scale)]],
@@ -67,10 +67,10 @@ class Criteria(Strict):
 class CampaignFile(Strict):
     """A whole campaign file."""
 
-    name: str
-    scenario: str                 # relative to the campaign file; its plant must be a file
+    name: FileStem                # the default output folder is out/campaign/<name>
+    scenario: PathText            # relative to the campaign file; its plant must be a file
     case: str
-    params: str | None = None     # a PARAMS.json instead of the scenario's
+    params: PathText | None = None  # a PARAMS.json instead of the scenario's
     runs: Annotated[int, Field(ge=1, le=MAX_RUNS)]
     seed: Annotated[int, Field(ge=0)] = 0
     duration_s: Duration | None = None   # instead of the scenario's

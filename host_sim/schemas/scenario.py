@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
@@ -53,7 +54,15 @@ def _omega(limit: float, what: str) -> Callable[[float], float]:
     return check
 
 
+def _noise(v: float) -> float:
+    if v > FLT_MAX:
+        raise ValueError(f"at most {FLT_MAX:.6g}: beyond single precision, which the "
+                         "controller sees the state in (and beyond what a uniform draw spans)")
+    return v + 0.0  # -0.0 as 0.0: numpy's uniform(-w, w) refuses high < low by sign
+
+
 Duration = Annotated[float, Field(gt=0), AfterValidator(_duration)]
+Noise = Annotated[float, Field(ge=0), AfterValidator(_noise)]  # +- a uniform draw
 Substeps = Annotated[int, Field(ge=1), AfterValidator(_substeps)]
 F32 = Annotated[float, AfterValidator(_f32)]
 Omega = Annotated[float, AfterValidator(_omega(
@@ -61,6 +70,29 @@ Omega = Annotated[float, AfterValidator(_omega(
 DisturbanceOmega = Annotated[float, AfterValidator(_omega(
     DIST_OMEGA_MAX, f"the finest plant integration, pi * {MAX_SUBSTEPS} sub-steps / "
                     f"{TS_MIN_S:g} s"))]
+
+
+def _path(v: str) -> str:
+    if "\x00" in v:
+        raise ValueError("a path cannot hold a NUL character")
+    return v
+
+
+# a file's name, relative or absolute (at most PATH_MAX / 4: a message names it in full)
+PathText = Annotated[str, Field(max_length=1024), AfterValidator(_path)]
+_STEM = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.+ -]{0,99}")
+
+
+def _stem(v: str) -> str:
+    if not _STEM.fullmatch(v):
+        raise ValueError("names files of the output: 1 to 100 letters, digits, spaces and "
+                         "_ . + -, not starting with . - or a space (no folder, so nothing is "
+                         "written outside the output folder)")
+    return v
+
+
+# What names a file of the output (a case's <name>.csv, a campaign's out/campaign/<name>)
+FileStem = Annotated[str, AfterValidator(_stem)]
 
 
 def before_the_end(transient: float, duration: float | None) -> None:
@@ -96,7 +128,7 @@ class FilePlant(Strict):
     with the true values of some of its parameters (the others: their nominal values)."""
 
     model: Literal["file"]
-    file: str
+    file: PathText
     parameters: dict[str, float] = {}
     x0: list[float] | None = None
 
@@ -146,10 +178,10 @@ class Disturbance(Strict):
     sine_amplitude: list[float] = []
     sine_omega_rad_s: list[DisturbanceOmega] = []
     sine_phase_rad: list[float] = []
-    noise: NonNegative = 0.0
-    seed: int = 0
+    noise: Noise = 0.0
+    seed: Annotated[int, Field(ge=0)] = 0  # numpy's generators take no negative seed
     pulses: list[Pulse] = []
-    measurement_noise: list[NonNegative] = []  # +- on each state the controller sees
+    measurement_noise: list[Noise] = []  # +- on each state the controller sees
 
     @model_validator(mode="after")
     def _same_lengths(self) -> Disturbance:
@@ -163,7 +195,7 @@ class Disturbance(Strict):
 class Case(Strict):
     """[[cases]]: one run of the scenario."""
 
-    name: Annotated[str, Field(min_length=1)]
+    name: FileStem  # the run's files are <name>.csv, ... in the output folder
     title: str | None = None
     overrides: dict[str, Any] = {}
     pulses: list[Pulse] = []
@@ -189,7 +221,7 @@ class ScenarioFile(Strict):
     duration_s: Duration
     substeps: Substeps = 4
     transient_s: NonNegative = 0.0
-    params: str
+    params: PathText
     plant: Annotated[MsdPlant | LinearPlant | FilePlant, Field(discriminator="model")]
     reference: ScenarioReference
     disturbance: Disturbance = Disturbance()
@@ -205,5 +237,6 @@ class ScenarioFile(Strict):
     def _unique_cases(self) -> ScenarioFile:
         names = [c.name for c in self.cases]
         if len(set(names)) != len(names):
-            raise ValueError(f"case names must be unique, got {names}")
+            twice = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"case names must be unique: {', '.join(twice)} more than once")
         return self

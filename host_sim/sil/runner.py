@@ -26,7 +26,7 @@ from host_sim.plant.disturbance import make_disturbance
 from host_sim.plant.from_scenario import make_plant
 from host_sim.sil import params as params_mod
 from host_sim.sil.reference_signal import make_reference
-from host_sim.sil.scenario import Case, Scenario
+from host_sim.sil.scenario import Case, Scenario, case_params  # noqa: F401 - re-exported
 from host_sim.support.atomic import savetxt_atomic, write_text_atomic
 from host_sim.support.interrupt import INTERRUPTIONS, signal_name
 
@@ -135,18 +135,6 @@ def constant_g(spec: dict[str, Any], model: Any) -> float | None:
         if not {str(s) for s in model.g_expr.free_symbols} & states:
             return float(model.g([0.0] * model.order, model.values(spec.get("parameters"))))
     return None
-
-
-def case_params(scenario: Scenario, case: Case,
-                params: dict[str, Any] | None = None) -> dict[str, Any]:
-    """The parameters a case runs with: the scenario's (or params), the case's overrides, and
-    the scenario's reference as the firmware's "reference" section."""
-    base = params if params is not None else scenario.params()
-    p = params_mod.with_overrides(base, case.overrides)
-    ref = make_reference(scenario.reference)
-    p["reference"] = {"amplitude": list(ref.amplitude), "omega_rad_s": list(ref.omega_rad_s),
-                      "phase_rad": list(ref.phase_rad), "offset": ref.offset}
-    return p
 
 
 def run_case(scenario: Scenario, case: Case, make_controller: Callable[[dict], Controller],

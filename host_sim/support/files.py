@@ -74,12 +74,22 @@ def read_text(path: str | Path, what: str, limit: int = TEXT_LIMIT) -> str:
 
 
 def toml_depth(text: str) -> int:
-    """How deep arrays and inline tables nest in TOML text, strings and comments skipped
-    (a conservative scan: brackets of table headers count one level)."""
+    """How deep arrays, inline tables and dotted keys nest in TOML text, strings and
+    comments skipped (a conservative scan: brackets of table headers count one level, and
+    each dot of a key before its '=' or in a header one more)."""
     depth = top = 0
+    key_dots = 0
+    in_key = True  # at the start of a line, before its '='
     i, n = 0, len(text)
     while i < n:
         c = text[i]
+        if c == "\n":
+            in_key, key_dots = depth == 0, 0
+        elif c == "=":
+            in_key = False
+        elif c == "." and in_key:
+            key_dots += 1
+            top = max(top, depth + key_dots)
         if c == "#":
             j = text.find("\n", i)
             i = n if j < 0 else j
@@ -112,11 +122,13 @@ def load_toml(path: str | Path, what: str, limit: int = TEXT_LIMIT) -> dict[str,
     text = read_text(path, what, limit)
     deep = toml_depth(text)
     if deep > TOML_DEPTH:
-        raise ValueError(f"{path}: arrays or inline tables nested {deep} deep, more than a "
-                         f"{what} may nest ({TOML_DEPTH})")
+        raise ValueError(f"{path}: arrays, inline tables or dotted keys nested {deep} deep, "
+                         f"more than a {what} may nest ({TOML_DEPTH})")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    except ValueError as exc:  # tomllib's own: an integer of more than 4300 digits
+        raise ValueError(f"{path}: not valid TOML: {str(exc).split(':')[0]}") from None
     except RecursionError:
         raise ValueError(f"{path}: nested too deep to read (more than {TOML_DEPTH})") from None
