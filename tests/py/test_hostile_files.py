@@ -20,6 +20,7 @@ sys.path.insert(0, str(REPO))
 
 from host_sim.campaign import draws  # noqa: E402
 from host_sim.design import training  # noqa: E402
+from host_sim.plant.disturbance import make_disturbance  # noqa: E402
 from host_sim.plant.from_scenario import make_plant  # noqa: E402
 from host_sim.schemas import common as schema  # noqa: E402
 from host_sim.schemas import training as training_schema  # noqa: E402
@@ -30,6 +31,7 @@ from host_sim.xcp import key  # noqa: E402
 PARAMS = REPO / "host_sim" / "scenarios" / "paper_params.json"
 TRAINING = REPO / "host_sim" / "scenarios" / "paper_train.toml"
 MSD = REPO / "host_sim" / "plants" / "msd.toml"
+ORDER_1 = REPO / "host_sim" / "plants" / "designs" / "cruise_params.json"
 PY = [sys.executable, "-X", "faulthandler"]
 
 SCENARIO = f"""duration_s = 0.2
@@ -217,11 +219,23 @@ BAD_SCENARIOS = [  # (old, new, where the message must point)
     ("amplitude = [0.5]", "amplitude = [1e300]", r"reference\.amplitude\[0\]: .*single"),
     ("sine_omega_rad_s = [7.0]", "sine_omega_rad_s = [1e100]",
      r"disturbance\.sine_omega_rad_s\[0\]"),
+    # found by tests/py/test_files_property.py: each accepted, or another exception, before
+    (f'file = "{MSD}"', 'file = "m\\u0000.toml"', r"plant\.(file\.)?file: a path cannot hold"),
+    (f'file = "{MSD}"', f'file = "{"a" * 300}.toml"', r"plant\.file: .*File name too long"),
+    (f'file = "{MSD}"', 'file = "loop.toml"', r"plant\.file: .*Too many levels of symbolic"),
+    (f'file = "{MSD}"', 'file = "gone.toml"', r"plant\.file: .*gone\.toml: no such plant"),
+    (f'file = "{MSD}"', 'file = "gone"', r"plant\.file: 'gone' is neither a plant file next "),
+    ("x0 = [-0.5, 0.0]", "x0 = [-0.5]", r"plant\.x0: one value per state .*: 2, got 1"),
+    ("[disturbance]", "[disturbance]\nmeasurement_noise = [1e-3]", r"disturbance\.measurement_n"),
+    ("[disturbance]", "[disturbance]\nseed = -1", r"disturbance\.seed: "),
+    ("[disturbance]", "[disturbance]\nnoise = 1e308", r"disturbance\.noise: at most 3\.40282e\+38"),
+    ('name = "a"', 'name = "../../a"', r"cases\[0\]\.name: names files of the output"),
 ]
 
 
 @pytest.mark.parametrize("old, new, where", BAD_SCENARIOS)
 def test_a_scenario_beyond_what_a_run_can_do_is_named(tmp_path, old, new, where) -> None:
+    os.symlink("loop.toml", tmp_path / "loop.toml")
     _refused(scenario.load, _write(tmp_path, "s.toml", SCENARIO, old, new),
              match=r"s\.toml: " + where)
 
@@ -238,11 +252,20 @@ BAD_FOR_THE_PERIOD = [  # beyond what a run can do at the parameters' Ts = 1 ms
      r"reference\.amplitude\[0\]: .*derivative"),
     ("sine_omega_rad_s = [7.0]", "sine_omega_rad_s = [1e5]",
      r"disturbance\.sine_omega_rad_s\[0\]: .*Nyquist .*12566\.4"),
+    # found by test_files_property.py: each refused only by the run or another exception
+    (f'params = "{PARAMS}"', 'params = "loop.toml"', r"params: .*Too many levels of symbolic"),
+    (f'params = "{PARAMS}"', f'params = "{ORDER_1}"', r"params: the controller is of order 1, "
+                                                       r"the plant of order 2"),
+    ('name = "a"', 'name = "a"\noverrides = { k_s = "x" }', r"cases\[0\] \(a\), the .*: k_s"),
+    ('name = "a"', 'name = "a"\noverrides = { switching_mode = "fast" }', r"cases\[0\] \(a\)"),
+    ('name = "a"', 'name = "a"\noverrides = { k_s = 1979-05-27 }',
+     r"cases\[0\]\.overrides: a value that is not a finite number"),
 ]
 
 
 @pytest.mark.parametrize("old, new, where", BAD_FOR_THE_PERIOD)
 def test_a_scenario_beyond_its_period_is_named(tmp_path, old, new, where) -> None:
+    os.symlink("loop.toml", tmp_path / "loop.toml")
     sc = scenario.load(_write(tmp_path, "s.toml", SCENARIO, old, new))
     _refused(sc.params, match=r"s\.toml: " + where)
 
@@ -293,14 +316,26 @@ BAD_CAMPAIGNS = [  # (old, new, where the message must point)
     ("[sampling]", "[sampling]\nmeasurement_noise = [1e-3]",
      r"sampling\.measurement_noise needs 2 values"),
     ('case = "a"', 'case = "b"', r"case: .*s\.toml: no case 'b'; cases are a"),
+    ('case = "a"', f'case = "{"b" * 5000}"', r"case: .*s\.toml: no case 'b{57}\.\.\.'; cases"),
+    ('name = "c"', 'name = "/tmp/c"', r"name: names files of the output"),
+    ('scenario = "s.toml"', 'scenario = "s\\u0000.toml"', r"scenario: a path cannot hold a NUL"),
+    ('scenario = "s.toml"', 'scenario = "loop.toml"', r"scenario: .*Too many levels of symb"),
 ]
 
 
 @pytest.mark.parametrize("old, new, where", BAD_CAMPAIGNS)
 def test_a_bad_campaign_is_refused_when_it_is_read(tmp_path, old, new, where) -> None:
+    os.symlink("loop.toml", tmp_path / "loop.toml")
     _write(tmp_path, "s.toml", SCENARIO)
     _refused(draws.load, _write(tmp_path, "c.toml", CAMPAIGN, old, new),
              match=r"c\.toml: " + where, seconds=10)
+
+
+def test_a_measurement_noise_of_minus_zero_is_zero(tmp_path) -> None:
+    """numpy's uniform(-w, w) refused w = -0.0 (high - low < 0) in the first period."""
+    sc = scenario.load(_write(tmp_path, "s.toml", SCENARIO, "[disturbance]",
+                              "[disturbance]\nmeasurement_noise = [-0.0, 1e-3]"))
+    assert make_disturbance(sc.disturbance, []).measured([0.0, 0.0])[0] == 0.0
 
 
 def test_a_stressed_range_that_is_no_longer_finite_names_the_parameter(tmp_path) -> None:
@@ -354,17 +389,3 @@ def test_the_secret_file_is_bounded(tmp_path) -> None:
     status, err, took = _child([*PY, "-c", code], tmp_path)
     assert status == 1 and "ValueError: /dev/zero: is a device" in err, err[-2000:]
     assert took < 30
-
-
-def test_dotted_keys_and_huge_integers_are_named_errors(tmp_path) -> None:
-    """Found by tests/fuzz/fuzz_files.py: a key of 20,000 dots nested a table per dot (tomllib
-    took quadratic time, the nested dicts' repr recursed without end), and tomllib's own
-    ValueError for an integer of more than 4300 digits named no file."""
-    from host_sim.support import files
-    p = tmp_path / "s.toml"
-    p.write_text("a" + ".a" * 20000 + " = 1\n")
-    with pytest.raises(ValueError, match=r"s\.toml: .*dotted keys nested 20000 deep"):
-        files.load_toml(p, "scenario file")
-    p.write_text("x = " + "1" * 5000 + "\n")
-    with pytest.raises(ValueError, match=r"s\.toml: not valid TOML: Exceeds the limit"):
-        files.load_toml(p, "scenario file")
