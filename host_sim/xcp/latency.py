@@ -64,7 +64,8 @@ def round_trips(bus: can.BusABC, count: int = 1000, cmd_id: int = 0x7F0, res_id:
                 timeout: float = 0.5, gap_s: float = 0.0) -> RoundTrips:
     """count GET_STATUS round trips on an open bus (CONNECT first, DISCONNECT after);
     ValueError when the slave does not answer CONNECT."""
-    bus.set_filters([{"can_id": res_id, "can_mask": 0x7FF, "extended": False}])
+    # no receive filter: over the CAN-socket stand-in a filtered socket can be readable for a
+    # frame the filter then drops, and a recv that should not wait blocks; _ask sorts by id
     answer, _ = _ask(bus, cmd_id, res_id, CONNECT, timeout)
     if answer is None or answer[0] != 0xFF:
         raise ValueError(f"no XCP slave answered CONNECT on 0x{cmd_id:03X}/0x{res_id:03X} "
