@@ -152,7 +152,9 @@ help:
 	@echo "make fuzz       every fuzzer (PARAMS.json, replay CSV, CAN frames, ctl_step) under"
 	@echo "                ASan+UBSan for FUZZ_SECONDS each (default 60); libFuzzer with clang,"
 	@echo "                a random driver with gcc; inputs that reach new code are merged"
-	@echo "                into tests/fuzz/corpus/ (libFuzzer)"
+	@echo "                into tests/fuzz/corpus/ (libFuzzer); then fuzz_files (Python: plant"
+	@echo "                files, scenarios, campaigns) for FUZZ_SECONDS, failures in"
+	@echo "                build/fuzz/crash-files-*"
 	@echo "make fuzz-burst the same, 5 s each, into a scratch corpus (part of make test)"
 	@echo "make target     the STM32F405/407 image build/target/rbfctl.{elf,bin,map}, with the"
 	@echo "                size, stack and double-precision report (fails over budget)"
@@ -297,7 +299,7 @@ $(FUZZ_DIR)/fuzz_%: tests/fuzz/fuzz_%.c $(FUZZ_SRC) $(wildcard tests/fuzz/*.h $(
 # make fuzz runs each fuzzer from its corpus into a work folder, then (libFuzzer) merges into
 # tests/fuzz/corpus/NAME only the inputs that reach new code, so the kept corpus stays small.
 # The burst of make test works in a scratch folder and keeps nothing.
-fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
+fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES)) $(BUILD)/libctl_sil.so
 	@set -e; $(foreach n,$(FUZZ_NAMES),\
 	  echo "== fuzz_$(n), $(FUZZ_SECONDS) s ($(if $(FUZZ_LIBFUZZER),libFuzzer,random driver))"; \
 	  mkdir -p $(FUZZ_DIR)/work-$(n); \
@@ -309,15 +311,15 @@ fuzz: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 	  $(if $(FUZZ_LIBFUZZER),$(FUZZ_DIR)/fuzz_$(n) -merge=1 tests/fuzz/corpus/$(n) $(FUZZ_DIR)/work-$(n) \
 	    > $(FUZZ_DIR)/merge-$(n).log 2>&1 && grep -E "MERGE-OUTER: [0-9]+ new files" $(FUZZ_DIR)/merge-$(n).log;,) )
 	@echo "== fuzz_files, $(FUZZ_SECONDS) s (plant files, scenarios, campaigns: tests/fuzz/fuzz_files.py)"
-	$(PY) tests/fuzz/fuzz_files.py --seconds $(FUZZ_SECONDS) --out $(FUZZ_DIR)
-fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
+	@$(PY) tests/fuzz/fuzz_files.py --seconds $(FUZZ_SECONDS) --out $(FUZZ_DIR)
+fuzz-burst: $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES)) $(BUILD)/libctl_sil.so
 	@set -e; $(foreach n,$(FUZZ_NAMES),\
 	  rm -rf $(FUZZ_DIR)/scratch-$(n); mkdir -p $(FUZZ_DIR)/scratch-$(n); \
 	  $(FUZZ_DIR)/fuzz_$(n) -max_total_time=5 -artifact_prefix=$(FUZZ_DIR)/crash-$(n)- \
 	    $(FUZZ_DIR)/scratch-$(n) tests/fuzz/corpus/$(n) $(FUZZ_SEEDS_$(n)) > $(FUZZ_DIR)/burst-$(n).log 2>&1 \
 	    || { tail -n 40 $(FUZZ_DIR)/burst-$(n).log; echo "fuzz_$(n): FAILED (log: $(FUZZ_DIR)/burst-$(n).log)"; exit 1; }; \
 	  echo "fuzz_$(n): 5 s, $$(grep -Eo '([0-9]+ runs)' $(FUZZ_DIR)/burst-$(n).log | tail -n 1), no property failed";)
-	$(PY) tests/fuzz/fuzz_files.py --seconds 5 --out $(FUZZ_DIR)
+	@$(PY) tests/fuzz/fuzz_files.py --seconds 5 --out $(FUZZ_DIR)
 
 test-c: $(TEST_BIN)
 	@set -e; for t in $(TEST_BIN); do echo "== $$t"; $$t; done

@@ -78,15 +78,17 @@ class Scenario:
                              f"plant of order {self.order}")
         for i, case in enumerate(self.cases):
             ts = case.overrides.get("ts_s", params.get("ts_s"))
-            if not isinstance(ts, (int, float)) or not 0 < ts < math.inf:
-                continue  # the parameters' own check says what is wrong with it
+            if not isinstance(ts, (int, float)) or not 0 < ts < FLT_MAX:  # float(10**400)
+                continue  # the parameters' own check (_check_cases) says what is wrong
             ts = float(ts)
             where = (f"{self.path}: cases[{i}].overrides.ts_s: duration_s = "
                      if "ts_s" in case.overrides else f"{duration_from or self.path}: "
                      "duration_s: ")
-            steps = round(self.duration_s / ts)
+            ratio = self.duration_s / ts  # inf at ts_s = 5e-324
+            steps = round(ratio) if ratio < 1e15 else ratio
             if steps > MAX_STEPS:
-                raise ValueError(f"{where}{self.duration_s:g} s at ts_s = {ts:g} s is {steps} "
+                count = str(steps) if isinstance(steps, int) else f"{steps:.3g}"
+                raise ValueError(f"{where}{self.duration_s:g} s at ts_s = {ts:g} s is {count} "
                                  f"steps, more than a run may have ({MAX_STEPS})")
             if steps < 1:
                 raise ValueError(f"{where}{self.duration_s:g} s at ts_s = {ts:g} s is no "
@@ -94,7 +96,6 @@ class Scenario:
             self._check_signals(ts, int(params.get("order", 1)),
                                 f" (ts_s = {ts:g} s of case {case.name})"
                                 if "ts_s" in case.overrides else f" (ts_s = {ts:g} s)")
-
         self._check_cases(params)
 
     def _check_cases(self, params: dict[str, Any]) -> None:

@@ -8,9 +8,10 @@ of the controller's order, x0 and the measurement noise one value per state, the
 parameters with the case's overrides accepted by the firmware, 1..MAX_STEPS periods; a
 campaign's first draw finite), or it is refused with a ValueError each of whose lines names
 the file (or a file it names) and says where. Either way: within CPU_LIMIT seconds, with no
-warning printed, no file created, written or removed anywhere (an audit hook refuses it, and
-the example folder, the temporary folder and the library's folders are compared before and
-after), and no child process (the audit hook refuses it; psutil counts the children).
+warning or anything else printed, no file created, written or removed anywhere (an audit
+hook refuses it, and the example folder, a private temporary folder, the repository's top and
+the library's folders are listed before and after), and no child process (the audit hook
+refuses it; psutil counts the children).
 """
 from __future__ import annotations
 
@@ -23,6 +24,7 @@ import signal
 import sys
 import tempfile
 import time
+import traceback
 import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager, redirect_stderr, redirect_stdout
@@ -48,7 +50,6 @@ from host_sim.sil.runner import case_params  # noqa: E402
 CPU_LIMIT = 2.0     # seconds of CPU per load
 WALL_LIMIT = 30.0   # a load still running after this is a hang (the alarm ends it)
 LINE_LIMIT = 4000   # characters in one line of a message (paths: at most 1024 each)
-TOP = {"plant": "plant.toml", "scenario": "scenario.toml", "campaign": "campaign.toml"}
 WATCHED = [REPO, REPO / "host_sim" / "plants", REPO / "host_sim" / "plants" / "designs",
            REPO / "host_sim" / "scenarios", REPO / "host_sim" / "campaigns", REPO / "tests" / "py",
            REPO / "tests" / "fuzz"]
@@ -67,7 +68,7 @@ KNOWN: dict[str, Callable[[str, str, Case], bool]] = {
     # plant/region_check.py: a region or parameter range near the largest double overflows
     # numpy (0.5 * (lo + hi), hi - lo), and its RuntimeWarnings are printed
     "region_check warns of overflow": lambda failure, message, case: failure.startswith(
-        "printed a warning (region_check.py:"),
+        "printed a warning (") and "region_check.py:" in failure.split("):")[0],
     # plant/python_plant.py: python = "module:Class" imports any module, whose top-level
     # code runs: antigravity opens a web browser (a child process), this prints to stdout
     "python imports any module": lambda failure, message, case: any(
@@ -164,15 +165,15 @@ def sane_case(sc: scenario.Scenario, case: scenario.Case, params: dict[str, Any]
     """What run_case does before its first period, for one case of an accepted scenario (a
     ValueError here is one the load should have given)."""
     p = case_params(sc, case, params)
+    verdict = firmware_verdict(json.dumps(p).encode())
+    if verdict is not None:
+        raise PropertyFailed(f"accepted, but the firmware rejects case {case.name}: {verdict}")
     ts = float(p["ts_s"])
     steps = round(sc.duration_s / ts)
     if not 1 <= steps <= MAX_STEPS or not 1 <= sc.substeps <= MAX_SUBSTEPS:
         raise PropertyFailed(f"accepted {steps} steps of {ts} s, {sc.substeps} substeps")
     if not 0 <= sc.transient_s < sc.duration_s:
         raise PropertyFailed(f"accepted transient_s {sc.transient_s} of {sc.duration_s}")
-    verdict = firmware_verdict(json.dumps(p).encode())
-    if verdict is not None:
-        raise PropertyFailed(f"accepted, but the firmware rejects case {case.name}: {verdict}")
     if p["order"] != order:
         raise PropertyFailed(f"accepted a plant of order {order} for a controller of "
                              f"order {p['order']}")
@@ -217,6 +218,20 @@ def load_campaign(path: Path) -> str:
         _finite(f"draw 0's {k}", v)
     draws.physical(model, [d["values"]])
     return f"campaign {c['name']}, {c['runs']} runs"
+
+
+def warm_up(root: Path) -> None:
+    """One load of each kind outside the property: the modules the loaders import lazily
+    (and their byte code, which the property would see written) are loaded before it runs."""
+    import random
+
+    from files_gen import RandomDraw, gen_case
+    draw = RandomDraw(random.Random(0))
+    for kind, load in LOADERS.items():
+        try:
+            load(write(gen_case(draw, kind, mutate=False), root))
+        except (ValueError, PropertyFailed):
+            pass  # the property says so when it loads the kind
 
 
 LOADERS: dict[str, Callable[[Path], str]] = {"plant": load_plant, "scenario": load_scenario,
@@ -278,10 +293,19 @@ def check(case: Case, root: Path) -> Outcome:
     accepted, text, failure = False, "", None
     t0 = time.process_time()
     printed = io.StringIO()
+    caught: list[str] = []
+
+    def shown(message: Any, category: type, filename: str, lineno: int, *rest: Any) -> None:
+        frames = [f for f in traceback.extract_stack()[:-1] if "host_sim" in f.filename]
+        where = f"{Path(filename).name}:{lineno}" + (
+            f" from {Path(frames[-1].filename).name}:{frames[-1].lineno}" if frames else "")
+        caught.append(f"({where}): {category.__name__}: {message}")
+
     try:
-        with warnings.catch_warnings(record=True) as caught, _alarm(WALL_LIMIT), \
-                redirect_stdout(printed), redirect_stderr(printed):
+        with warnings.catch_warnings(), _alarm(WALL_LIMIT), redirect_stdout(printed), \
+                redirect_stderr(printed):
             warnings.simplefilter("always")
+            warnings.showwarning = shown
             _WATCH["on"], _WATCH["events"] = True, []
             try:
                 text = LOADERS[case.kind](path)
@@ -293,9 +317,7 @@ def check(case: Case, root: Path) -> Outcome:
         if printed.getvalue():  # the CLI would show it beside its own line
             failure = f"printed {printed.getvalue()[:300]!r}"
         if caught:
-            w = caught[0]
-            failure = (f"printed a warning ({Path(w.filename).name}:{w.lineno}): "
-                       f"{w.category.__name__}: {w.message}")
+            failure = f"printed a warning {caught[0]}"
     except PropertyFailed as exc:
         failure = str(exc)
     except Forbidden:

@@ -256,8 +256,8 @@ def mutate_doc(d: Draw, doc: dict[str, Any], note: list[str]) -> dict[str, Any]:
         return doc
     box, k = d.choice(slots)
     old = box[k]
-    how = d.choice(["drop", "copy", "retype", "extreme", "expression", "path", "python",
-                    "grow"])
+    kinds = ["drop", "copy", "retype", "extreme", "path", "python", "grow"]
+    how = d.choice(kinds + ["expression"] * 2 if isinstance(old, str) else kinds)
     if how == "drop":
         del box[k]
     elif how == "copy" and isinstance(box, dict):
@@ -267,22 +267,24 @@ def mutate_doc(d: Draw, doc: dict[str, Any], note: list[str]) -> dict[str, Any]:
     elif how == "copy":
         box.append(copy.deepcopy(old))
     elif how == "retype":
-        box[k] = d.choice([str(old), [old], {"v": old}, None if False else True, 1, 1.5])
+        box[k] = d.choice([str(old), [old], {"v": old}, True, 1, 1.5])
     elif how == "extreme":
         box[k] = d.choice(EXTREMES)
-    elif how == "expression" and isinstance(old, str):
+    elif how == "expression":
         box[k] = _expression(d, old)
     elif how == "path":
         box[k] = d.choice(PATHS)
-    elif how == "python" and isinstance(box, dict):
+    elif how == "python":  # a plant class instead of (or beside) the expressions
+        k, box = "python", doc
         doc["python"] = d.choice(PYTHON)
         if d.integer(0, 1):
             doc.pop("dynamics", None)
-    elif how == "grow":
-        box[k] = [copy.deepcopy(old)] * d.choice([5, 17, 100]) if not isinstance(old, str) \
-            else old * d.choice([2, 1000, 100_000])
-    note.append(f"{how} at {k!r}: {short(box.get(k) if isinstance(box, dict) else None)}"
-                if isinstance(box, dict) else f"{how} at [{k}]")
+    elif isinstance(old, str):  # grow
+        box[k] = old * min(d.choice([2, 1000, 100_000]), (1 << 20) // max(len(old), 1) + 1)
+    else:
+        box[k] = [copy.deepcopy(old)] * d.choice([5, 17, 100])
+    shown = short(box[k]) if how != "drop" and not how.startswith("copy") else ""
+    note.append(f"{how} at {k!r}" + (f": {shown}" if shown else ""))
     return doc
 
 

@@ -78,9 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     failures: dict[str, Path] = {}
     scratch = Path(tempfile.mkdtemp(prefix="fuzz_files-"))
     try:
-        warm = files_gen.RandomDraw(random.Random(0))
-        for kind in KINDS:  # the lazy imports, before the property watches for files
-            files_check.check(files_gen.gen_case(warm, kind, mutate=False), scratch / "warm")
+        files_check.warm_up(scratch / "warm")
         end = time.monotonic() + a.seconds
         while time.monotonic() < end:
             kind = KINDS[runs % len(KINDS)]
@@ -103,11 +101,13 @@ def main(argv: list[str] | None = None) -> int:
                 worst = (out.cpu, f"{kind}: {'; '.join(case.note) or 'unmutated'}")
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
-    known = ", ".join(f"{n} x{k}" for k, n in files_check.KNOWN_SEEN.items())
-    detail = (f"seed {seed}, {accepted} accepted, worst CPU {worst[0]:.2f} s per load "
-              f"({worst[1][:60]})" + (f"; known defects: {known}" if known else ""))
+    known = ", ".join(f"{k}: {n}" for k, n in files_check.KNOWN_SEEN.items())
+    detail = (f"seed {seed}, {accepted} accepted, worst CPU {worst[0]:.2f} s per load"
+              + (f" ({worst[1][:60]})" if worst[1] else "")
+              + (f"; known defects, counted: {known}" if known else ""))
     if failures:
-        print(f"fuzz_files: {a.seconds:g} s, {runs} runs, {len(failures)} properties failed "
+        print(f"fuzz_files: {a.seconds:g} s, {runs} runs, {len(failures)} "
+              f"{'property' if len(failures) == 1 else 'properties'} failed "
               f"({detail}); inputs in {a.out}/crash-files-*")
         return 1
     print(f"fuzz_files: {a.seconds:g} s, {runs} runs, no property failed ({detail})")

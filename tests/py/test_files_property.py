@@ -54,9 +54,7 @@ def root(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The examples' folder, after one load of each kind (the lazy imports done, so their
     byte code is not a file the property sees written)."""
     base = tmp_path_factory.mktemp("files")
-    warm = files_gen.RandomDraw(__import__("random").Random(0))
-    for kind in KINDS:
-        files_check.check(files_gen.gen_case(warm, kind, mutate=False), base / "warm")
+    files_check.warm_up(base / "warm")
     return base
 
 

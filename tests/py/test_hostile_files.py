@@ -229,7 +229,7 @@ BAD_SCENARIOS = [  # (old, new, where the message must point)
     ("[disturbance]", "[disturbance]\nmeasurement_noise = [1e-3]", r"disturbance\.measurement_n"),
     ("[disturbance]", "[disturbance]\nseed = -1", r"disturbance\.seed: "),
     ("[disturbance]", "[disturbance]\nnoise = 1e308", r"disturbance\.noise: at most 3\.40282e\+38"),
-    ('name = "a"', 'name = "../../a"', r"cases\[0\]\.name: names files of the output"),
+    ('name = "a"', 'name = "/tmp/a"', r"cases\[0\]\.name: names files of the output"),
 ]
 
 
@@ -258,6 +258,8 @@ BAD_FOR_THE_PERIOD = [  # beyond what a run can do at the parameters' Ts = 1 ms
                                                        r"the plant of order 2"),
     ('name = "a"', 'name = "a"\noverrides = { k_s = "x" }', r"cases\[0\] \(a\), the .*: k_s"),
     ('name = "a"', 'name = "a"\noverrides = { switching_mode = "fast" }', r"cases\[0\] \(a\)"),
+    ('name = "a"', f'name = "a"\noverrides = {{ ts_s = 1{"0" * 400} }}', r"cases\[0\] \(a\)"),
+    ('name = "a"', 'name = "a"\noverrides = { ts_s = 5e-324 }', r"cases.*ts_s: .* inf steps"),
     ('name = "a"', 'name = "a"\noverrides = { k_s = 1979-05-27 }',
      r"cases\[0\]\.overrides: a value that is not a finite number"),
 ]
@@ -317,7 +319,7 @@ BAD_CAMPAIGNS = [  # (old, new, where the message must point)
      r"sampling\.measurement_noise needs 2 values"),
     ('case = "a"', 'case = "b"', r"case: .*s\.toml: no case 'b'; cases are a"),
     ('case = "a"', f'case = "{"b" * 5000}"', r"case: .*s\.toml: no case 'b{57}\.\.\.'; cases"),
-    ('name = "c"', 'name = "/tmp/c"', r"name: names files of the output"),
+    ('name = "c"', 'name = "../../c"', r"name: names files of the output"),
     ('scenario = "s.toml"', 'scenario = "s\\u0000.toml"', r"scenario: a path cannot hold a NUL"),
     ('scenario = "s.toml"', 'scenario = "loop.toml"', r"scenario: .*Too many levels of symb"),
 ]
