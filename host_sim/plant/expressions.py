@@ -18,6 +18,7 @@ from __future__ import annotations
 import ast
 import io
 import math
+import os
 import re
 import signal
 import threading
@@ -43,6 +44,8 @@ MAX_DIGITS = 30
 MAX_EXPONENT = 64
 MAX_BITS = 1023       # an exact integer or fraction beyond this is no double
 PARSE_SECONDS = 2.0   # sympy's parse and lambdify of one expression (the library's: ~10 ms)
+TIME_SCALE_VAR = "HOST_SIM_TIME_SCALE"  # multiplies every time limit of a load (slow machines)
+MAX_TIME_SCALE = 1000.0
 
 _OPERATORS = {"+", "-", "*", "/", "**", "(", ")", ","}
 _DECIMAL = re.compile(r"^(\d[\d_]*)?(\.[\d_]*)?([eE][+-]?\d[\d_]*)?$")
@@ -54,11 +57,31 @@ class _OutOfTime(BaseException):
     """The time limit's alarm: a BaseException, so no `except Exception` swallows it."""
 
 
+def time_scale() -> float:
+    """The factor HOST_SIM_TIME_SCALE puts on every time limit of a load: 1 when unset, a
+    number in [1, MAX_TIME_SCALE] otherwise. The limits are wall clock, set for a machine of
+    today; an emulated one (qemu tcg runs at about 1.5 % of real speed, and tools/vm sets
+    100) or a heavily loaded one needs them longer. A bad value is a ValueError naming it."""
+    text = os.environ.get(TIME_SCALE_VAR, "").strip()
+    if not text:
+        return 1.0
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not 1.0 <= value <= MAX_TIME_SCALE:  # also refuses nan
+        raise ValueError(f"{TIME_SCALE_VAR}={short(text)!r}: give a number from 1 to "
+                         f"{MAX_TIME_SCALE:g} (the factor on a load's time limits), or unset it")
+    return value
+
+
 @contextmanager
 def time_limit(seconds: float, where: str, what: str = "sympy") -> Iterator[None]:
-    """Raise ValueError naming where if the block takes longer than seconds (wall clock).
-    SIGALRM with setitimer, in the main thread only (signals are delivered there): in any
-    other thread the block runs unbounded. The previous handler and timer are restored."""
+    """Raise ValueError naming where if the block takes longer than seconds times
+    time_scale() (wall clock). SIGALRM with setitimer, in the main thread only (signals are
+    delivered there): in any other thread the block runs unbounded. The previous handler
+    and timer are restored."""
+    seconds *= time_scale()
     if threading.current_thread() is not threading.main_thread() or \
             not hasattr(signal, "setitimer"):
         yield

@@ -8,7 +8,7 @@ copied under a misspelt name, retyped; numbers at their extremes; expressions be
 pointed at a directory, /dev/zero, a FIFO, a symbolic link loop or nothing; the TOML broken or
 nested deep. `make fuzz` runs the same property for FUZZ_SECONDS (tests/fuzz/fuzz_files.py).
 
-FILES_PROPERTY_EXAMPLES sets the examples per kind (default 120, about 15 s in all here);
+FILES_PROPERTY_EXAMPLES sets the examples per kind (default 200, about 25 s in all here);
 FILES_PROPERTY_EXAMPLES=2000 for a longer search.
 """
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 import pytest
-from hypothesis import HealthCheck, Phase, given, note, settings
+from hypothesis import HealthCheck, Phase, given, note, settings, target
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "fuzz"))
@@ -28,11 +28,11 @@ import files_check  # noqa: E402
 import files_gen  # noqa: E402
 
 T = TypeVar("T")
-EXAMPLES = int(os.environ.get("FILES_PROPERTY_EXAMPLES", "120"))
+EXAMPLES = int(os.environ.get("FILES_PROPERTY_EXAMPLES", "200"))
 KINDS = ["plant", "scenario", "campaign"]
 # no explain phase: it traces the code it reruns, and the CPU a load takes is the property's
 SETTINGS = settings(max_examples=EXAMPLES, deadline=None, database=None,
-                    phases=[Phase.explicit, Phase.generate, Phase.shrink],
+                    phases=[Phase.explicit, Phase.generate, Phase.target, Phase.shrink],
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 
@@ -71,7 +71,7 @@ def _show(case: files_gen.Case) -> None:
 def test_a_shared_file_is_sane_or_refused_by_name(root: Path, kind: str, data: Any) -> None:
     case = files_gen.gen_case(HypothesisDraw(data), kind)
     _show(case)
-    files_check.check(case, root / kind)
+    target(files_check.check(case, root / kind).cpu, label="CPU seconds of the load")
 
 
 @pytest.mark.parametrize("kind", KINDS)

@@ -36,6 +36,12 @@ PARAMS = ('a = { nominal = 2.0, range = [1.0, 3.0] }\n'
           'b = { nominal = 1.0, range = [0.5, 2.0] }\n')
 
 
+@pytest.fixture(autouse=True)
+def _unscaled_limits(monkeypatch) -> None:
+    """The messages below name the limits as written: no factor from the environment."""
+    monkeypatch.delenv("HOST_SIM_TIME_SCALE", raising=False)
+
+
 def plant_text(f: str | None = None, g: str | None = None, params: str | None = None,
                python: str | None = None) -> str:
     """BASE with f, g, the [parameters] lines or python = "..." replaced."""
@@ -328,6 +334,27 @@ def test_the_parse_runs_under_a_time_limit_that_names_the_field(tmp_path, monkey
     finally:
         signal.signal(signal.SIGALRM, old)
     assert mine == []
+
+
+def test_host_sim_time_scale_lengthens_every_limit_and_a_bad_one_is_named(tmp_path,
+                                                                        monkeypatch) -> None:
+    """HOST_SIM_TIME_SCALE (tools/vm sets 100 for the emulated kernel) multiplies the limit,
+    and the message gives the limit that held; a value that is no factor is refused by name
+    before anything is parsed."""
+    from host_sim.plant import expressions
+    monkeypatch.setattr(expressions, "PARSE_SECONDS", 1e-6)
+    path = write(tmp_path, plant_text(f="-a*x1 - sin(x1)**3 + tanh(a*x1)"))
+    monkeypatch.setenv("HOST_SIM_TIME_SCALE", "4")
+    with pytest.raises(ValueError, match=r"dynamics\.f: sympy took more than 4e-06 s"):
+        plantfile.load(path)
+    for bad in ("abc", "0.5", "nan", "1e9", "-3"):
+        monkeypatch.setenv("HOST_SIM_TIME_SCALE", bad)
+        with pytest.raises(ValueError, match=r"^HOST_SIM_TIME_SCALE=.*give a number from 1 to "
+                                             r"1000"):
+            plantfile.load(path)
+    monkeypatch.setattr(expressions, "PARSE_SECONDS", 2.0)
+    monkeypatch.setenv("HOST_SIM_TIME_SCALE", "100")
+    assert plantfile.load(path).f_expr is not None
 
 
 def test_a_load_in_another_thread_relies_on_the_static_bounds(tmp_path) -> None:

@@ -121,6 +121,8 @@ trap 'rm -rf "$JOB"' EXIT
   # 9p cannot truncate a file that is open but unlinked (pytest's capture does that), so
   # temporary files go to a tmpfs of the VM; /tmp itself is still this machine's.
   echo "export TMPDIR=/dev/shm/tmp"
+  # tcg runs at about 1.5 % of real speed: host_sim's time limits on loading a file grow
+  echo "export HOST_SIM_TIME_SCALE=\${HOST_SIM_TIME_SCALE:-100}"
   [[ -n ${CI:-} ]] && echo "export CI=$(printf '%q' "$CI")"
   printf '%q ' "$@"; echo
 } > "$JOB/cmd.sh"
