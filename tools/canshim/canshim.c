@@ -8,8 +8,11 @@
  * every 16-byte struct can_frame a member sends to all the other members, as a CAN bus
  * delivers a frame to every other socket on the interface. The socket's CAN_RAW_FILTER list
  * is applied on receipt, as the kernel does; SIOCGIFINDEX and SIOCGIFFLAGS answer for any
- * interface name (index 1, up). Abstract AF_UNIX names belong to a network namespace, so
- * every process of one run shares a private namespace (unshare -n) and no other run sees it.
+ * interface name (index 1, up). The bus is named by CANSHIM_BUS (see canshim.h): processes
+ * with the same name, in the same network namespace, are on one bus; tools/with-bus gives
+ * each invocation a private name unless told to join one. On bind() the socket says hello to
+ * the hub and connects to the socket the hub answers from (one per member, so that the
+ * kernel's 10-datagram queue limit does not apply; see canshim_hub.c).
  * read, recv, recvfrom, recvmsg, write, send, sendto and sendmsg are redirected for these
  * sockets only; every other socket goes to libc untouched.
  */
@@ -19,6 +22,9 @@
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -71,12 +77,43 @@ static int is_shim(int fd)
     return (fd >= 0) && (fd < MAX_FD) && socks[fd].active;
 }
 
+/* The hub's address for CANSHIM_BUS; 0 (and a note on stderr) when the name is unusable. */
 static socklen_t hub_address(struct sockaddr_un *a)
 {
-    memset(a, 0, sizeof *a);
-    a->sun_family = AF_UNIX;
-    memcpy(a->sun_path, CANSHIM_HUB, sizeof CANSHIM_HUB - 1U); /* abstract: leading NUL */
-    return (socklen_t)(offsetof(struct sockaddr_un, sun_path) + sizeof CANSHIM_HUB - 1U);
+    const char *bus = getenv("CANSHIM_BUS");
+    if ((bus != NULL) && (bus[0] != '\0') && !canshim_bus_ok(bus)) {
+        fprintf(stderr, "canshim: CANSHIM_BUS='%s' is not a bus name (1 to %u of A-Z a-z 0-9 "
+                ". _ -)\n", bus, CANSHIM_BUS_MAX);
+        return 0;
+    }
+    return canshim_hub_address(a, bus);
+}
+
+/* Join the bus: hello to the hub, its answer names the socket this one connects to. Done
+ * blocking (with a deadline) whatever the socket's O_NONBLOCK; 0 or -1. */
+static int join_bus(int fd)
+{
+    struct sockaddr_un hub;
+    const socklen_t hl = hub_address(&hub);
+    if (hl == 0) {
+        return -1;
+    }
+    const int flags = fcntl(fd, F_GETFL);
+    if ((flags < 0) || (fcntl(fd, F_SETFL, flags & ~O_NONBLOCK) < 0)) {
+        return -1;
+    }
+    load_sendto();
+    load_recvfrom();
+    int ok = real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl) == 1;
+    struct pollfd p = {fd, POLLIN, 0};
+    ok = ok && (poll(&p, 1U, 5000) == 1);
+    struct sockaddr_un from;
+    socklen_t fl = sizeof from;
+    char b = 0;
+    ok = ok && (real_recvfrom(fd, &b, 1U, MSG_DONTWAIT, (struct sockaddr *)&from, &fl) == 1);
+    ok = ok && (b == CANSHIM_ACK) && (connect(fd, (struct sockaddr *)&from, fl) == 0);
+    (void)fcntl(fd, F_SETFL, flags);
+    return ok ? 0 : -1;
 }
 
 /* Whether the socket's CAN_RAW_FILTER list lets the frame through (none set: all). */
@@ -122,10 +159,7 @@ int bind(int fd, const struct sockaddr *addr, socklen_t len)
     if (real_bind(fd, (struct sockaddr *)&me, sizeof(sa_family_t)) < 0) { /* autobind */
         return -1;
     }
-    struct sockaddr_un hub;
-    const socklen_t hl = hub_address(&hub);
-    load_sendto();
-    if (real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl) != 1) {
+    if (join_bus(fd) != 0) {
         errno = ENODEV; /* no hub: as if the interface did not exist */
         return -1;
     }
@@ -180,10 +214,8 @@ int close(int fd)
 {
     load_close();
     if (is_shim(fd)) {
-        struct sockaddr_un hub;
-        const socklen_t hl = hub_address(&hub);
         load_sendto();
-        (void)real_sendto(fd, "B", 1U, MSG_DONTWAIT, (struct sockaddr *)&hub, hl);
+        (void)real_sendto(fd, "B", 1U, MSG_DONTWAIT, NULL, 0); /* to its hub socket */
         socks[fd].active = 0;
     }
     return real_close(fd);
@@ -217,12 +249,11 @@ static ssize_t shim_recv(int fd, void *buf, size_t len, int flags)
     return shim_recvmsg(fd, &m, flags);
 }
 
+/* A frame to the hub: the socket is connected to its own hub socket. */
 static ssize_t shim_send(int fd, const void *buf, size_t len, int flags)
 {
-    struct sockaddr_un hub;
-    const socklen_t hl = hub_address(&hub);
     load_sendto();
-    return real_sendto(fd, buf, len, flags, (struct sockaddr *)&hub, hl);
+    return real_sendto(fd, buf, len, flags, NULL, 0);
 }
 
 ssize_t read(int fd, void *buf, size_t len)
@@ -285,9 +316,8 @@ ssize_t sendmsg(int fd, const struct msghdr *m, int flags)
     if (!is_shim(fd)) {
         return real_sendmsg(fd, m, flags);
     }
-    struct sockaddr_un hub;
     struct msghdr c = *m;
-    c.msg_name = &hub;
-    c.msg_namelen = hub_address(&hub);
+    c.msg_name = NULL; /* to its hub socket, which it is connected to */
+    c.msg_namelen = 0;
     return real_sendmsg(fd, &c, flags);
 }

@@ -1,19 +1,51 @@
 /**
  * @file canshim_hub.c
  * @brief The hub of the stand-in CAN bus (see canshim.c): every datagram a member sends goes
- *        to all the other members. A timing instrument, not CAN. Runs until SIGTERM/SIGINT;
- *        prints how many frames it forwarded and dropped (a member's queue full).
+ *        to all the other members. A socket-level stand-in, not CAN. Runs until
+ *        SIGTERM/SIGINT; prints how many frames it forwarded and how many it dropped.
+ *
+ * A member says hello (one byte) to the bus's address; the hub answers from a socket of its
+ * own for that member, connected to it, and the member connects back. Between two sockets
+ * connected to each other the kernel does not apply net.unix.max_dgram_qlen (10 datagrams
+ * by default), only the sender's send buffer; past that, the hub keeps a member's frames in
+ * a ring of its own (CANSHIM_RING frames) and sends them when the member's socket takes them
+ * again (poll for POLLOUT). A frame is dropped only when that ring is full, so a member that
+ * reads a burst late loses nothing, and no sysctl is ever read or written.
+ *
+ * Usage: canshim_hub [--bus NAME]; exit 0 when stopped, 2 on a bad command line, 3 when the
+ * bus already has a hub (its address is in use), 1 on any other failure.
  */
 #include <errno.h>
+#include <poll.h>
 #include <signal.h>
-#include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <unistd.h>
 
 #include "canshim.h"
+
+#define CANSHIM_RING 8192U /* frames a member may be behind, beyond its socket's buffer */
+#define FRAME_MAX 72U      /* struct canfd_frame */
+
+typedef struct {
+    int fd;
+    int dead;
+    unsigned head;
+    unsigned count;
+    unsigned char (*frames)[FRAME_MAX];
+    unsigned char *lens;
+} member_t;
+
+typedef struct {
+    member_t m[CANSHIM_MAX_MEMBERS];
+    unsigned n;
+    unsigned long forwarded;
+    unsigned long dropped;
+} hub_t;
 
 static volatile sig_atomic_t stop;
 
@@ -23,94 +55,267 @@ static void on_signal(int sig)
     stop = 1;
 }
 
-int main(void)
+static void usage(FILE *to)
 {
-    struct sockaddr_un members[CANSHIM_MAX_MEMBERS];
-    socklen_t lens[CANSHIM_MAX_MEMBERS];
-    unsigned n = 0U;
-    unsigned long forwarded = 0UL;
-    unsigned long dropped = 0UL;
+    fprintf(to,
+            "usage: canshim_hub [--bus NAME]\n"
+            "The hub of the CAN-socket stand-in (tools/canshim): forwards every frame a member\n"
+            "sends to all the other members of the bus. Members are processes run with\n"
+            "LD_PRELOAD=build/host/canshim.so and the same CANSHIM_BUS. Normally started by\n"
+            "tools/with-bus, not by hand.\n"
+            "  --bus NAME  the bus (1 to 64 of A-Z a-z 0-9 . _ -); default: $CANSHIM_BUS, or\n"
+            "              the unnamed bus when that is unset\n"
+            "  --help      this text\n"
+            "Stops on SIGTERM or SIGINT and prints the frames forwarded and dropped. Exit 3:\n"
+            "the bus already has a hub. It never changes a sysctl.\n");
+}
+
+/* Whether errno says the member's socket is gone. */
+static int gone(int err)
+{
+    return (err == ECONNREFUSED) || (err == ENOTCONN) || (err == EPIPE) || (err == ECONNRESET);
+}
+
+static int would_block(int err)
+{
+    return (err == EAGAIN) || (err == EWOULDBLOCK) || (err == ENOBUFS);
+}
+
+/* Send member j's queued frames until its socket is full again. */
+static void flush(hub_t *h, member_t *j)
+{
+    while ((j->count > 0U) && !j->dead) {
+        const ssize_t r = send(j->fd, j->frames[j->head], j->lens[j->head], MSG_DONTWAIT);
+        if ((r < 0) && would_block(errno)) {
+            return;
+        }
+        if ((r < 0) && gone(errno)) {
+            j->dead = 1;
+            return;
+        }
+        if (r < 0) {
+            h->dropped++;
+        } else {
+            h->forwarded++;
+        }
+        j->head = (j->head + 1U) % CANSHIM_RING;
+        j->count--;
+    }
+}
+
+/* One frame from member `from` to every other member, in order behind what each has queued. */
+static void forward(hub_t *h, unsigned from, const unsigned char *buf, size_t len)
+{
+    for (unsigned i = 0U; i < h->n; i++) {
+        member_t *j = &h->m[i];
+        if ((i == from) || j->dead) {
+            continue;
+        }
+        if (j->count == 0U) {
+            const ssize_t r = send(j->fd, buf, len, MSG_DONTWAIT);
+            if (r == (ssize_t)len) {
+                h->forwarded++;
+                continue;
+            }
+            if ((r < 0) && gone(errno)) {
+                j->dead = 1;
+                continue;
+            }
+            if ((r >= 0) || !would_block(errno)) {
+                h->dropped++;
+                continue;
+            }
+        }
+        if (j->count == CANSHIM_RING) {
+            h->dropped++; /* the member is CANSHIM_RING frames behind */
+            continue;
+        }
+        const unsigned t = (j->head + j->count) % CANSHIM_RING;
+        memcpy(j->frames[t], buf, len);
+        j->lens[t] = (unsigned char)len;
+        j->count++;
+    }
+}
+
+/* A hello on the bus's address: a socket of the hub's own for the new member. */
+static void join(hub_t *h, int fd)
+{
+    struct sockaddr_un from;
+    socklen_t fl = sizeof from;
+    unsigned char b = 0U;
+    const ssize_t len = recvfrom(fd, &b, 1U, MSG_DONTWAIT, (struct sockaddr *)&from, &fl);
+    if ((len != 1) || (b != (unsigned char)CANSHIM_HELLO)) {
+        return;
+    }
+    if (h->n == CANSHIM_MAX_MEMBERS) {
+        fprintf(stderr, "canshim_hub: %d members already: one more refused\n",
+                CANSHIM_MAX_MEMBERS);
+        return;
+    }
+    member_t *m = &h->m[h->n];
+    memset(m, 0, sizeof *m);
+    m->fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+    struct sockaddr_un any;
+    memset(&any, 0, sizeof any);
+    any.sun_family = AF_UNIX;
+    m->frames = malloc(CANSHIM_RING * sizeof *m->frames);
+    m->lens = malloc(CANSHIM_RING);
+    const int big = 1 << 20; /* as far as net.core.wmem_max lets it */
+    if ((m->fd < 0) || (m->frames == NULL) || (m->lens == NULL) ||
+        (bind(m->fd, (struct sockaddr *)&any, sizeof(sa_family_t)) != 0) ||
+        (connect(m->fd, (struct sockaddr *)&from, fl) != 0) ||
+        (setsockopt(m->fd, SOL_SOCKET, SO_SNDBUF, &big, sizeof big) != 0) ||
+        (send(m->fd, "A", 1U, MSG_DONTWAIT) != 1)) {
+        perror("canshim_hub: a member's socket");
+        if (m->fd >= 0) {
+            (void)close(m->fd);
+        }
+        free(m->frames);
+        free(m->lens);
+        return;
+    }
+    h->n++;
+}
+
+/* What member i sent: frames to forward, or its goodbye. */
+static void from_member(hub_t *h, unsigned i)
+{
+    member_t *m = &h->m[i];
+    for (unsigned k = 0U; (k < 64U) && !m->dead; k++) {
+        unsigned char buf[FRAME_MAX + 8U];
+        const ssize_t len = recv(m->fd, buf, sizeof buf, MSG_DONTWAIT);
+        if ((len < 0) && would_block(errno)) {
+            return;
+        }
+        if ((len < 0) || ((len == 1) && (buf[0] == (unsigned char)CANSHIM_BYE))) {
+            m->dead = 1;
+            return;
+        }
+        if ((len > 1) && ((size_t)len <= FRAME_MAX)) {
+            forward(h, i, buf, (size_t)len);
+        }
+    }
+}
+
+/* The members that left or whose socket is gone. */
+static void reap(hub_t *h)
+{
+    unsigned k = 0U;
+    for (unsigned i = 0U; i < h->n; i++) {
+        member_t *m = &h->m[i];
+        if (m->dead) {
+            (void)close(m->fd);
+            free(m->frames);
+            free(m->lens);
+        } else {
+            h->m[k] = *m;
+            k++;
+        }
+    }
+    h->n = k;
+}
+
+static int parse(int argc, char **argv, const char **bus)
+{
+    *bus = getenv("CANSHIM_BUS");
+    for (int i = 1; i < argc; i++) {
+        if ((strcmp(argv[i], "--help") == 0) || (strcmp(argv[i], "-h") == 0)) {
+            usage(stdout);
+            return 0;
+        }
+        if ((strcmp(argv[i], "--bus") == 0) && (i + 1 < argc)) {
+            i++;
+            *bus = argv[i];
+        } else if (strncmp(argv[i], "--bus=", 6U) == 0) {
+            *bus = argv[i] + 6;
+        } else {
+            fprintf(stderr, "canshim_hub: error: %s: unknown option or missing value (see "
+                    "canshim_hub --help)\n", argv[i]);
+            return 2;
+        }
+    }
+    if ((*bus != NULL) && ((*bus)[0] != '\0') && !canshim_bus_ok(*bus)) {
+        fprintf(stderr, "canshim_hub: error: bus name '%s': use 1 to %u of A-Z a-z 0-9 . _ -\n",
+                *bus, CANSHIM_BUS_MAX);
+        return 2;
+    }
+    return -1;
+}
+
+int main(int argc, char **argv)
+{
+    const char *bus = NULL;
+    const int rc = parse(argc, argv, &bus);
+    if (rc >= 0) {
+        return rc;
+    }
+    const char *shown = ((bus != NULL) && (bus[0] != '\0')) ? bus : "(unnamed)";
+    static hub_t h;
+    sigset_t block;
+    sigset_t orig;
+    (void)sigemptyset(&block);
+    (void)sigaddset(&block, SIGTERM);
+    (void)sigaddset(&block, SIGINT);
+    (void)sigprocmask(SIG_BLOCK, &block, &orig);
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     (void)sigaction(SIGTERM, &sa, NULL);
     (void)sigaction(SIGINT, &sa, NULL);
-    /* An AF_UNIX datagram socket queues 10 datagrams by default (net.unix.max_dgram_qlen):
-     * a member that reads a burst of telemetry and DAQ late would lose frames a vcan socket
-     * (hundreds of frames of receive buffer) keeps. The namespace's own limit is raised,
-     * before any socket is made. */
-    FILE *q = fopen("/proc/sys/net/unix/max_dgram_qlen", "w");
-    const int raised = (q != NULL) && (fputs("512\n", q) >= 0);
-    if ((q == NULL) || (fclose(q) != 0) || !raised) {
-        printf("canshim_hub: note: could not raise net.unix.max_dgram_qlen (a member's queue "
-               "holds 10 frames)\n");
-    }
-    const int fd = socket(AF_UNIX, SOCK_DGRAM, 0);
+    const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     struct sockaddr_un me;
-    memset(&me, 0, sizeof me);
-    me.sun_family = AF_UNIX;
-    memcpy(me.sun_path, CANSHIM_HUB, sizeof CANSHIM_HUB - 1U);
-    const socklen_t ml = (socklen_t)(offsetof(struct sockaddr_un, sun_path) + sizeof CANSHIM_HUB - 1U);
-    if ((fd < 0) || (bind(fd, (struct sockaddr *)&me, ml) < 0)) {
+    const socklen_t ml = canshim_hub_address(&me, bus);
+    if (fd < 0) {
+        perror("canshim_hub: socket");
+        return 1;
+    }
+    if (bind(fd, (struct sockaddr *)&me, ml) < 0) {
+        if (errno == EADDRINUSE) {
+            fprintf(stderr, "canshim_hub: error: bus %s already has a hub (its address is in "
+                    "use): join it, or name another bus\n", shown);
+            return 3;
+        }
         perror("canshim_hub: bind");
         return 1;
     }
-    const int big = 1 << 20;
-    (void)setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
-    /* A datagram in a member's queue is charged to the hub's send buffer until read: a large
-     * one (past wmem_max with SO_SNDBUFFORCE, as root) so that one slow member cannot stall
-     * the hub's sends to all the others. */
-    const int huge = 1 << 24;
-    if (setsockopt(fd, SOL_SOCKET, SO_SNDBUFFORCE, &huge, sizeof huge) != 0) {
-        (void)setsockopt(fd, SOL_SOCKET, SO_SNDBUF, &huge, sizeof huge);
-    }
-    printf("canshim_hub: ready\n");
+    printf("canshim_hub: ready on bus %s\n", shown);
     (void)fflush(stdout);
+    struct pollfd p[CANSHIM_MAX_MEMBERS + 1];
     while (!stop) {
-        unsigned char buf[80];
-        struct sockaddr_un from;
-        socklen_t fl = sizeof from;
-        const ssize_t len = recvfrom(fd, buf, sizeof buf, 0, (struct sockaddr *)&from, &fl);
-        if (len < 0) {
+        p[0].fd = fd;
+        p[0].events = POLLIN;
+        for (unsigned i = 0U; i < h.n; i++) {
+            p[i + 1U].fd = h.m[i].fd;
+            p[i + 1U].events = (short)(POLLIN | ((h.m[i].count > 0U) ? POLLOUT : 0));
+            p[i + 1U].revents = 0;
+        }
+        const unsigned np = h.n + 1U;
+        if (ppoll(p, np, NULL, &orig) < 0) {
             if (errno == EINTR) {
                 continue;
             }
-            perror("canshim_hub: recvfrom");
+            perror("canshim_hub: poll");
             return 1;
         }
-        unsigned me_i = n;
-        for (unsigned i = 0U; i < n; i++) {
-            if ((lens[i] == fl) && (memcmp(&members[i], &from, fl) == 0)) {
-                me_i = i;
+        for (unsigned i = 0U; i + 1U < np; i++) {
+            if ((p[i + 1U].revents & POLLOUT) != 0) {
+                flush(&h, &h.m[i]);
+            }
+            if ((p[i + 1U].revents & (POLLIN | POLLERR | POLLHUP)) != 0) {
+                from_member(&h, i);
             }
         }
-        if ((len == 1) && (buf[0] == 'H')) {
-            if ((me_i == n) && (n < CANSHIM_MAX_MEMBERS)) {
-                members[n] = from;
-                lens[n] = fl;
-                n++;
-            }
-            continue;
-        }
-        if ((len == 1) && (buf[0] == 'B')) {
-            if (me_i < n) {
-                members[me_i] = members[n - 1U];
-                lens[me_i] = lens[n - 1U];
-                n--;
-            }
-            continue;
-        }
-        for (unsigned i = 0U; i < n; i++) {
-            if (i == me_i) {
-                continue;
-            }
-            if (sendto(fd, buf, (size_t)len, MSG_DONTWAIT, (struct sockaddr *)&members[i], lens[i]) == len) {
-                forwarded++;
-            } else {
-                dropped++;
+        if ((p[0].revents & POLLIN) != 0) {
+            for (unsigned k = 0U; k < 16U; k++) {
+                const unsigned before = h.n;
+                join(&h, fd);
+                if (h.n == before) {
+                    break;
+                }
             }
         }
+        reap(&h);
     }
-    printf("canshim_hub: %lu frames forwarded, %lu dropped\n", forwarded, dropped);
+    printf("canshim_hub: %lu frames forwarded, %lu dropped\n", h.forwarded, h.dropped);
     return 0;
 }
