@@ -2,27 +2,61 @@
 
 Each file is written under a temporary name in its own folder, flushed, then renamed over the
 final name, so an interrupted run never leaves a half-written file under the final name.
+
+The final file's mode is the one a plain open() would give it: a new file gets 0666 less the
+umask (0644 under the usual umask 022, 0600 under 077; a default ACL of the folder applies as
+well), and a file that is overwritten keeps its mode (its permission bits), as open(path, "w")
+keeps it. The temporary file is created with that mode from the start, never wider.
 """
 from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
+import secrets
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
 
 
+def _create_beside(path: Path) -> tuple[int, Path]:
+    """A new temporary file beside path, created as open() creates files: mode 0666, less the
+    umask (the kernel applies it), exclusive; the descriptor and its name."""
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
+    for _ in range(100):
+        tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.part"
+        try:
+            return os.open(tmp, flags, 0o666), tmp
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"{path.parent}: no free temporary name beside {path.name}")
+
+
+def _existing_mode(path: Path) -> int | None:
+    """The permission bits of the regular file at path, None when there is none."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return stat.S_IMODE(st.st_mode) & 0o777 if stat.S_ISREG(st.st_mode) else None
+
+
 @contextlib.contextmanager
 def atomic_open(path: Path, mode: str = "w", encoding: str | None = "utf-8") -> Iterator[IO]:
-    """Open a temporary file beside path; on a clean exit it replaces path, else it is removed."""
+    """Open a temporary file beside path; on a clean exit it replaces path, else it is removed.
+
+    The file ends with the mode open(path, "w") would leave: an existing file's, else 0666
+    less the umask."""
     path = Path(path)
     if path.is_dir():
         raise ValueError(f"{path}: is a directory; name a file to write")
     if not path.parent.is_dir():
         raise ValueError(f"{path.parent}: no such folder (or not a folder)")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent)
+    fd, tmp = _create_beside(path)
     try:
+        keep = _existing_mode(path)
+        if keep is not None:
+            os.fchmod(fd, keep)
         with os.fdopen(fd, mode, encoding=None if "b" in mode else encoding) as f:
             yield f
             f.flush()
