@@ -2,6 +2,7 @@
 each frame's direction marked from the plant's node."""
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +19,11 @@ def write_logs(msgs: list[can.Message], stem: Path,
     """The frames as a candump .log, a Vector .asc and .blf, and an ASAM MDF 4 .mf4 (python-can's
     writers; the .mf4 through asammdf, which reads it back with the DBC:
     `MDF(path).extract_bus_logging({"CAN": [(DBC, 0)]})`), or those of suffixes. Each file
-    appears whole or not at all (written to a .part first). The .mf4 writer is the slow one:
-    about 50 us a frame, 6 s for a 20 s run at 1 kHz."""
+    appears whole or not at all (written to a .part first), with the mode open() gives a new
+    file (0666 less the umask). The .mf4's start time (its header's start_time) is the first
+    frame's time, so that asammdf shows the frames from 0 s (python-can's writer would take
+    the time of the conversion). The .mf4 writer is the slow one: about 50 us a frame, 6 s for
+    a 20 s run at 1 kHz."""
     unknown = set(suffixes) - set(LOG_SUFFIXES)
     if unknown:
         raise ValueError(f"log formats {sorted(unknown)}: expected some of {LOG_SUFFIXES}")
@@ -32,11 +36,34 @@ def write_logs(msgs: list[can.Message], stem: Path,
         path = stem.with_suffix(suffix)
         tmp = path.with_name(path.name + ".part")
         with writers[suffix](str(tmp)) as log:
+            if suffix == ".mf4":
+                start_mf4_at(log, msgs)
             for m in msgs:
                 log.on_message_received(m)
         tmp.replace(path)
         paths.append(str(path))
     return paths
+
+
+def first_time(msgs: list[can.Message]) -> float | None:
+    """The first frame's timestamp (seconds since the epoch), None without frames or times."""
+    times = [m.timestamp for m in msgs if m.timestamp is not None]
+    return times[0] if times else None
+
+
+def start_mf4_at(writer: Any, msgs: list[can.Message]) -> None:
+    """Set a fresh python-can MF4Writer's start time to the first frame's time: the header's
+    start_time and the offset the writer subtracts from each frame (python-can 4.x keeps it
+    in _start_time and last_timestamp). No frames: the writer's own start is kept."""
+    t0 = first_time(msgs)
+    if t0 is None:
+        return
+    for attr in ("_mdf", "_start_time", "last_timestamp"):
+        if not hasattr(writer, attr):
+            raise RuntimeError(f"python-can's MF4Writer has no {attr}: this python-can "
+                               f"({can.__version__}) is not one host_sim knows")
+    writer._mdf.header.start_time = datetime.fromtimestamp(t0, tz=UTC)
+    writer._start_time = writer.last_timestamp = t0
 
 
 _SENDERS: dict[int, list[str]] | None = None

@@ -59,3 +59,28 @@ def test_a_subset_of_formats_and_a_wrong_one(tmp_path) -> None:
     assert not (tmp_path / "b.mf4").exists()
     with pytest.raises(ValueError, match="log formats"):
         write_logs(_frames(), tmp_path / "c", (".log", ".csv"))
+
+
+def test_the_mf4_starts_at_the_first_frame(tmp_path) -> None:
+    """A log converted long after its run: asammdf shows its frames from 0 s, and the header's
+    start time is the first frame's wall-clock time (python-can alone would take the time of
+    the conversion, and the frames would sit at minus minutes)."""
+    from datetime import UTC
+
+    from asammdf import MDF
+    msgs = _frames()
+    t_first = 1.7e9 + 123.25  # a run at a fixed epoch time, converted now
+    for m in msgs:
+        m.timestamp = m.timestamp - 1_000.0 + t_first
+    paths = write_logs(msgs, tmp_path / "run_bus", (".mf4",))
+    mdf = MDF(paths[0])
+    start = mdf.header.start_time
+    assert start.tzinfo is not None
+    assert abs(start.astimezone(UTC).timestamp() - t_first) < 1e-3
+    decoded = mdf.extract_bus_logging({"CAN": [(str(protocol.DBC), 0)]})
+    u = [s for s in decoded.iter_channels() if s.name == "U"][0]
+    assert abs(u.timestamps[0] - 2e-4) < 1e-6  # the first actuator frame, 0.2 ms after x
+    assert u.timestamps[-1] < 1.0
+    back = list(can.LogReader(paths[0]))  # python-can's reader gives the epoch times back
+    assert abs(back[0].timestamp - t_first) < 1e-3
+    assert abs(back[-1].timestamp - msgs[-1].timestamp) < 1e-3
