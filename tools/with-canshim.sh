@@ -5,7 +5,9 @@
 # `python -m host_sim hil` and build/host/firmware find "vcan0". A timing instrument, not CAN
 # (no bit timing, no arbitration): figures measured with it say canshim. Needs root (for
 # unshare -n) and `make all` (build/host/canshim.so, build/host/canshim_hub). Exits with
-# COMMAND's status; 2 when the stand-in cannot run here.
+# COMMAND's status; 2 when the stand-in cannot run here. The documented way is tools/with-bus
+# (no root, the host's network namespace, named buses: docs/bus.md); this one stays for runs
+# that want a network namespace of their own.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 shim=$PWD/build/host/canshim.so

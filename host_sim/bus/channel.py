@@ -38,17 +38,26 @@ def open_bus(channel: str, interface: str = "socketcan", bitrate: int | None = N
         raise ValueError(
             f"cannot open SocketCAN interface {channel!r}: {exc}. Create a virtual one with "
             f"'ip link add dev {channel} type vcan && ip link set up {channel}' (as root, needs "
-            "the vcan module), or, on a kernel without vcan, run inside tools/vm/run-in-vm.sh "
-            "(make hil does this for you)") from None
+            "the vcan module), or, on a kernel without vcan, run the command under "
+            "tools/with-bus (the CAN-socket stand-in, no root: docs/bus.md; make hil "
+            "TRANSPORT=canshim does this for you)") from None
 
 
 def where_measured() -> str:
     """Where this process runs: the emulated kernel of tools/vm/run-in-vm.sh, the CAN-socket
-    stand-in (tools/canshim), or this host's own vcan."""
+    stand-in (tools/canshim: on which bus, or in tools/with-canshim.sh's private network
+    namespace), or this host's own vcan."""
     if os.environ.get("RBFCTL_TRANSPORT") == "canshim":
-        return (f"canshim: CAN_RAW sockets mapped onto AF_UNIX datagrams in a private network "
-                f"namespace, host kernel Linux {platform.release()} (a timing instrument, not "
-                "CAN)")
+        bus = os.environ.get("CANSHIM_BUS")
+        if os.environ.get("RBFCTL_IN_NETNS"):
+            where = "in a private network namespace"
+        elif bus:
+            where = f"on bus {bus!r} (tools/with-bus)"
+        else:
+            where = "on the unnamed bus"
+        return (f"canshim: CAN_RAW sockets mapped onto AF_UNIX datagrams {where}, host kernel "
+                f"Linux {platform.release()} (a socket-level stand-in, not CAN: no bit timing, "
+                "no arbitration, no error frames)")
     if os.environ.get("RBFCTL_IN_VM"):
         return f"vcan in an emulated kernel (qemu tcg, Linux {platform.release()})"
     return f"vcan on the host kernel (Linux {platform.release()})"
