@@ -75,8 +75,8 @@ all: $(BUILD)/libctl.a $(BUILD)/ctl_replay $(BUILD)/libctl_sil.so $(BUILD)/ctl_b
      $(BUILD)/firmware $(TEST_BIN) $(BUILD)/canshim.so $(BUILD)/canshim_hub $(BUILD)/rbfctl.a2l \
      $(BUILD)/librbfctl_seedkey.so
 
-# The socket-level stand-in for CAN_RAW (timing instrument for kernels without CAN; see
-# tools/canshim/canshim.c): LD_PRELOAD library and its hub. Linux-only host tools.
+# The socket-level stand-in for CAN_RAW (for kernels without vcan; tools/with-bus runs a command
+# on it, docs/bus.md): LD_PRELOAD library and its hub. Linux-only host tools.
 # glibc declares bind, sendto and recvfrom with a transparent union under _GNU_SOURCE (needed
 # for RTLD_NEXT), which -pedantic rejects in their redefinitions: -Wno-pedantic here only.
 SHIM_CFLAGS := $(WARN) $(OPT) -D_GNU_SOURCE -Wno-pedantic
@@ -169,13 +169,16 @@ help:
 	@echo "                run time from RBFCTL_XCP_SECRET_FILE; SEEDKEY_SECRET=FILE compiles it in)"
 	@echo "make bench      benchmarks: controller step (ctl_bench, callgrind), SIL run, numpy"
 	@echo "                comparison; it also builds the MCU image (make target), runs the PIL"
-	@echo "                and a HIL run (in the emulated kernel where there is no vcan)"
+	@echo "                and a HIL run (in the emulated kernel where there is no vcan;"
+	@echo "                TRANSPORT=canshim: over tools/with-bus)"
 	@echo "make paper      reproduce the paper's Section 4 into out/paper/ (SIL)"
 	@echo "make designs    rewrite host_sim/plants/designs/ (PARAMS.json and scenario of every"
 	@echo "                library plant) from the plant files"
 	@echo "make hil        the firmware process against the plant over SocketCAN (vcan0,"
 	@echo "                or an emulated kernel when this one has no vcan) into out/hil/"
 	@echo "                SCENARIO=FILE CASE=NAME: another scenario (a campaign's worst run)"
+	@echo "                TRANSPORT=canshim: over the CAN-socket stand-in instead (tools/with-bus:"
+	@echo "                no vcan, no root, real time at the firmware's rate; docs/bus.md)"
 	@echo "make clean      remove build/ and out/, except build/vm (the downloaded kernel of the"
 	@echo "                emulated one, about 400 MB, which works offline once fetched)"
 	@echo "make distclean  remove build/vm too"
@@ -438,8 +441,18 @@ test-hil: all
 # writer takes about 50 us a frame, 6 s here and some minutes in the emulator.
 # SCENARIO= and CASE= run another scenario (default: the paper's, adapt_sw), for example a
 # campaign's worst run: make hil SCENARIO=out/campaign/paper/worst/run-000042.toml CASE=adapt_sw
+# TRANSPORT=canshim: the same two runs over the CAN-socket stand-in (tools/with-bus, no vcan,
+# no root), natively at the firmware's own rate; inside tools/with-bus that is the default.
+TRANSPORT ?= $(if $(filter canshim,$(RBFCTL_TRANSPORT)),canshim,vcan)
+ifeq ($(TRANSPORT),canshim)
+BUS_WRAP := tools/with-bus --
+else ifeq ($(TRANSPORT),vcan)
+BUS_WRAP := tools/with-vcan.sh
+else
+BUS_WRAP = $(error TRANSPORT=$(TRANSPORT): use vcan (the default) or canshim)
+endif
 hil: all
-	tools/with-vcan.sh sh -c 'lf=; if [ -n "$$RBFCTL_IN_VM" ]; then lf="--log-formats log,asc,blf"; fi; \
+	$(BUS_WRAP) sh -c 'lf=; if [ -n "$$RBFCTL_IN_VM" ]; then lf="--log-formats log,asc,blf"; fi; \
 	  $(PY) -m host_sim hil $(SCENARIO) $(if $(CASE),--case $(CASE)) --mode lockstep --compare-sil --out out/hil $$lf && \
 	  if [ -n "$$RBFCTL_IN_VM" ]; then rt="--rate 25 --steps 1000 --plant-no-rt"; \
 	  else rt="--steps 5000"; fi; \
@@ -456,7 +469,7 @@ bench: all
 	$(PY) -m host_sim bench
 	@$(MAKE) -s target | grep -E '^  (flash|static RAM|control tick)|^xcp:'
 	@$(MAKE) -s pil 2>&1 | grep -E 'out of tolerance|calibration|instructions per'
-	tools/with-vcan.sh $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
+	$(BUS_WRAP) $(PY) -m host_sim hil --steps 2000 --compare-sil -q --out build/bench-hil
 	$(PY) -m host_sim rtbench
 
 paper: all
