@@ -159,11 +159,54 @@ static void queue_telemetry(app_t *a)
     queue(a, &f);
     proto_encode_tlm_bus(&f, &a->rx.stats);
     queue(a, &f);
-    proto_encode_tlm_health(&f, (uint8_t)a->state, a->restarts, a->rx.stats.unknown_id,
+    proto_encode_tlm_health(&f, a->two_sources ? (uint8_t)APP_FAULT_TWO_SOURCES
+                                               : (uint8_t)a->state, a->restarts, a->rx.stats.unknown_id,
                             a->hal.error_frames, a->hal.tx_dropped);
     queue(a, &f);
     proto_encode_tlm_time(&f, (uint8_t)a->tlm_count, a->tick_time_us);
     queue(a, &f);
+}
+
+/* The two-sources check, once per tick (see APP_SOURCES_WINDOW in app.h): more than
+ * APP_SOURCES_MAX_EVENTS source events in this window enter the fault; a window without one
+ * ends it, and the next fresh sample re-enters as after a stale fault. */
+static void check_sources(app_t *a)
+{
+    const uint32_t now = a->rx.stats.bad_counter + a->restarts;
+    const uint32_t events = now - a->source_events;
+    if ((events > APP_SOURCES_MAX_EVENTS) && !a->two_sources) {
+        a->two_sources = true;
+        a->source_faults++;
+    }
+    if ((a->ticks % APP_SOURCES_WINDOW) == 0U) {
+        if (a->two_sources && (events == 0U)) {
+            a->two_sources = false;
+            a->state = APP_RUNNING;
+            a->missing = 0U;
+            a->rejoin = true;
+        } else if (a->two_sources) {
+            /* the next sample's counter is taken whatever it is: the producer that stays
+             * may be the one whose counters were behind */
+            proto_rx_resync(&a->rx);
+        }
+        a->source_events = now;
+    }
+}
+
+/* A tick in the two-sources fault: the safe output; a sample is answered (its counter
+ * echoed) and its time followed (restarts count), but not controlled. */
+static void two_sources_step(app_t *a)
+{
+    uint32_t flags = 0U;
+    if (a->fresh) {
+        uint64_t t_plant = 0U;
+        a->fresh = false;
+        a->t_ctl_us = sample_time(a, &a->latest, &t_plant);
+        a->echo = a->latest.counter;
+    }
+    a->missing = 0U;
+    a->u = ctl_safe_step(&a->ctl, &flags); /* hold, then to u_safe at the slew */
+    a->status = (uint8_t)(PROTO_STATUS_SAFE | limit_status(flags));
 }
 
 static void tick(app_t *a, bool sync, uint32_t fw_time_us)
@@ -171,7 +214,10 @@ static void tick(app_t *a, bool sync, uint32_t fw_time_us)
     proto_frame_t f;
     a->ticks++;
     app_xcp_apply(a); /* between two periods: a calibration takes effect all at once */
-    if (a->fresh) {
+    check_sources(a);
+    if (a->two_sources) {
+        two_sources_step(a);
+    } else if (a->fresh) {
         a->fresh = false;
         a->missing = 0U;
         if (a->state == APP_STALE) {

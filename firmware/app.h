@@ -61,6 +61,40 @@ typedef enum {
                           (held, then to u_safe at the slew limit; see ctl_safe_step) */
 } app_state_t;
 
+/** FW_TLM_HEALTH's FaultState while app_t.two_sources holds (the app_state_t values are
+ *  0..2): samples arrive from two sources (see APP_SOURCES_WINDOW). */
+#define APP_FAULT_TWO_SOURCES 3U
+
+/**
+ * The two-sources fault. Two producers of plant samples on one bus (two plants, or a second
+ * HIL run's) interleave their counters and times: the lagging one's frames are stale or
+ * repeated counters (proto_rx_stats_t.bad_counter), and a time that goes back and forth reads
+ * as plant restarts. One plant does neither at a rate: it restarts once when it starts (not
+ * counted: the first sample has no time before it) and once per restart of its own process
+ * (seconds apart); a lost or corrupted frame is an incomplete sample or a CRC reject, not a
+ * counter fault; a frame received twice (CAN's rare double reception) is one bad_counter.
+ * Two producers at one rate give n + 1 bad_counter per period (every frame of the lagging
+ * one), or a restart per period.
+ *
+ * So source events = bad_counter + restarts are counted in windows of APP_SOURCES_WINDOW
+ * ticks; more than APP_SOURCES_MAX_EVENTS in one window starts the fault (app_t.two_sources,
+ * counted in app_t.source_faults). At a second producer of an order-2 plant that takes at most 4
+ * periods of a window, and a window at 1 kHz is 0.1 s, at the emulated kernel's 25 Hz 4 s.
+ * In the fault the safe output runs as in the stale fault (held, then to u_safe at the slew
+ * limit), FW_ACTUATOR says PROTO_STATUS_SAFE and echoes each sample's counter (so that a
+ * lockstep plant keeps running, on the safe command), FW_TLM_HEALTH's FaultState is
+ * APP_FAULT_TWO_SOURCES; app_t.state keeps what it was (so the MCU's console and XCP read
+ * the same states as before), and stale ticks do not count meanwhile. At the end of each
+ * window in the fault the receiver takes the next counter whatever it is (proto_rx_resync:
+ * the producer that stays may be the one whose counters were behind); a whole window without
+ * a source event ends the fault (two or three windows after the second producer stops: the
+ * move to the remaining one's time base counts one restart), and the next fresh sample then
+ * re-enters as after a stale fault (bumpless, reentry.h).
+ */
+#define APP_SOURCES_WINDOW 100U
+/** More source events than this in one window of APP_SOURCES_WINDOW ticks: two sources. */
+#define APP_SOURCES_MAX_EVENTS 10U
+
 /** The XCP slave's configuration (xcp.h). */
 typedef struct {
     bool enabled;           /**< answer XCP on id_cmd */
@@ -129,6 +163,9 @@ typedef struct {
     uint32_t stale_faults;   /**< entries into APP_STALE */
     uint32_t recoveries;     /**< exits from APP_STALE */
     uint32_t restarts;       /**< plant restarts seen */
+    bool two_sources;        /**< the two-sources fault holds (see APP_SOURCES_WINDOW) */
+    uint32_t source_faults;  /**< entries into the two-sources fault */
+    uint32_t source_events;  /**< bad_counter + restarts at the start of this window */
     uint32_t tlm_count;
     uint8_t theta_cursor;
     app_hal_stats_t hal;     /**< written by the HAL */

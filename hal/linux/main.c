@@ -50,14 +50,14 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
     hal_timer_stats(&ts);
     fprintf(stderr,
             "firmware: stopped (%s) after %.1f s: %u ticks, %u samples controlled, state %d\n"
-            "  faults: stale %u (recovered %u), plant restarts %u\n"
+            "  faults: stale %u (recovered %u), two sources %u, plant restarts %u\n"
             "  frames: rx %u tx %u; rejected: crc %u, counter %u, length %u, value %u, "
             "unknown id %u, incomplete samples %u; lost in the receive queue %u; error frames "
             "%u, bus-off %u, tx dropped %u\n"
             "  controller: rejected inputs %u, clamps %u, switching steps %u, limited %u\n",
             why, run_s, (unsigned)app->ticks, (unsigned)app->controlled, (int)app->state,
-            (unsigned)app->stale_faults, (unsigned)app->recoveries, (unsigned)app->restarts,
-            (unsigned)cs.rx_frames, (unsigned)cs.tx_frames, (unsigned)rx->bad_crc,
+            (unsigned)app->stale_faults, (unsigned)app->recoveries,
+            (unsigned)app->source_faults, (unsigned)app->restarts, (unsigned)cs.rx_frames, (unsigned)cs.tx_frames, (unsigned)rx->bad_crc,
             (unsigned)rx->bad_counter, (unsigned)rx->bad_length, (unsigned)rx->bad_value,
             (unsigned)rx->unknown_id, (unsigned)rx->incomplete, (unsigned)cs.rx_overruns,
             (unsigned)cs.error_frames, (unsigned)cs.bus_off, (unsigned)cs.tx_dropped,
@@ -95,7 +95,7 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
         fprintf(f,
                 "{\"why\": \"%s\", \"run_s\": %.3f, \"lockstep\": %s, \"ticks\": %u, "
                 "\"controlled\": %u, \"state\": %d, \"stale_faults\": %u, \"recoveries\": %u, "
-                "\"restarts\": %u, \"rx_frames\": %u, \"tx_frames\": %u, \"bad_crc\": %u, "
+                "\"source_faults\": %u, \"restarts\": %u, \"rx_frames\": %u, \"tx_frames\": %u, \"bad_crc\": %u, "
                 "\"bad_counter\": %u, \"bad_length\": %u, \"bad_value\": %u, \"unknown_id\": %u, "
                 "\"incomplete\": %u, \"rx_queue_lost\": %u, \"error_frames\": %u, "
                 "\"tx_dropped\": %u, "
@@ -107,8 +107,8 @@ static void summary(const app_t *app, const options_t *o, double run_s, const ch
                 "\"cal_applied\": %u, \"xcp_daq_packets\": %u, \"xcp_daq_overload\": %u}\n",
                 why, run_s, o->lockstep ? "true" : "false", (unsigned)app->ticks,
                 (unsigned)app->controlled, (int)app->state, (unsigned)app->stale_faults,
-                (unsigned)app->recoveries, (unsigned)app->restarts, (unsigned)cs.rx_frames,
-                (unsigned)cs.tx_frames, (unsigned)rx->bad_crc, (unsigned)rx->bad_counter,
+                (unsigned)app->recoveries, (unsigned)app->source_faults,
+                (unsigned)app->restarts, (unsigned)cs.rx_frames, (unsigned)cs.tx_frames, (unsigned)rx->bad_crc, (unsigned)rx->bad_counter,
                 (unsigned)rx->bad_length, (unsigned)rx->bad_value, (unsigned)rx->unknown_id,
                 (unsigned)rx->incomplete, (unsigned)cs.rx_overruns, (unsigned)cs.error_frames,
                 (unsigned)cs.tx_dropped,
