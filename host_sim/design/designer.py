@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from host_sim.design.design_dbc import signal_units, write_design_dbc
+from host_sim.design.design_dbc import bus_range_warnings, signal_units, write_design_dbc
 from host_sim.design.design_report import report_markdown
 from host_sim.design.g_network import design_g, smallest_estimate
 from host_sim.design.gain_check import gain_warnings
@@ -191,9 +191,13 @@ def g_ratio_max(model: PlantModel, params: dict[str, Any], draws: int = 16) -> f
                for p in _parameter_draws(model, draws))
 
 
-def scenario_text(model: PlantModel, params_name: str, folder: Path | None = None) -> str:
+def scenario_text(model: PlantModel, params_name: str, folder: Path | None = None,
+                  plant_file: Path | None = None) -> str:
     """A scenario for the designed controller: the nominal plant, starting on the reference.
-    The plant file is named relative to folder (where the scenario goes), else absolutely."""
+    It names plant_file (default: the model's own file) relative to folder, the scenario's
+    own folder, which is what the scenario loader resolves a relative plant.file against;
+    without folder, absolutely. A plant_file is a copy kept with the design, and the scenario
+    says so."""
     d, _ = resolve(model)
     assert d.reference is not None
     from host_sim.sil.reference_signal import MultiSine
@@ -201,16 +205,33 @@ def scenario_text(model: PlantModel, params_name: str, folder: Path | None = Non
                     tuple(d.reference.phase_rad), d.reference.offset)
     x0 = ref.derivatives(0.0, model.order)[:model.order]
     values = ", ".join(f"{k} = {v!r}" for k, v in model.nominal().items())
-    plant_ref = (os.path.relpath(model.path.resolve(), folder.resolve()) if folder is not None
-                 else str(model.path.resolve()))
+    named = (plant_file or model.path).resolve()
+    plant_ref = (os.path.relpath(named, folder.resolve()) if folder is not None
+                 else str(named))
+    copy_note = ("" if plant_file is None else
+                 f"# plant.file is a copy of {model.path.name}, kept with the design; a "
+                 "relative plant.file is\n# relative to this file's folder, so the folder "
+                 "can be copied or moved whole.\n")
     return (f'# Written by host_sim design for {model.name}; the nominal plant of '
-            f'{model.path.name}.\nname = "{model.name}"\nduration_s = {d.duration_s!r}\n'
+            f'{model.path.name}.\n{copy_note}name = "{model.name}"\n'
+            f'duration_s = {d.duration_s!r}\n'
             f'transient_s = {d.transient_s!r}\nparams = "{params_name}"\n\n[plant]\n'
             f'model = "file"\nfile = "{plant_ref}"\nparameters = {{ {values} }}\n'
             f'x0 = {json.dumps(x0)}\n\n[reference]\namplitude = {list(d.reference.amplitude)}\n'
             f'omega_rad_s = {list(d.reference.omega_rad_s)}\n'
             f'phase_rad = {list(d.reference.phase_rad)}\noffset = {d.reference.offset!r}\n\n'
             '[[cases]]\nname = "design"\ntitle = "Adaptation and switching, nominal plant"\n')
+
+
+def keep_plant_file(model: PlantModel, out: Path) -> Path:
+    """The plant file copied into the design folder as NAME_plant.toml (nothing to copy when
+    it is that file already), so that the folder holds everything its scenario names."""
+    dest = out / f"{model.name}_plant.toml"
+    src = model.path.resolve()
+    if dest.exists() and os.path.samefile(src, dest):
+        return dest
+    write_text_atomic(dest, src.read_text(encoding="utf-8"))
+    return dest
 
 
 def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any]:
@@ -232,9 +253,12 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
     params_path = out / f"{model.name}_params.json"
     params_mod.save(tr.params, params_path)
     params_mod.load(params_path)  # the firmware's own loader accepts it
-    warnings = gain_warnings(tr.params)  # printed by the command whatever -q says
+    regions = [s.region for s in model.spec.states]
+    warnings = (gain_warnings(tr.params)  # printed by the command whatever -q says
+                + bus_range_warnings(regions, [s.name for s in model.spec.states]))
     sc_path = out / f"{model.name}_scenario.toml"
-    write_text_atomic(sc_path, scenario_text(model, params_path.name, out))
+    kept = keep_plant_file(model, out)
+    write_text_atomic(sc_path, scenario_text(model, params_path.name, out, kept))
     sc = scenario.load(sc_path)
     say(f"design {model.name}: SIL run, {sc.duration_s:g} s")
     r = run_case(sc, sc.case("design"), SilController, params=tr.params, progress=progress)
@@ -267,7 +291,8 @@ def design(model: PlantModel, out: Path, progress: bool = True) -> dict[str, Any
                "fit_rms_error": tr.rms_error, "fit_max_error": tr.max_error,
                "f_scale": tr.f_scale, "warnings": warnings, "params": str(params_path),
                "scenario": str(sc_path), "figure_png": str(fig), "g_png": str(g_fig)}
-    summary["dbc"] = str(write_design_dbc(tr.params, out / f"{model.name}.dbc"))
+    summary["plant_file"] = str(kept)
+    summary["dbc"] = str(write_design_dbc(tr.params, out / f"{model.name}.dbc", regions))
     write_text_atomic(out / f"{model.name}_design.md",
                       report_markdown(model, tr.params, summary, fig.name, g_fig.name))
     write_text_atomic(out / f"{model.name}_design.json", json.dumps(summary, indent=1) + "\n")
