@@ -1,8 +1,11 @@
-"""The socket-level CAN stand-in (tools/canshim, timing instrument): frames reach the other
-sockets, not the sender; CAN_RAW_FILTER applies; python-can works over it."""
+"""The socket-level CAN stand-in (tools/canshim): frames reach the other sockets, not the
+sender; CAN_RAW_FILTER applies; python-can works over it; buses are named and kept apart; the
+hub queues what a late reader has not read and never writes a sysctl; tools/with-bus runs a
+command on a private or a shared bus without root."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import textwrap
@@ -13,14 +16,11 @@ from conftest import REPO, can_unshare
 
 SHIM = REPO / "build" / "host" / "canshim.so"
 HUB = REPO / "build" / "host" / "canshim_hub"
+WITH_BUS = REPO / "tools" / "with-bus"
 
-
-
-
-
-pytestmark = pytest.mark.skipif(
-    not (SHIM.exists() and can_unshare()),
-    reason="needs make all, and root allowed to make a network namespace (unshare -n)")
+pytestmark = pytest.mark.skipif(not (SHIM.exists() and HUB.exists()), reason="needs make all")
+needs_ns = pytest.mark.skipif(
+    not can_unshare(), reason="needs root allowed to make a network namespace (unshare -n)")
 
 SCRIPT = textwrap.dedent("""
     import socket, struct, can
@@ -50,6 +50,7 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@needs_ns
 def test_frames_filters_and_python_can_over_the_shim(tmp_path) -> None:
     script = tmp_path / "s.py"
     script.write_text(SCRIPT)
@@ -67,6 +68,7 @@ def test_frames_filters_and_python_can_over_the_shim(tmp_path) -> None:
     assert "frames forwarded" in hub
 
 
+@needs_ns
 def test_the_firmware_runs_over_the_shim(tmp_path) -> None:
     """The firmware opens its socket, filters and all, and stops cleanly on SIGINT."""
     params = REPO / "host_sim" / "scenarios" / "paper_params.json"
@@ -79,6 +81,7 @@ def test_the_firmware_runs_over_the_shim(tmp_path) -> None:
     assert "ticks" in proc.stderr
 
 
+@needs_ns
 def test_the_firmware_pinned_and_spinning(tmp_path) -> None:
     """--cpu 0 --spin-us 300: the firmware runs on CPU 0 only (its affinity while it runs),
     says both at start-up, and its summary counts the ticks that woke early and
@@ -106,6 +109,7 @@ def test_the_firmware_pinned_and_spinning(tmp_path) -> None:
     assert "on CPU" not in proc.stderr and "busy-waits" not in proc.stderr
 
 
+@needs_ns
 def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
     """host_sim hil --cpu 0 --spin-us 200 in real time: the run's settings say so, the
     firmware's summary has them, and a CPU this process may not use is a one-line error."""
@@ -131,6 +135,7 @@ def test_hil_pins_both_processes_and_records_it(tmp_path) -> None:
     assert not (tmp_path / "bad").exists() or not any((tmp_path / "bad").iterdir())
 
 
+@needs_ns
 def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     """A plant file's region is checked on every period of a HIL run: the paper's plant with
     a position region of +-0.2 m (+-0.4 m with the half-width margin) against a 0.5 m
@@ -167,6 +172,7 @@ def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
     assert wide["left_region"] is None and wide["steps"] == 300
 
 
+@needs_ns
 def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
     """The levitated ball (unstable: uncontrolled, it leaves its region in tens of ms) in
     real time over the stand-in: the first period already carries the law's answer to sample
@@ -197,6 +203,7 @@ def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
     assert proc.returncode == 0, proc.stdout + proc.stderr
 
 
+@needs_ns
 def test_with_canshim_runs_hil_for_your_own_plant(tmp_path) -> None:
     """tools/with-canshim.sh is the one command for HIL where the kernel has no vcan: a
     designed plant's scenario in lockstep, the SIL run number for number; without a command
@@ -214,3 +221,179 @@ def test_with_canshim_runs_hil_for_your_own_plant(tmp_path) -> None:
     bare = subprocess.run([str(REPO / "tools" / "with-canshim.sh")], capture_output=True,
                           text=True, timeout=30)
     assert bare.returncode == 2 and "usage: tools/with-canshim.sh COMMAND" in bare.stderr
+
+
+# ---- the hub's command line, its queues, named buses, tools/with-bus ---------------------
+
+def _in_ns(sh: str, tmp_path, timeout: float = 60) -> subprocess.CompletedProcess:
+    """sh in a fresh network namespace (its net.unix.max_dgram_qlen: the default, 10)."""
+    return subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
+                          timeout=timeout, cwd=tmp_path)
+
+
+def test_the_hub_prints_help_and_refuses_unknown_options() -> None:
+    """--help prints the usage and exits 0 without starting a hub; an unknown option or a
+    bad bus name is one line and exit 2."""
+    h = subprocess.run([str(HUB), "--help"], capture_output=True, text=True, timeout=10)
+    assert h.returncode == 0 and h.stdout.startswith("usage: canshim_hub [--bus NAME]")
+    assert "canshim_hub: ready" not in h.stdout  # it did not start a hub
+    for args, what in ((["--frobnicate"], "--frobnicate: unknown option"),
+                       (["--bus"], "--bus: unknown option or missing value"),
+                       (["--bus", "a/b"], "bus name 'a/b'")):
+        r = subprocess.run([str(HUB)] + args, capture_output=True, text=True, timeout=10)
+        assert r.returncode == 2, args
+        assert r.stderr.startswith("canshim_hub: error: ") and what in r.stderr, r.stderr
+        assert len(r.stderr.splitlines()) == 1
+
+
+LATE = textwrap.dedent("""
+    import os, socket, struct, sys, time
+    F = struct.Struct("=IB3x8s")
+    def sock():
+        s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+        s.bind(("vcan0",))
+        return s
+    late, talker = sock(), sock()
+    n = int(sys.argv[1])
+    for i in range(n):
+        talker.send(F.pack(0x100, 8, i.to_bytes(8, "little")))
+    time.sleep(1.0)  # the burst is all sent before the late member reads any of it
+    late.settimeout(2.0)
+    got = []
+    try:
+        while len(got) < n:
+            got.append(int.from_bytes(F.unpack(late.recv(16))[2], "little"))
+    except socket.timeout:
+        pass
+    print("got", len(got), "in order" if got == list(range(len(got))) else "out of order")
+""")
+
+
+@needs_ns
+def test_a_late_reader_loses_nothing_and_no_sysctl_is_written(tmp_path) -> None:
+    """A member that reads a burst of 2,000 frames 1 s late gets all of them, in order, with
+    the namespace's default datagram queue of 10; the hub reads and writes no sysctl: the
+    queue length is 10 before and after."""
+    (tmp_path / "late.py").write_text(LATE)
+    q = "cat /proc/sys/net/unix/max_dgram_qlen"
+    sh = (f"{q}; {HUB} > hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} timeout 60 "
+          f"{sys.executable} late.py 2000; kill $hub; wait $hub; {q}")
+    proc = _in_ns(sh, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["10", "got 2000 in order", "10"]
+    assert "canshim_hub: 2000 frames forwarded, 0 dropped" in (tmp_path / "hub.log").read_text()
+
+
+TWO_BUSES = textwrap.dedent("""
+    import os, socket, struct
+    F = struct.Struct("=IB3x8s")
+    def sock(bus):
+        os.environ["CANSHIM_BUS"] = bus  # read by the shim at bind()
+        s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+        s.bind(("vcan0",))
+        s.settimeout(0.5)
+        return s
+    def heard(s):
+        try:
+            return hex(F.unpack(s.recv(16))[0])
+        except socket.timeout:
+            return "nothing"
+    a1, a2, b1 = sock("alpha"), sock("alpha"), sock("beta")
+    a1.send(F.pack(0x101, 8, bytes(8)))
+    print("a2", heard(a2), "b1", heard(b1))
+    b1.send(F.pack(0x202, 8, bytes(8)))
+    print("a1", heard(a1), "a2", heard(a2))
+""")
+
+
+@needs_ns
+def test_two_buses_of_different_names_do_not_mix(tmp_path) -> None:
+    """Two hubs, on buses alpha and beta: a frame on alpha reaches alpha's other member and
+    not beta's, and beta's frame reaches neither of alpha's; a second hub on alpha is
+    refused with exit 3."""
+    (tmp_path / "two.py").write_text(TWO_BUSES)
+    sh = (f"{HUB} --bus alpha >a.log & a=$!; CANSHIM_BUS=beta {HUB} >b.log & b=$!; sleep 0.2; "
+          f"{HUB} --bus alpha 2>dup.err; echo dup=$?; LD_PRELOAD={SHIM} timeout 30 "
+          f"{sys.executable} two.py; kill $a $b; wait $a $b")
+    proc = _in_ns(sh, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["dup=3", "a2 0x101 b1 nothing", "a1 nothing a2 nothing"]
+    assert "bus alpha already has a hub" in (tmp_path / "dup.err").read_text()
+    assert "ready on bus alpha" in (tmp_path / "a.log").read_text()
+    assert "ready on bus beta" in (tmp_path / "b.log").read_text()
+
+
+LISTEN = textwrap.dedent("""
+    import socket, struct, sys
+    F = struct.Struct("=IB3x8s")
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind(("vcan0",))
+    s.settimeout(30)
+    print("listening", flush=True)
+    fid, _, data = F.unpack(s.recv(16))
+    print("heard", hex(fid), data.hex(), flush=True)
+    s.send(F.pack(0x222, 8, bytes(8)))
+""")
+SPEAK = textwrap.dedent("""
+    import socket, struct
+    F = struct.Struct("=IB3x8s")
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind(("vcan0",))
+    s.settimeout(30)
+    s.send(F.pack(0x111, 8, bytes(range(8))))
+    print("answer", hex(F.unpack(s.recv(16))[0]))
+""")
+
+
+def test_two_with_bus_sessions_on_one_named_bus_hear_each_other(tmp_path) -> None:
+    """tools/with-bus --bus NAME twice, in this machine's own network namespace, without a
+    namespace of their own: the first starts the hub, the second joins it, their frames
+    cross; each exits with its command's status, and the first reports the hub's count."""
+    (tmp_path / "listen.py").write_text(LISTEN)
+    (tmp_path / "speak.py").write_text(SPEAK)
+    bus = f"test-canshim-{os.getpid()}"
+    first = subprocess.Popen([str(WITH_BUS), "--bus", bus, "--", sys.executable,
+                              str(tmp_path / "listen.py")], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        assert first.stdout is not None
+        assert first.stdout.readline() == "listening\n"
+        second = subprocess.run([str(WITH_BUS), "--bus", bus, sys.executable,
+                                 str(tmp_path / "speak.py")], capture_output=True, text=True,
+                                timeout=60)
+        out, err = first.communicate(timeout=60)
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert second.returncode == 0, second.stderr
+    assert second.stdout == "answer 0x222\n"
+    assert f"with-bus: joined bus {bus}" in second.stderr
+    assert first.returncode == 0, err
+    assert out == "heard 0x111 0001020304050607\n"
+    assert f"with-bus: bus {bus}: canshim_hub: 2 frames forwarded, 0 dropped" in err
+
+
+def test_with_bus_passes_the_status_and_says_what_is_wrong(tmp_path) -> None:
+    """with-bus exits with its command's status on a private bus whose hub it stops; --help
+    is the usage (exit 0); no command, an unknown option, a bad bus name and a tree without
+    make all's stand-in are each one line and exit 2."""
+    r = subprocess.run([str(WITH_BUS), "sh", "-c", 'echo "$RBFCTL_TRANSPORT $CANSHIM_BUS"; '
+                        "exit 7"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 7, r.stderr
+    transport, bus = r.stdout.split()
+    assert transport == "canshim" and bus.startswith("private-")
+    assert f"with-bus: bus {bus}: canshim_hub: 0 frames forwarded, 0 dropped" in r.stderr
+    h = subprocess.run([str(WITH_BUS), "--help"], capture_output=True, text=True, timeout=10)
+    assert h.returncode == 0 and h.stdout.startswith("usage: tools/with-bus [--bus NAME]")
+    bare = tmp_path / "tree" / "tools"
+    bare.mkdir(parents=True)
+    (bare / "with-bus").write_bytes(WITH_BUS.read_bytes())
+    (bare / "with-bus").chmod(0o755)
+    for cmd, what in (([str(WITH_BUS)], "no COMMAND"),
+                      ([str(WITH_BUS), "--nope", "true"], "unknown option --nope"),
+                      ([str(WITH_BUS), "--bus", "a b", "true"], "bus name 'a b'"),
+                      ([str(bare / "with-bus"), "true"], "is missing: run make all")):
+        e = subprocess.run(cmd, capture_output=True, text=True, timeout=10)
+        assert e.returncode == 2, cmd
+        assert e.stderr.startswith("with-bus: error: ") and what in e.stderr, e.stderr
+        assert len(e.stderr.splitlines()) == 1
