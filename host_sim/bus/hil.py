@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from host_sim.bus import lockstep, realtime
+from host_sim.bus.bus_check import LISTEN_S, check_bus_free
 from host_sim.bus.channel import Bus
 from host_sim.bus.firmware import Firmware
 from host_sim.bus.hil_output import save_result
@@ -55,7 +56,7 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
             record: bool = True, plant_rt: bool = True,
             firmware_args: list[str] | None = None,
             log_formats: tuple[str, ...] = LOG_SUFFIXES, cpu: int | None = None,
-            spin_us: int = 0) -> HilResult:
+            spin_us: int = 0, bus_check_s: float = LISTEN_S) -> HilResult:
     """Start the firmware, run the plant over the bus, stop the firmware, save everything.
 
     A signal (SIGINT, SIGTERM, SIGHUP while host_sim.support.interrupt.signals_interrupt()
@@ -66,7 +67,12 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     its --xcp-* options); log_formats chooses the bus logs besides the .log (write_logs). cpu
     pins this process (the plant) for the run and the firmware (--cpu) to that CPU; spin_us
     is the firmware's --spin-us in real time. Both are recorded with the plant's real-time
-    settings."""
+    settings.
+
+    Before anything starts, the bus is listened to for bus_check_s (check_bus_free) and a bus
+    that already carries the protocol's frames is refused (BusBusy). The plant is made before
+    the bus recorder and the firmware start, so the log begins with the run (in the emulated
+    kernel making the plant takes tens of seconds)."""
     bus = Bus(bus) if isinstance(bus, str) else bus
     if bus.interface != "socketcan":
         raise ValueError(f"-i {bus.interface}: host_sim hil starts build/host/firmware, which "
@@ -75,16 +81,21 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
     if cpu is not None and cpu not in affinity:
         raise ValueError(f"--cpu {cpu}: not a CPU this process may use (allowed: "
                          f"{','.join(str(c) for c in sorted(affinity))})")
+    if bus_check_s > 0:
+        check_bus_free(bus, bus_check_s)
     out = output_dir(out)
     region = scenario.region()  # before anything starts: a bad plant file is an error here
     p = case_params(scenario, case, params)
     p_path = out / f"{case.name}_{mode}_params.json"
     params_mod.save(p, p_path)
-    recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus", log_formats) if record else None
+    recorder: BusRecorder | None = None
     fw: Firmware | None = None
     plant: BusPlant | None = None
     res: HilResult | None = None
     try:
+        plant = BusPlant(scenario, case, p, bus)  # before the log and the firmware start
+        if record:
+            recorder = BusRecorder(bus, out / f"{case.name}_{mode}_bus", log_formats)
         extra = (["--rate", f"{rate_hz:g}"] if rate_hz and mode == "realtime" else []) + \
             (["--cpu", str(cpu)] if cpu is not None else []) + \
             (["--spin-us", str(spin_us)] if spin_us and mode == "realtime" else []) + \
@@ -93,7 +104,6 @@ def run_hil(scenario: Scenario, case: Case, bus: Bus | str, mode: str, out: Path
             os.sched_setaffinity(0, {cpu})
         fw = Firmware(p_path, bus.channel, mode == "lockstep",
                       out / f"{case.name}_{mode}_fw.json", extra=extra)
-        plant = BusPlant(scenario, case, p, bus)
         plant.wait_for_firmware()
         res = (plant.run_lockstep(steps, progress=progress) if mode == "lockstep"
                else plant.run_realtime(steps, progress=progress, plant_rt=plant_rt,

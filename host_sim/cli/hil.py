@@ -100,10 +100,14 @@ def _left_line(left: dict[str, Any]) -> str:
 
 
 def run(a: argparse.Namespace) -> int:
-    """Each case in each mode; exit 4 when a run that should be the SIL run is not, 5 when
-    the plant left its operating region (a plant file's; built-in models have none)."""
+    """Each case in each mode; exit 2 when the bus already carries the protocol's frames
+    (before anything starts), 4 when a run that should be the SIL run is not, 5 when the
+    plant left its operating region (a plant file's; built-in models have none), 6 when the
+    firmware saw samples from two producers (its summary's source_faults); the first of
+    6, 4, 5 that a run shows."""
     import numpy as np
 
+    from host_sim.bus.bus_check import LISTEN_S, check_bus_free, two_producers_line
     from host_sim.bus.channel import Bus, open_bus, where_measured
     from host_sim.bus.hil import run_hil
     from host_sim.bus.hil_result import summary
@@ -116,9 +120,11 @@ def run(a: argparse.Namespace) -> int:
         sc.check_run(base)  # the run's length and reference at the other file's Ts
     cases = [sc.case(n) for n in a.case] if a.case else [sc.case("adapt_sw")]
     modes = a.mode or ["lockstep", "realtime"]
-    out = output_dir(a.out)
     bus = Bus(channel=a.channel, interface=a.interface, bitrate=a.bitrate)
     open_bus(bus.channel, bus.interface, bus.bitrate).shutdown()  # fails here without a bus
+    check_bus_free(bus)  # before anything is made: a busy bus is refused (BusBusy, exit 2)
+    out = output_dir(a.out)
+    checked = True  # the first run's check was this one; run_hil checks before each other
     firmware_args = ((["--xcp-secret-file", a.xcp_secret_file] if a.xcp_secret_file else [])
                      + (["--xcp-max-load", f"{a.xcp_max_load:g}"] if a.xcp_max_load else []))
     status = 0
@@ -129,13 +135,19 @@ def run(a: argparse.Namespace) -> int:
             r = run_hil(sc, case, bus, mode, out, params=base, steps=a.steps,
                         progress=not a.quiet, rate_hz=a.rate, record=not a.no_bus_log,
                         plant_rt=not a.plant_no_rt, log_formats=a.log_formats,
-                        firmware_args=firmware_args, cpu=a.cpu, spin_us=a.spin_us)
+                        firmware_args=firmware_args, cpu=a.cpu, spin_us=a.spin_us,
+                        bus_check_s=0.0 if checked else LISTEN_S)
+            checked = False
             if r.interrupted:
                 return report_interruption(f"{case.name} ({mode})", len(r.t), r.steps_planned,
                                            r.interrupted, [out / f"{r.stem}.csv",
                                                            out / f"{r.stem}.json"])
             s = summary(r)
             print(_line(mode, s))
+            two = two_producers_line(r.firmware)
+            if two is not None:  # before the SIL comparison: the cause of its difference
+                print(two)
+                status = status or 6
             if s["left_region"]:
                 print(_left_line(s["left_region"]))
                 status = status or 5
