@@ -12,6 +12,19 @@ from host_sim.cli.common import can_id
 from host_sim.xcp import a2l, key, master
 
 
+def seconds(text: str) -> float:
+    """--timeout's type: a positive finite number of seconds."""
+    try:
+        return master.check_timeout(float(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a positive number of seconds "
+                                         "(e.g. 2)") from None
+
+
+TIMEOUT_HELP = ("seconds to wait for each answer of the firmware "
+                f"({master.TIMEOUT_S:g}); no answer is an error that says so")
+
+
 def add_parser(sub: Any) -> None:
     """The xcp command."""
     p = sub.add_parser("xcp", help="XCP master: measure, calibrate, DAQ on the running firmware",
@@ -29,6 +42,8 @@ def add_parser(sub: Any) -> None:
                                          "needed to calibrate and for DAQ")
     p.add_argument("--cmd-id", type=can_id, default=master.ID_CMD, help="master to slave (0x7F0)")
     p.add_argument("--res-id", type=can_id, default=master.ID_RES, help="slave to master (0x7F1)")
+    p.add_argument("--timeout", type=seconds, default=master.TIMEOUT_S, metavar="S",
+                   help=TIMEOUT_HELP)
     acts = p.add_subparsers(dest="action", required=True, metavar="ACTION")
     acts.add_parser("list", help="the objects the ELF describes (no bus needed)")
     acts.add_parser("info", help="connect; the slave's identity, protection and DAQ limits")
@@ -52,6 +67,9 @@ def add_parser(sub: Any) -> None:
                    help="the firmware's timestamp in each record (4 bytes of the first ODT)")
     q.add_argument("--csv", help="write the records to this CSV file")
     q.add_argument("--json", help="write the figures (records, lost, ODTs, bus load) as JSON")
+    for action in acts.choices.values():  # also after the action: xcp read S --timeout 5
+        action.add_argument("--timeout", type=seconds, default=argparse.SUPPRESS, metavar="S",
+                            help=TIMEOUT_HELP)
     p.set_defaults(func=run)
 
 
@@ -80,12 +98,14 @@ def run(a: argparse.Namespace) -> int:
     secret = _secret(a)
     if a.action == "daq":
         return _daq(a, secret)
-    with master.Session(a.channel, a.elf, secret, a.interface, a.cmd_id, a.res_id) as s:
+    pairs = _assignments(a) if a.action == "write" else []
+    with master.Session(a.channel, a.elf, secret, a.interface, a.cmd_id, a.res_id,
+                        a.timeout) as s:
         if a.action == "info":
             m = s.master
-            print(f"connected to {m.identifier(1)!r} on {a.channel}: MAX_CTO "
+            print(f"connected to {s.call(m.identifier, 1)!r} on {a.channel}: MAX_CTO "
                   f"{m.slaveProperties.maxCto}, MAX_DTO {m.slaveProperties.maxDto}")
-            st = m.getStatus()
+            st = s.call(m.getStatus)
             locked = [r for r in ("calpag", "daq") if getattr(st.resourceProtectionStatus, r)]
             print(f"locked: {', '.join(locked) or 'nothing'}; controller on page {s.page()}")
             for n in ("epk", "fault_state", "ticks", "controlled", "cal_applied",
@@ -95,12 +115,6 @@ def run(a: argparse.Namespace) -> int:
             for n in a.names:
                 print(_fmt(s.obj(n), s.read(n)))
         elif a.action == "write":
-            pairs = []
-            for item in a.assignments:
-                name, eq, value = item.partition("=")
-                if not eq:
-                    raise ValueError(f"{item!r}: expected NAME=VALUE")
-                pairs.append((name, float(value)))
             s.unlock()
             for name, value in pairs:
                 try:
@@ -117,6 +131,20 @@ def run(a: argparse.Namespace) -> int:
     return 0
 
 
+def _assignments(a: argparse.Namespace) -> list[tuple[str, float]]:
+    """The NAME=VALUE pairs of `xcp write`, checked against the ELF's calibration objects
+    before the bus is opened: a wrong name or value names the key and what it takes."""
+    objects = a2l.objects(a.elf)
+    pairs = []
+    for item in a.assignments:
+        name, eq, value = item.partition("=")
+        if not eq:
+            raise ValueError(f"{item!r}: expected NAME=VALUE, e.g. k_s=20")
+        o = master.calibration(objects, name.strip())
+        pairs.append((o.name, master.cal_value(o, value.strip())))
+    return pairs
+
+
 def _ping(a: argparse.Namespace) -> int:
     """GET_STATUS round trips (host_sim.xcp.latency), printed in the bench's form."""
     import json
@@ -128,7 +156,10 @@ def _ping(a: argparse.Namespace) -> int:
         raise ValueError(f"--count {a.count}: give at least 1")
     bus = open_bus(a.channel, a.interface)
     try:
-        r = latency.round_trips(bus, a.count, a.cmd_id, a.res_id)
+        r = latency.round_trips(bus, a.count, a.cmd_id, a.res_id, a.timeout)
+    except ValueError:  # CONNECT not answered (latency says less): the Session's one line
+        raise master.XcpNoAnswer(master.no_answer("CONNECT", a.channel, a.cmd_id, a.res_id,
+                                                  a.timeout)) from None
     finally:
         bus.shutdown()
     import os
@@ -145,7 +176,7 @@ def _daq(a: argparse.Namespace, secret: bytes | None) -> int:
     if secret is None:
         raise ValueError("DAQ is locked until UNLOCK: give --secret-file")
     col = master.run_daq(a.channel, a.names, a.seconds, secret, a.elf, a.period_us, a.prescaler,
-                      a.timestamps, a.interface, a.cmd_id, a.res_id)
+                      a.timestamps, a.interface, a.cmd_id, a.res_id, a.timeout)
     print(f"daq: {len(col.rows)} records of {len(col.names)} signals in {col.odts()} ODTs, "
           f"{col.lost} records lost, {col.overload} packets the firmware could not queue, "
           f"bus load {col.bus_load:.1f} % (worst case)")

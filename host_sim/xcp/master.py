@@ -7,20 +7,26 @@ command line; docs/xcp.md has the equivalent pyxcp configuration for other tools
 """
 from __future__ import annotations
 
+import difflib
 import logging
+import math
 import struct
+import sys
 import threading
 import time
 from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+from host_sim.bus.firmware import FirmwareNotAnswering
 from host_sim.support.paths import FIRMWARE
 from host_sim.xcp import a2l
 from host_sim.xcp.key import key_for, seed_n_key
 
 DEFAULT_ELF = FIRMWARE
 ID_CMD, ID_RES = 0x7F0, 0x7F1
+TIMEOUT_S = 2.0  # the wait for each answer (`xcp --timeout`)
+STOPPED = "the XCP slave stopped answering"  # after CONNECT was answered
 RES_CALPAG, RES_DAQ = 0x01, 0x04
 # pyxcp's DAQ type names by struct format
 _DAQ_TYPE = {"f": "F32", "d": "F64", "B": "U8", "b": "I8", "H": "U16", "h": "I16", "I": "U32",
@@ -32,8 +38,82 @@ class XcpError(ValueError):
     firmware, which the command line reports as such)."""
 
 
+class XcpNoAnswer(FirmwareNotAnswering):
+    """No XCP slave answered a command within the timeout (no firmware on the bus, XCP off,
+    other identifiers): the command line says so in one line, exit status 2."""
+
+
+def _pyxcp() -> Any:
+    """Import pyxcp without the rich traceback hook and pretty printer its __init__ installs
+    (a user error must stay one line, not 120 of locals), with its logging silenced (the
+    errors it logs are raised to us as well, and said once)."""
+    hooks = sys.excepthook, sys.displayhook
+    try:
+        import pyxcp
+    finally:
+        sys.excepthook, sys.displayhook = hooks
+    log = logging.getLogger("pyxcp")
+    log.setLevel(logging.CRITICAL + 1)
+    log.propagate = False
+    return pyxcp
+
+
+def no_answer(what: str, channel: str, cmd_id: int, res_id: int, timeout: float,
+               lead: str = "no XCP slave answered") -> str:
+    """The one line of an XcpNoAnswer."""
+    return (f"{lead} {what} on {channel} (ids 0x{cmd_id:03X}/0x{res_id:03X}) "
+            f"within {timeout:g} s: is the firmware running with XCP on (not --no-xcp, the "
+            f"same --xcp-cmd-id/--xcp-res-id as --cmd-id/--res-id)? A slow link: --timeout")
+
+
+def check_timeout(seconds: float) -> float:
+    """seconds if it is a positive finite number, else a ValueError that says so."""
+    if not (math.isfinite(seconds) and seconds > 0):
+        raise ValueError(f"--timeout {seconds:g}: give the seconds to wait for each answer, "
+                         "a positive number (e.g. 2)")
+    return seconds
+
+
+def near_names(name: str, names: list[str]) -> str:
+    """' (did you mean a, b?)' for the names close to name, or ''."""
+    near = difflib.get_close_matches(name, names, n=6, cutoff=0.6)
+    near += [n for n in names if n.lower().startswith(name.lower()[:3]) and n not in near]
+    return f" (did you mean {', '.join(near[:6])}?)" if near else ""
+
+
+def calibration(objects: dict[str, a2l.XcpObject], name: str) -> a2l.XcpObject:
+    """The calibration object called name, or a ValueError naming the near ones."""
+    cal = [n for n, o in objects.items() if o.calibration]
+    if name in objects and not objects[name].calibration:
+        raise ValueError(f"{name} is a measurement, not a calibration object; "
+                         f"`xcp list` marks those that are 'cal'")
+    if name not in objects:
+        raise ValueError(f"no calibration object {name!r}{near_names(name, cal)}; "
+                         "`xcp list` names them all")
+    return objects[name]
+
+
+def cal_value(o: a2l.XcpObject, text: str) -> float:
+    """The value text gives the calibration object o, or a ValueError that names o and says
+    what it takes."""
+    unit = f" ({o.unit})" if o.unit else ""
+    what = f"{o.name} takes a finite number{unit}"
+    try:
+        v = float(text)
+    except ValueError:
+        raise ValueError(f"{o.name}={text}: {what}, e.g. {o.name}=20") from None
+    limit = 3.4028234663852886e38 if o.fmt == "f" else math.inf
+    if not math.isfinite(v) or abs(v) > limit:
+        raise ValueError(f"{o.name}={text}: {what} (a float32)")
+    if not o.lower <= v <= o.upper:
+        raise ValueError(f"{o.name}={text}: outside {o.name}'s range [{o.lower:g}, "
+                         f"{o.upper:g}]{' ' + o.unit if o.unit else ''} (the A2L's limits)")
+    return v
+
+
 def _master_config(channel: str, interface: str, cmd_id: int, res_id: int, timeout: float,
                    secret: bytes | None) -> SimpleNamespace:
+    _pyxcp()
     from pyxcp.config import General, Transport
     from traitlets.config import Config
     c = Config()
@@ -54,22 +134,28 @@ class Session:
 
     def __init__(self, channel: str, elf: str | Path = DEFAULT_ELF,
                  secret: bytes | None = None, interface: str = "socketcan",
-                 cmd_id: int = ID_CMD, res_id: int = ID_RES, timeout: float = 2.0,
+                 cmd_id: int = ID_CMD, res_id: int = ID_RES, timeout: float = TIMEOUT_S,
                  policy: Any = None) -> None:
+        _pyxcp()
         from pyxcp.master import Master
 
         from host_sim.bus.channel import open_bus
-        logging.getLogger("pyxcp").setLevel(logging.ERROR)
+        check_timeout(timeout)
         self.objects = a2l.objects(elf)
         open_bus(channel, interface).shutdown()  # a missing bus: say how to make one
         self.secret = secret
+        self.where = (channel, cmd_id, res_id, timeout)
         cfg = _master_config(channel, interface, cmd_id, res_id, timeout, secret)
         self.master = Master("can", config=cfg, policy=policy)
 
     def __enter__(self) -> Session:
+        from pyxcp.types import XcpTimeoutError
         self.master.__enter__()
         try:
-            self.master.connect()
+            try:
+                self.master.connect()
+            except XcpTimeoutError:
+                raise XcpNoAnswer(no_answer("CONNECT", *self.where)) from None
         except BaseException:
             self.master.__exit__(None, None, None)  # close the transport and its listener
             raise
@@ -82,12 +168,21 @@ class Session:
             pass
         self.master.__exit__(None, None, None)
 
-    def _call(self, fn: Any, *args: Any) -> Any:
-        from pyxcp.types import XcpResponseError
+    def call(self, fn: Any, *args: Any) -> Any:
+        """fn(*args), a pyxcp master's command: the slave's refusal is an XcpError, no answer
+        an XcpNoAnswer, a frame pyxcp cannot parse an XcpError too."""
+        from pyxcp.types import FrameSizeError, XcpResponseError, XcpTimeoutError
         try:
             return fn(*args)
         except XcpResponseError as e:
             raise XcpError(str(e)) from None
+        except XcpTimeoutError:
+            what = getattr(fn, "__name__", "a command")
+            raise XcpNoAnswer(no_answer(what, *self.where, STOPPED)) from None
+        except FrameSizeError as e:
+            raise XcpError(f"a malformed answer: {e}") from None
+
+    _call = call
 
     def unlock(self, resources: int = RES_CALPAG | RES_DAQ) -> int:
         """GET_SEED/UNLOCK each locked resource; returns the protection left (bits)."""
@@ -108,9 +203,7 @@ class Session:
     def obj(self, name: str) -> a2l.XcpObject:
         """The object called name, or a ValueError listing near names."""
         if name not in self.objects:
-            near = [n for n in self.objects if n.lower().startswith(name.lower()[:3])]
-            raise ValueError(f"no XCP object {name!r}" + (f" (did you mean {', '.join(near[:6])}?)"
-                                                          if near else ""))
+            raise ValueError(f"no XCP object {name!r}{near_names(name, list(self.objects))}")
         return self.objects[name]
 
     def read(self, name: str) -> Any:
@@ -130,9 +223,8 @@ class Session:
     def write(self, name: str, value: float) -> None:
         """DOWNLOAD a calibration value into the working page (the firmware checks the whole
         set and applies it at the next period, or refuses: XcpError)."""
-        o = self.obj(name)
-        if not o.calibration:
-            raise ValueError(f"{name} is a measurement, not a calibration object")
+        o = calibration(self.objects, name)
+        value = cal_value(o, repr(float(value)))
         self._call(self.master.setMta, o.address, 0)
         self._call(self.master.download, struct.pack("<" + o.fmt, value))
 
@@ -155,6 +247,7 @@ class DaqCollector:
 
     def __init__(self, objects: list[a2l.XcpObject], period_us: int, prescaler: int = 1,
                  timestamps: bool = False, name: str = "rbfctl") -> None:
+        _pyxcp()
         from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
 
         outer = self
@@ -251,25 +344,30 @@ def budget_text(s: Session, col: DaqCollector, period_us: int) -> str:
 def run_daq(channel: str, names: list[str], seconds: float, secret: bytes,
             elf: str | Path = DEFAULT_ELF, period_us: int = 1000, prescaler: int = 1,
             timestamps: bool = False, interface: str = "socketcan", cmd_id: int = ID_CMD,
-            res_id: int = ID_RES) -> DaqCollector:
+            res_id: int = ID_RES, timeout: float = TIMEOUT_S) -> DaqCollector:
     """Connect, unlock, run a DAQ list of names for seconds, stop; the records."""
     objs = a2l.objects(elf)
     unknown = [n for n in names if n not in objs]
     if unknown:
-        raise ValueError(f"no XCP object {', '.join(unknown)}")
+        raise ValueError(f"no XCP object {', '.join(unknown)}"
+                         f"{near_names(unknown[0], list(objs))}")
     col = DaqCollector([objs[n] for n in names], period_us, prescaler, timestamps)
-    with Session(channel, elf, secret, interface, cmd_id, res_id, policy=col.policy) as s:
+    with Session(channel, elf, secret, interface, cmd_id, res_id, timeout,
+                 policy=col.policy) as s:
+        from pyxcp.types import XcpTimeoutError
         s.unlock()
         try:
             col.policy.setup()
             col.policy.start()  # START_STOP_SYNCH: where the slave checks the bus budget
+        except XcpTimeoutError:
+            raise XcpNoAnswer(no_answer("the DAQ set-up", *s.where, STOPPED)) from None
         except Exception as e:  # noqa: BLE001 - pyxcp raises its own errors
             raise XcpError(f"DAQ refused: {e}; {budget_text(s, col, period_us)}") from None
         settle = min(0.5, seconds / 4)
         time.sleep(settle)
         col.bus_load = float(s.read("bus_load"))  # the firmware's worst case, with this list
         time.sleep(seconds - settle)
-        col.policy.stop()
+        s.call(col.policy.stop)
         time.sleep(0.05)  # the last packets in flight
         col.overload = int(s.read("xcp_daq_overload"))
     return col

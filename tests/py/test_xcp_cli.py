@@ -1,7 +1,8 @@
 """python -m host_sim xcp against the firmware over the CAN-socket stand-in (tools/canshim:
 native speed, in a private network namespace; the pyxcp tests over vcan are tests/hil/
 test_xcp.py). list, read, write accepted and refused, page, daq to CSV and JSON, and the
-errors a user meets: an unknown name, no secret, a missing bus."""
+errors a user meets: an unknown name, no secret, a missing bus, no firmware on the bus (one
+line after --timeout), a bad --timeout, a bad value or key to write."""
 from __future__ import annotations
 
 import json
@@ -41,6 +42,64 @@ def test_no_bus_is_a_clear_error() -> None:
     assert "nosuchcan0" in r.stderr
 
 
+def test_a_bad_value_names_the_key_and_what_it_takes() -> None:
+    """Checked against the ELF before any bus is opened: no bus named here exists."""
+    x = [sys.executable, "-m", "host_sim", "xcp", "-c", "nosuchcan0", "write"]
+    for item, said in (("k_s=abc", "k_s=abc: k_s takes a finite number (1/s)"),
+                       ("k_s=inf", "k_s=inf: k_s takes a finite number"),
+                       ("k_z=3", "no calibration object 'k_z' (did you mean k_s"),
+                       ("S=3", "S is a measurement, not a calibration object"),
+                       ("k_s", "'k_s': expected NAME=VALUE")):
+        r = subprocess.run(x + [item], cwd=REPO, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 2, (item, r.stderr)
+        assert r.stderr.splitlines() == [f"host_sim: error: {r.stderr[17:].strip()}"]
+        assert said in r.stderr and "nosuchcan0" not in r.stderr, (item, r.stderr)
+
+
+@pytest.mark.parametrize("value", ["0", "-1", "nan", "inf", "abc"])
+@pytest.mark.parametrize("where", ["before", "after"])
+def test_timeout_must_be_a_positive_number(value: str, where: str) -> None:
+    opt = ["--timeout", value]
+    args = (opt + ["read", "S"]) if where == "before" else (["read", "S"] + opt)
+    r = subprocess.run([sys.executable, "-m", "host_sim", "xcp", "-c", "nosuchcan0", *args],
+                       cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert f"argument --timeout: '{value}' is not a positive number of seconds" in r.stderr
+
+
+NO_FIRMWARE = textwrap.dedent("""
+    {hub} >/dev/null & hub=$!
+    sleep 0.2
+    export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
+    for act in "read S" "info" "write k_s=3" "page 1" "daq u" "ping --count 3"; do
+        echo "== $act"
+        {py} -m host_sim xcp --secret-file {secret} --cmd-id 0x7E0 --res-id 0x7E1 \
+            $act --timeout 0.3 2>&1
+        echo "rc=$?"
+    done
+    kill $hub; wait $hub 2>/dev/null
+""")
+
+
+@needs_shim
+def test_no_firmware_on_the_bus_is_one_line_per_action(tmp_path) -> None:
+    """The stand-in bus with no slave on it: each action waits --timeout for CONNECT and says
+    so in one line (no pyxcp traceback, no `c.Transport.timeout` advice), exit status 2."""
+    secret = tmp_path / "s.hex"
+    secret.write_text("00112233445566778899aabbccddeeff\n")
+    sh = NO_FIRMWARE.format(hub=HUB, shim=SHIM, py=sys.executable, secret=secret)
+    r = subprocess.run(["unshare", "-n", "sh", "-c", sh], cwd=REPO, capture_output=True,
+                       text=True, timeout=300)
+    blocks = (r.stdout + r.stderr).split("== ")[1:]
+    assert len(blocks) == 6, r.stdout + r.stderr
+    for b in blocks:
+        act, said, rc = b.strip().splitlines()  # exactly one line said
+        assert rc == "rc=2", b
+        assert said.startswith("host_sim: error: no XCP slave answered CONNECT"), b
+        assert "0x7E0/0x7E1" in said and "within 0.3 s" in said and "--timeout" in said, b
+        assert "Transport" not in said
+
+
 SCRIPT = textwrap.dedent("""
     set -u
     {hub} >/dev/null & hub=$!
@@ -54,6 +113,7 @@ SCRIPT = textwrap.dedent("""
     step $X read k_s fault_state epk
     step $X write k_s=31.5
     step $X read k_s cal_applied
+    step $X write u_safe=1e5
     step $X write u_safe=1e9
     step $X read no_such_thing
     step $X page 0
@@ -75,12 +135,15 @@ def test_the_command_line_over_the_stand_in(tmp_path) -> None:
                        text=True, timeout=300)
     out = r.stdout + r.stderr
     b = out.split("== ")[1:]  # one block per step, in the script's order
-    assert len(b) == 10, out
+    assert len(b) == 11, out
     assert "k_s = 20 1/s" in b[0] and "fault_state = 1 (WAITING)" in b[0]  # no sample yet
     assert 'epk = "rbfctl ' in b[0] and " linux " in b[0]  # the build identity, as text
     assert "k_s = 31.5: accepted" in b[1] and "rc=0" in b[1]
     assert "k_s = 31.5 1/s" in b[2] and "cal_applied = 1" in b[2]
-    assert "refused by the firmware" in b[3] and "rc=2" in b[3]
+    assert "refused by the firmware" in b[3] and "rc=2" in b[3]  # over u_max (10 N)
+    b.pop(3)
+    said = "u_safe=1e9: outside u_safe's range [-1e+06, 1e+06] N (the A2L's limits)"
+    assert said in b[3] and "rc=2" in b[3]
     assert "no XCP object 'no_such_thing'" in b[4] and "rc=2" in b[4]
     assert "controller runs on page 0" in b[5]
     assert "k_s = 20 1/s" in b[6]  # the reference page: the configuration's value
