@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +24,21 @@ def add_parser(sub: Any) -> None:
 
 def run(a: argparse.Namespace) -> int:
     """Reproduce; exit 3 when a claim does not hold."""
-    from host_sim.paper.reproduce import PaperInterrupted, reproduce
+    from host_sim.paper.reproduce import MARK, PaperInterrupted, partial_dir, reproduce
+    from host_sim.support.interrupt import INTERRUPTIONS
+
+    def where() -> None:
+        print(f"host_sim: the interrupted run is in {partial_dir(Path(a.out))} ({MARK} says "
+              f"what finished); {a.out} still holds the last complete run", file=sys.stderr)
     try:
         report = reproduce(output_dir(a.out), Path(a.scenario), Path(a.training),
                            progress=not a.quiet)
+    except INTERRUPTIONS:  # between cases: main says which signal and exits 128 + N
+        where()
+        raise
     except PaperInterrupted as exc:
         r = exc.result
+        where()
         return report_interruption(r.case, len(r.t), r.steps_planned, str(r.interrupted),
                                    exc.paths)
     print((Path(a.out) / "metrics.md").read_text(encoding="utf-8"))

@@ -11,12 +11,19 @@ from pathlib import Path
 
 import pytest
 
-from host_sim.paper.reproduce import reproduce
+from host_sim.paper.reproduce import MARK, partial_dir, reproduce
 
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory) -> dict:
+    """One run, over what an earlier interrupted run left: its OUT.partial folder and a
+    <case>.partial.csv in OUT (from before runs were staged)."""
     out = tmp_path_factory.mktemp("paper")
+    left = partial_dir(out)
+    left.mkdir()
+    (left / MARK).write_text("an incomplete run\n")
+    (left / "fixed.csv").write_text("old\n")
+    (out / "adapt.partial.csv").write_text("old\n")
     rep = reproduce(out, progress=False)
     rep["out"] = out
     return rep
@@ -66,6 +73,18 @@ def test_outputs_are_written(report) -> None:
     saved = json.loads((out / "metrics.json").read_text())
     assert all(c["holds"] for c in saved["claims"].values())
     assert "| fixed |" in (out / "metrics.md").read_text()
+
+
+def test_a_complete_run_is_moved_into_place_whole(report) -> None:
+    """The run was written beside OUT and moved in when complete: no OUT.partial is left,
+    nor an earlier run's partial case, and metrics.json names the files where they are."""
+    out: Path = report["out"]
+    assert not partial_dir(out).exists()
+    assert not (out / "adapt.partial.csv").exists()
+    assert not (out / MARK).exists()
+    saved = json.loads((out / "metrics.json").read_text())
+    assert saved["params"] == str(out / "params.json")
+    assert all(Path(f).parent == out and Path(f).is_file() for f in saved["figures"])
 
 
 def test_the_discrete_switching_action_measures_better(report) -> None:
