@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 import os
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 from host_sim.monitor.telemetry import ROLLOVER, STATES, Telemetry
@@ -108,9 +108,11 @@ def make_document(tel: Telemetry, window_s: float, follow: bool) -> Any:
 
 
 def serve(sources: Iterable[Any], tel: Telemetry, port: int, window_s: float, follow: bool,
-          stop: threading.Event, ready: Any = None) -> None:
+          stop: threading.Event, ready: Any = None,
+          job: Callable[[str], None] | None = None) -> None:
     """Run the bokeh server on 127.0.0.1:port until interrupted (the sources are threads
-    already started)."""
+    already started), or, given a job, until job(url) has run in a thread of its own; what
+    the job raised is raised here."""
     os.environ.setdefault("BOKEH_RESOURCES", "server")  # BokehJS from this server, no CDN
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
@@ -119,8 +121,19 @@ def serve(sources: Iterable[Any], tel: Telemetry, port: int, window_s: float, fo
     server = Server({"/": app}, port=port, address="127.0.0.1",
                     allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"])
     server.start()
+    url = f"http://127.0.0.1:{server.port}/"
     if ready is not None:
-        ready(f"http://127.0.0.1:{server.port}/")
+        ready(url)
+    failed: list[BaseException] = []
+    if job is not None:
+        def run_job() -> None:
+            try:
+                job(url)
+            except BaseException as exc:  # noqa: BLE001 - raised again in the server's thread
+                failed.append(exc)
+            finally:
+                server.io_loop.add_callback(server.io_loop.stop)
+        threading.Thread(target=run_job, name="monitor-job", daemon=True).start()
     try:
         server.io_loop.start()
     finally:
@@ -128,3 +141,6 @@ def serve(sources: Iterable[Any], tel: Telemetry, port: int, window_s: float, fo
         server.stop()
         for t in sources:
             t.join(timeout=2.0)
+    if failed:
+        raise failed[0]
+

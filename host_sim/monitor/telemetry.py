@@ -9,9 +9,13 @@ read), again every 2 s so that a calibration shows.
 """
 from __future__ import annotations
 
+import gc
 import math
+import struct
+import sys
 import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -38,6 +42,7 @@ class Telemetry:
     u: list[float] = field(default_factory=list)
     theta: dict[tuple[int, int], float] = field(default_factory=dict)  # (net, index) -> value
     frames: int = 0
+    fw_frames: int = 0              # of those, the firmware's (FW_ACTUATOR, telemetry)
     stale_faults: int = 0
     s_lim: float = math.nan
     u_max: float = math.nan
@@ -60,6 +65,7 @@ class Telemetry:
             self.frames += 1
             if fid == 0x180:
                 act = protocol.decode_actuator(msg)
+                self.fw_frames += act is not None
                 if act is not None and self._offset is not None:
                     self.t_u.append(msg.timestamp + self._offset)
                     self.u.append(act.u)
@@ -67,6 +73,7 @@ class Telemetry:
             tlm = protocol.decode_telemetry(msg)
             if tlm is None:
                 return
+            self.fw_frames += 1
             name, v = tlm
             if name == "FW_TLM_METRIC":
                 self._group.update(S=v["S"], SDelta=v["SDelta"])
@@ -115,20 +122,106 @@ class Telemetry:
             return out
 
 
-def read_log(tel: Telemetry, path: Path, speed: float, stop: threading.Event) -> None:
-    """Feed a recorded log: all at once (speed 0) or at speed times its own pace."""
-    start_wall, start_log = time.monotonic(), None
-    if path.suffix.lower() == ".mf4":
+LOG_SUFFIXES = (".log", ".asc", ".blf", ".mf4")  # what host_sim hil records
+
+
+def _bad(path: Path, what: str) -> ValueError:
+    return ValueError(f"{path}: {what}")
+
+
+def log_frames(path: Path) -> Iterator[can.Message]:
+    """The frames of a recorded bus log, with a ValueError naming the file when it is none
+    (another format, or not a file), is unreadable or was cut short (a .log's last line, an
+    .asc's end marker, a .blf's frame count and size against its header)."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in LOG_SUFFIXES:
+        raise _bad(path, f"a {suffix or 'file without a suffix'} is no bus log: give the .log, "
+                   ".asc, .blf or .mf4 that python -m host_sim hil records beside its signals "
+                   "CSV (_bus.log, _bus.asc, _bus.blf, _bus.mf4)")
+    if not path.is_file():
+        raise _bad(path, "no such log" if not path.exists() else "not a regular file")
+    with open(path, "rb") as f:
+        head = f.read(8)
+        f.seek(max(path.stat().st_size - 64, 0))
+        tail = f.read()
+    if not head:
+        raise _bad(path, "is empty: no frames to show")
+    if suffix == ".mf4" and not head.startswith(b"MDF"):
+        raise _bad(path, "is no MF4 file (it does not begin with MDF)")
+    if suffix == ".blf" and not head.startswith(b"LOGG"):
+        raise _bad(path, "is no BLF file (it does not begin with LOGG)")
+    if suffix == ".log" and not tail.endswith(b"\n"):
+        raise _bad(path, "was cut short: its last line is incomplete")
+    if suffix == ".asc" and b"End TriggerBlock" not in tail:
+        raise _bad(path, "was cut short: it has no 'End TriggerBlock' at its end")
+    if suffix == ".mf4":
         from host_sim.support.deferred_mf4 import mf4
         mf4()  # python-can's MF4 reader, with asammdf
-    for msg in can.LogReader(str(path)):
+    n, failed, hook = 0, "", sys.unraisablehook
+    try:
+        reader = can.LogReader(str(path))
+        for msg in reader:
+            n += 1
+            yield msg
+    except (ValueError, IndexError, KeyError, struct.error, EOFError, OSError) as exc:
+        failed = f"at frame {n + 1}: {exc}"
+        sys.unraisablehook = _ignore  # before the traceback (and the reader) goes
+    except Exception as exc:  # noqa: BLE001 - asammdf's and python-can's own errors
+        failed = f"{type(exc).__name__}: {exc}"
+        sys.unraisablehook = _ignore
+    if failed:
+        try:  # the half-made reader's destructor reports 'Exception ignored' otherwise
+            gc.collect()
+        finally:
+            sys.unraisablehook = hook
+        raise _bad(path, f"is not a readable {suffix} bus log ({failed})")
+    if suffix == ".blf":
+        count, size = getattr(reader, "object_count", 0), getattr(reader, "file_size", 0)
+        if size and path.stat().st_size < size:
+            raise _bad(path, f"was cut short: {path.stat().st_size} of the {size} bytes its "
+                       "header names")
+        if count and n < count // 2:  # a CAN frame is one object; others are few
+            raise _bad(path, f"was cut short: {n} frames of the {count} objects its header "
+                       "names")
+    if n == 0:
+        raise _bad(path, "holds no frames")
+
+
+def _ignore(_unraisable: Any) -> None:
+    """An unraisablehook that says nothing."""
+
+
+def _check_firmware(path: Path, tel: Telemetry) -> None:
+    if tel.fw_frames == 0:
+        raise _bad(path, f"holds {tel.frames} frames, none of them the firmware's "
+                   "(FW_ACTUATOR or its telemetry): is it the log of this bus?")
+
+
+def load_log(tel: Telemetry, path: Path) -> None:
+    """Feed a whole recorded log at once (ValueError, naming the file, when it is no bus log
+    or holds nothing of the firmware's)."""
+    for msg in log_frames(path):
+        tel.feed(msg)
+    _check_firmware(path, tel)
+
+
+def check_log(path: Path) -> None:
+    """Read a log through once to check it (the same errors as load_log)."""
+    scratch = Telemetry()
+    load_log(scratch, path)
+
+
+def read_log(tel: Telemetry, path: Path, speed: float, stop: threading.Event) -> None:
+    """Feed a recorded log at speed times its own pace (check it first: check_log)."""
+    start_wall, start_log = time.monotonic(), None
+    for msg in log_frames(path):
         if stop.is_set():
             return
-        if speed > 0:
-            start_log = msg.timestamp if start_log is None else start_log
-            wait = (msg.timestamp - start_log) / speed - (time.monotonic() - start_wall)
-            if wait > 0:
-                time.sleep(wait)
+        start_log = msg.timestamp if start_log is None else start_log
+        wait = (msg.timestamp - start_log) / speed - (time.monotonic() - start_wall)
+        if wait > 0:
+            time.sleep(wait)
         tel.feed(msg)
 
 

@@ -86,7 +86,8 @@ needs_browser = pytest.mark.skipif(chromium() is None, reason="needs chromium (t
 @needs_browser
 def test_the_page_shows_a_recorded_log(tmp_path) -> None:
     """The S line and the +-S_LIM lines are drawn for a log with telemetry; a log without
-    telemetry gives a page without the S line (only its legend swatch)."""
+    telemetry gives a page without the S line (only its legend swatch), once its document is
+    idle."""
     counts = []
     for telemetry in (True, False):
         sub = tmp_path / str(telemetry)
@@ -94,7 +95,7 @@ def test_the_page_shows_a_recorded_log(tmp_path) -> None:
         proc, url = _serve(["--log", str(_log(sub, telemetry=telemetry)), "--params",
                             str(PARAMS)])
         try:
-            png = screenshot(url, sub / "page.png")
+            png = screenshot(url, sub / "page.png", column="S" if telemetry else None)
         finally:
             proc.terminate()
             proc.wait(timeout=20)
@@ -104,32 +105,123 @@ def test_the_page_shows_a_recorded_log(tmp_path) -> None:
     assert s_empty < s_data / 10, counts
 
 
+def _monitor(args: list[str], timeout: float = 120.0,
+             env: dict | None = None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "host_sim", "monitor"] + args, cwd=REPO,
+                          capture_output=True, text=True, timeout=timeout, env=env)
+
+
+@needs_browser
+def test_screenshot_of_a_recorded_log_shows_its_data(tmp_path) -> None:
+    """monitor --log --screenshot writes the PNG (whole: no temporary file left), says where
+    on stdout and exits 0; the picture has the S line and the limits."""
+    out = tmp_path / "shot.png"
+    r = _monitor(["--log", str(_log(tmp_path)), "--params", str(PARAMS), "--screenshot",
+                  str(out)])
+    assert r.returncode == 0, r.stderr
+    assert f"monitor: screenshot {out} (300 telemetry groups" in r.stdout
+    assert count_color(out, S_BLUE) > 500 and count_color(out, LIM_RED) > 500
+    assert sorted(f.name for f in tmp_path.iterdir() if f.name.endswith(".part")) == []
+
+
+def _one_error(r: subprocess.CompletedProcess, *words: str) -> str:
+    """The single `host_sim: error:` line of a run that exited 2, with these words."""
+    assert r.returncode == 2, (r.returncode, r.stderr)
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("host_sim: error: "), r.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+def _bad_logs(tmp: Path) -> dict[str, tuple[Path, str]]:
+    """Files given as --log that are no bus log, and a word of what is wrong with each."""
+    good = _log(tmp)                      # run_bus.blf, with .log, .asc and .mf4 beside it
+    out: dict[str, tuple[Path, str]] = {}
+    csv = tmp / "adapt_sw_realtime.csv"
+    csv.write_text("t,S,u\n0.0,0.1,1.0\n0.001,0.2,1.1\n")
+    out["signals csv"] = (csv, "no bus log")
+    empty = tmp / "empty.blf"
+    empty.write_bytes(b"")
+    out["empty"] = (empty, "empty")
+    for suffix in (".blf", ".asc"):
+        src = good.with_suffix(suffix).read_bytes()
+        cut = tmp / f"cut{suffix}"
+        cut.write_bytes(src[: len(src) // 2 + 7])
+        out[f"truncated {suffix}"] = (cut, "cut short")
+    log = good.with_suffix(".log").read_bytes()
+    cut_log = tmp / "cut.log"
+    cut_log.write_bytes(log[: len(log) // 2 + 7])
+    out["truncated .log"] = (cut_log, "cut short")
+    mf4 = good.with_suffix(".mf4").read_bytes()
+    cut_mf4 = tmp / "cut.mf4"
+    cut_mf4.write_bytes(mf4[: len(mf4) // 2])
+    out["truncated .mf4"] = (cut_mf4, "not a readable .mf4")
+    text = tmp / "notes.log"
+    text.write_text("t,S,u\n0,1,2\n")
+    out["text as .log"] = (text, "not a readable .log")
+    other = [can.Message(arbitration_id=0x7E0, data=bytes(8), timestamp=1.0 + 0.01 * k)
+             for k in range(20)]
+    from host_sim.bus.logs import write_logs
+    out["another bus"] = (Path(write_logs(other, tmp / "other_bus")[2]), "none of them")
+    return out
+
+
+def test_a_file_that_is_no_bus_log_is_one_error_line(tmp_path) -> None:
+    """--log with a signals CSV, an empty, a cut or a foreign file: exit 2 before serving, one
+    line that names the file and what is wrong (no traceback, no page)."""
+    for what, (path, word) in _bad_logs(tmp_path).items():
+        r = _monitor(["--log", str(path), "--port", "0"], timeout=60)
+        line = _one_error(r, str(path), word)
+        assert "http://" not in r.stderr, (what, line)
+
+
+def test_screenshot_errors_are_one_line(tmp_path) -> None:
+    """--screenshot of a log without telemetry, or with no chromium on PATH (say to run
+    tools/setup.sh): exit 2, one line, no picture."""
+    out = tmp_path / "shot.png"
+    no_tlm = _log(tmp_path, telemetry=False)
+    if chromium() is not None:
+        _one_error(_monitor(["--log", str(no_tlm), "--screenshot", str(out)]), str(no_tlm),
+                   "no telemetry")
+    import os
+    env = dict(os.environ, PATH=str(Path(sys.executable).parent))
+    _one_error(_monitor(["--log", str(no_tlm), "--screenshot", str(out)], env=env),
+               "chromium", "tools/setup.sh")
+    assert not out.exists()
+
+
+def test_the_page_waits_for_the_data_before_the_picture() -> None:
+    """The readiness probe asks the bokeh document for a named column's points, and -1 while
+    the page has no idle document."""
+    from host_sim.monitor.screenshot import points_js
+    js = points_js("S")
+    assert "Bokeh.documents" in js and "is_idle" in js and 'get("S")' in js
 
 
 @needs_browser
 @pytest.mark.skipif(not can_unshare(), reason="needs root allowed to unshare -n")
 def test_the_page_follows_a_live_hil_run(tmp_path) -> None:
-    """Live: the monitor on the channel while a real-time HIL run goes on (the CAN-socket
-    stand-in, in a private network namespace): the page shows the run's S, and the limits
-    read from the firmware over XCP."""
+    """Live: monitor --screenshot on the channel while a real-time HIL run goes on (the
+    CAN-socket stand-in, in a private network namespace): the picture shows the run's S, and
+    the limits read from the firmware over XCP."""
     shim, hub = REPO / "build" / "host" / "canshim.so", REPO / "build" / "host" / "canshim_hub"
     script = f"""
         ip link set lo up
         {hub} >/dev/null & hub=$!; sleep 0.2
         export LD_PRELOAD={shim} RBFCTL_TRANSPORT=canshim
-        {sys.executable} -m host_sim monitor --port 0 2>{tmp_path}/mon.err & mon=$!
-        sleep 3
+        {sys.executable} -m host_sim monitor -c vcan0 --screenshot {tmp_path}/page.png \
+            --after 8 >{tmp_path}/mon.out 2>{tmp_path}/mon.err & mon=$!
+        sleep 1
         {sys.executable} -m host_sim hil --mode realtime --rate 200 --steps 1200 \
-            --out {tmp_path}/hil -q --no-bus-log >/dev/null 2>{tmp_path}/hil.err &
-        hilp=$!
-        sleep 4
-        env -u LD_PRELOAD {sys.executable} {Path(__file__).parent / 'browser.py'} \
-            "$(grep -o 'http://[0-9.:]*/' {tmp_path}/mon.err)" {tmp_path}/page.png
-        wait $hilp; kill -TERM $mon; wait $mon; kill $hub; wait $hub 2>/dev/null
+            --out {tmp_path}/hil -q --no-bus-log >/dev/null 2>{tmp_path}/hil.err
+        wait $mon; echo "monitor rc=$?"; kill $hub; wait $hub 2>/dev/null
     """
     r = subprocess.run(["unshare", "-n", "sh", "-c", script], cwd=REPO, capture_output=True,
                        text=True, timeout=300)
-    assert (tmp_path / "page.png").exists(), r.stderr + (tmp_path / "mon.err").read_text()
+    err = (tmp_path / "mon.err").read_text()
+    assert "monitor rc=0" in r.stdout, r.stdout + r.stderr + err
+    assert f"monitor: screenshot {tmp_path}/page.png" in (tmp_path / "mon.out").read_text()
     assert count_color(tmp_path / "page.png", S_BLUE) > 1000
     assert count_color(tmp_path / "page.png", LIM_RED) > 1000  # S_LIM, u_max over XCP
 
