@@ -21,6 +21,7 @@ import numpy as np
 
 from host_sim.campaign.draws import physical, sample, setup
 from host_sim.support.atomic import output_dir
+from host_sim.support.interrupt import Flag, signals_flagged
 
 COLUMNS = ("peak_S_over_S_LIM", "rms_e", "target_met", "numeric_faults", "rejected", "clamps",
            "limited_share", "passed", "failed_by")  # a run's metrics and verdict
@@ -122,6 +123,7 @@ def chunks(runs: int, workers: int, size: int | None = None) -> list[tuple[int, 
 
 
 CHUNK = 1000
+FIGURES = ("campaign.png", "failure_region.png", "worst.png")  # what the report may link
 
 
 class _MemorySampler:
@@ -167,100 +169,154 @@ def _quiet_worker() -> None:
     logging.getLogger("distributed").setLevel(logging.CRITICAL)
 
 
-def _local_cluster(local_cluster: Any, workers: int) -> Any:
+_WATCH = ("import os, signal, sys\n"
+          "signal.signal(signal.SIGINT, lambda *_: os._exit(7))\n"
+          "print('ready', flush=True)\n"
+          "sys.stdin.read()\n")  # exits 7 on SIGINT, 0 when its stdin closes
+
+
+def _local_cluster(local_cluster: Any, workers: int, flag: Flag) -> Any:
     """The embedded cluster: one single-threaded worker process per worker, on 127.0.0.1.
     The workers are started with SIGINT ignored (they inherit it), so that Ctrl-C, which the
     terminal sends to every process of the group, is the client's alone to handle: it keeps
-    what is done and closes the cluster, and the workers print no KeyboardInterrupt."""
+    what is done and closes the cluster, and the workers print no KeyboardInterrupt. (A
+    blocked signal would not do: a spawned process starts with an empty mask.) While they
+    start this process ignores SIGINT too; a Ctrl-C then reaches a small watcher process of
+    the same group instead, and the flag is set once the cluster is up."""
     import signal
+    import subprocess
     import threading
-    main = threading.current_thread() is threading.main_thread()
-    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    kw = {"n_workers": workers, "threads_per_worker": 1, "processes": True,
+          "host": "127.0.0.1", "dashboard_address": None}
+    if threading.current_thread() is not threading.main_thread():
+        return local_cluster(**kw)
+    # the watcher starts with SIGINT ignored (so that none can kill it before its handler is
+    # set: until then this process still notes SIGINT itself), then sets its own handler
+    watcher = subprocess.Popen(["/bin/sh", "-c", 'trap "" INT; exec "$0" -I -c "$1"',
+                                sys.executable, _WATCH], stdin=subprocess.PIPE,
+                               stdout=subprocess.PIPE)
+    assert watcher.stdin is not None and watcher.stdout is not None
+    watcher.stdout.readline()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        return local_cluster(n_workers=workers, threads_per_worker=1, processes=True,
-                             host="127.0.0.1", dashboard_address=None)
+        return local_cluster(**kw)
     finally:
-        if main:
-            signal.signal(signal.SIGINT, old)
+        signal.signal(signal.SIGINT, old)
+        watcher.stdin.close()
+        if watcher.wait() == 7:
+            flag.note(signal.SIGINT)
+        watcher.stdout.close()
+
+
+def _say(progress: bool, text: str) -> None:
+    if progress:
+        print(text, file=sys.stderr, flush=True)
 
 
 def run(c: dict[str, Any], out: Path, workers: int = 2, scheduler: str | None = None,
         progress: bool = True, chunk: int | None = None,
-        require: float | None = None) -> dict[str, Any]:
+        require: float | None = None, flag: Flag | None = None) -> dict[str, Any]:
     """Run a campaign on Dask (an embedded LocalCluster, or the scheduler at ADDRESS).
     require: the campaign is accepted (summary["accepted"]) when the lower end of the pass
-    rate's Clopper-Pearson 95% interval is at least this fraction (None: no requirement)."""
+    rate's Clopper-Pearson 95% interval is at least this fraction (None: no requirement).
+    SIGINT, SIGTERM or SIGHUP at any moment (flag: one the caller already watches) stops it:
+    the chunks finished are kept, the cluster is closed, and the report, written with what
+    there is, says so (summary["interrupted_by"])."""
+    with signals_flagged(flag) as flag:
+        return _run(c, out, workers, scheduler, progress, chunk, require, flag)
+
+
+def _run(c: dict[str, Any], out: Path, workers: int, scheduler: str | None, progress: bool,
+         chunk: int | None, require: float | None, flag: Flag) -> dict[str, Any]:
     import pyarrow as pa
     import pyarrow.parquet as pq
     from dask.distributed import Client, LocalCluster, as_completed
     from tqdm import tqdm
 
     from host_sim.campaign.report import report
-    from host_sim.support.interrupt import INTERRUPTIONS, signal_name
     out = output_dir(out)
     parts = output_dir(out / "parts")
-    for old in parts.glob("*.parquet"):
-        old.unlink()
+    for old in [*parts.glob("*.parquet"), *(out / "worst").glob("run-*.toml"),
+                *(out / f for f in FIGURES)]:
+        old.unlink(missing_ok=True)  # a figure left by an earlier run would be linked
     runs = int(c["runs"])
+    name = c["name"]
     memory = _MemorySampler()
-    cluster = None
-    if scheduler is None:
-        cluster = _local_cluster(LocalCluster, workers)
-        client = Client(cluster)
-        client.run(_quiet_worker)  # a chunk cancelled by Ctrl-C is not worth a warning
-    else:
-        client = Client(scheduler)
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
     cost = {"setup": 0.0, "controller": 0.0, "plant": 0.0, "metrics": 0.0}
     compute = 0.0
     worker_rss: list[int] = []
-    interrupted = None
-    n_workers = len(client.scheduler_info()["workers"])
+    n_workers = 0 if scheduler is None else 1
+    cluster = client = None
+    futures: list[Any] = []
     try:
-        futures = [client.submit(run_chunk, c, a, b, pure=False)
-                   for a, b in chunks(runs, n_workers, chunk)]
-        bar = tqdm(total=runs, unit="run", disable=not progress, file=sys.stderr)
-        passed = plants = 0
-        try:
-            for i, fut in enumerate(as_completed(futures)):
-                res = fut.result()
-                part = res["rows"]
-                pq.write_table(pa.Table.from_pylist(part), parts / f"part-{i:05d}.parquet")
-                rows.extend(part)
-                for k, v in res["seconds"].items():
-                    cost[k] = cost.get(k, 0.0) + v
-                compute += res["compute_s"]
-                worker_rss.append(res["peak_rss"])
-                passed += sum(1 for r in part if r["passed"])
-                plants += sum(1 for r in part if r["not_a_plant"] is None)
-                bar.update(len(part))
-                bar.set_postfix(passed=f"{100 * passed / max(plants, 1):.1f}%",
-                                **({"not_plants": len(rows) - plants}
-                                   if plants < len(rows) else {}))
-        except INTERRUPTIONS as exc:
-            interrupted = signal_name(exc)
-            if cluster is not None:  # the shutdown that follows is ours, not news
-                import logging
-                logging.getLogger("distributed").setLevel(logging.CRITICAL)
-        finally:
-            bar.close()
-        wall = time.perf_counter() - start
+        if not flag:
+            _say(progress, f"campaign {name}: " + (f"starting {workers} workers" if scheduler
+                 is None else f"connecting to {scheduler}") + f" for {runs} runs")
+            if scheduler is None:
+                cluster = _local_cluster(LocalCluster, workers, flag)
+                client = Client(cluster)
+                client.run(_quiet_worker)  # a chunk cancelled by Ctrl-C is not worth a warning
+            else:
+                client = Client(scheduler)
+            n_workers = len(client.scheduler_info()["workers"])
+        if not flag:
+            assert client is not None
+            plan = chunks(runs, n_workers, chunk)
+            _say(progress, f"campaign {name}: {runs} runs in {len(plan)} chunks on "
+                           f"{n_workers} workers")
+            futures = [client.submit(run_chunk, c, a, b, pure=False) for a, b in plan]
+            bar = tqdm(total=runs, unit="run", disable=not progress, file=sys.stderr)
+            passed = plants = i = 0
+            done = as_completed(futures)
+            try:
+                while not flag and not done.is_empty():
+                    ready = done.next_batch(block=False)
+                    if not ready:
+                        time.sleep(0.05)  # a signal only sets the flag: look at it often
+                    for fut in ready:
+                        res = fut.result()
+                        part = res["rows"]
+                        pq.write_table(pa.Table.from_pylist(part),
+                                       parts / f"part-{i:05d}.parquet")
+                        i += 1
+                        rows.extend(part)
+                        for k, v in res["seconds"].items():
+                            cost[k] = cost.get(k, 0.0) + v
+                        compute += res["compute_s"]
+                        worker_rss.append(res["peak_rss"])
+                        passed += sum(1 for r in part if r["passed"])
+                        plants += sum(1 for r in part if r["not_a_plant"] is None)
+                        bar.update(len(part))
+                        bar.set_postfix(passed=f"{100 * passed / max(plants, 1):.1f}%",
+                                        **({"not_plants": len(rows) - plants}
+                                           if plants < len(rows) else {}))
+            finally:
+                bar.close()
     finally:
-        if interrupted:
-            client.cancel(futures)
-        client.close()
+        if flag:
+            import logging  # the shutdown that follows is ours, not news
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            _say(progress, f"campaign {name}: interrupted by {flag.name}; closing the "
+                           f"cluster, {len(rows)} of {runs} runs done")
+        if client is not None:
+            if flag and futures:
+                client.cancel(futures)
+            client.close()
         if cluster is not None:
             cluster.close()
         peak = memory.stop()
+    wall = time.perf_counter() - start
     cost["transfer, scheduling and idle"] = max(0.0, n_workers * wall - compute)
     rows.sort(key=lambda r: r["run"])
     if rows:
         pq.write_table(pa.Table.from_pylist(rows), out / "runs.parquet")
-    summary = report(c, rows, out, wall, n_workers, interrupted, require,
-                     {"cost_s": cost, "peak_rss_bytes": peak,
-                      "peak_rss_measured": "this process and its children" +
-                      ("" if scheduler is None else " (not the external cluster's)"),
-                      "worker_peak_rss_bytes": max(worker_rss, default=0)})
-    return summary
-
+    else:
+        (out / "runs.parquet").unlink(missing_ok=True)
+    _say(progress, f"campaign {name}: writing the report")
+    return report(c, rows, out, wall, n_workers, flag, require,
+                  {"cost_s": cost, "peak_rss_bytes": peak,
+                   "peak_rss_measured": "this process and its children" +
+                   ("" if scheduler is None else " (not the external cluster's)"),
+                   "worker_peak_rss_bytes": max(worker_rss, default=0)})

@@ -17,6 +17,7 @@ from host_sim.campaign.draws import setup
 from host_sim.campaign.figures import failure_figure, metric_figure, worst_figure
 from host_sim.support.atomic import output_dir, write_text_atomic
 from host_sim.support.files import load_toml
+from host_sim.support.interrupt import Flag
 
 
 def replay_scenario(c: dict[str, Any], row: dict[str, Any], path: Path) -> None:
@@ -173,13 +174,23 @@ def failure_counts(plants: list[dict[str, Any]]) -> dict[str, int]:
 
 
 def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float,
-           workers: int, interrupted: str | None, require: float | None = None,
+           workers: int, interrupted: str | Flag | None, require: float | None = None,
            engine: dict[str, Any] | None = None) -> dict[str, Any]:
     """metrics, the success rate and its bound, whether that meets require (a fraction; see
     acceptance), the failure region, figures and the worst runs' scenarios. The rate counts
-    the draws that are plants (see host_sim.campaign.draws.physical)."""
+    the draws that are plants (see host_sim.campaign.draws.physical).
+    interrupted: the signal that stopped the campaign, or a Flag still watched: an
+    interrupted campaign's worst runs are saved but not replayed, a signal while the report
+    is written skips the figures not drawn yet, and the report links only figures drawn."""
     import matplotlib
     matplotlib.use("Agg")
+
+    def signal_name() -> str | None:
+        return interrupted.name if isinstance(interrupted, Flag) else interrupted
+    before = signal_name()
+
+    def late() -> bool:  # a signal since the report began: what is left is skipped
+        return before is None and signal_name() is not None
     plants = [r for r in rows if r["not_a_plant"] is None]
     n = len(plants)
     k = sum(1 for r in plants if r["passed"])
@@ -189,22 +200,23 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
     for r in worst:
         replay_scenario(c, r, wdir / f"run-{r['run']:06d}.toml")
     t_replay = time.perf_counter()
-    replays = replay_worst(c, out, worst) if worst else []
+    replays = replay_worst(c, out, worst) if worst and signal_name() is None else []
     t_replay = time.perf_counter() - t_replay
-    if replays:
+    if replays and not late():
         worst_figure(c, replays, out / "worst.png")
     region = failure_region(plants)
     model = setup(c)[2]
     accepted, verdict = acceptance(lo, require)
     failed_by = failure_counts(plants)
-    if plants:
+    if plants and not late():
         metric_figure(c, plants, model, out / "campaign.png")
-        if region:
+        if region and not late():
             failure_figure(c, plants, region, model, out / "failure_region.png")
+    stopped_by = signal_name()
     summary = {"name": c["name"], "runs": n, "runs_planned": int(c["runs"]),
                "not_plants": len(rows) - n, "passed": k,
                "success_rate": k / n if n else None, "clopper_pearson_95": [lo, hi],
-               "wall_s": wall, "workers": workers, "interrupted_by": interrupted,
+               "wall_s": wall, "workers": workers, "interrupted_by": stopped_by,
                "required_lower_bound": require, "accepted": accepted, "failed_by": failed_by,
                "worst": [r["run"] for r in worst], "failure_region": region}
     replayed = [{"run": r["run"], "campaign_peak": r["peak_S_over_S_LIM"], "replay_peak": pk,
@@ -215,8 +227,13 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
     summary["replay_s"] = t_replay
     if engine is not None:
         summary.update(engine)
-    stopped = f" (interrupted by {interrupted})" if interrupted else ""
-    md = [f"# Campaign {c['name']}\n",
+    stopped = f" (interrupted by {stopped_by})" if stopped_by else ""
+    md = [f"# Campaign {c['name']}\n"]
+    if stopped_by:
+        md += [f"**Interrupted by {stopped_by}: {len(rows)} of {c['runs']} planned runs "
+               "finished**" + (" (the worst runs are saved, not replayed)" if worst else "")
+               + "\n"]
+    md += [
           f"- {n} of {c['runs']} runs{stopped}, {k} passed: success rate "
           f"{100 * k / max(n, 1):.2f}%, Clopper-Pearson 95% "
           f"[{100 * lo:.2f}%, {100 * hi:.2f}%]",
@@ -239,7 +256,8 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
             f"{k} {v:.1f}" for k, v in cost.items()))
         md.append(f"- peak resident memory {engine['peak_rss_bytes'] / 2**20:.0f} MiB "
                   f"({engine['peak_rss_measured']})")
-    md += ["", "![campaign](campaign.png)", ""]
+    if (out / "campaign.png").exists():
+        md += ["", "![campaign](campaign.png)", ""]
     if region:
         md += ["## Failure region", "",
                f"{n - k} runs failed. Per sampled quantity: the separation |2 AUC - 1| of "
@@ -252,9 +270,11 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
                f"{_span(x['failed'])} | {_span(x['passed'])} | "
                + " ".join("-" if v is None else f"{100 * v:.0f}%"
                           for v in x["failed_share"]) + " |" for x in region]
-        md += ["", "![failure region](failure_region.png)", ""]
+        if (out / "failure_region.png").exists():
+            md += ["", "![failure region](failure_region.png)", ""]
     if replays:
-        md += ["## The worst runs", "", "![worst runs](worst.png)", "",
+        md += ["## The worst runs", "", *(["![worst runs](worst.png)", ""]
+                                          if (out / "worst.png").exists() else []),
                "Each replays exactly (the one-run SIL, then the firmware core on the inputs "
                "it recorded, then HIL over vcan, lockstep identical to SIL):", ""]
         for r in worst:

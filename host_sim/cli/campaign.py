@@ -47,14 +47,21 @@ def add_parser(sub: Any) -> None:
 def run(a: argparse.Namespace) -> int:
     """Run the campaign; exit 3 when it is not accepted (--require), 128 + N when signal N
     stopped it (the finished chunks kept)."""
-    from host_sim.campaign import draws, engine
-    c = draws.load(a.file)
-    if a.runs is not None:
-        c["runs"] = a.runs
-    out = Path(a.out or f"out/campaign/{c['name']}")
-    s = engine.run(c, out, workers=a.workers, scheduler=a.scheduler, progress=not a.quiet,
-                   chunk=a.chunk, require=a.require or None)
+    from host_sim.support.interrupt import signals_flagged
+    with signals_flagged() as flag:  # from here on a signal stops it with a report
+        from host_sim.campaign import draws, engine
+        c = draws.load(a.file)
+        if a.runs is not None:
+            c["runs"] = a.runs
+        out = Path(a.out or f"out/campaign/{c['name']}")
+        s = engine.run(c, out, workers=a.workers, scheduler=a.scheduler,
+                       progress=not a.quiet, chunk=a.chunk, require=a.require or None,
+                       flag=flag)
     lo, hi = s["clopper_pearson_95"]
+    if s["interrupted_by"]:
+        print(f"campaign {s['name']}: interrupted by {s['interrupted_by']} after "
+              f"{s['runs'] + s['not_plants']} of {s['runs_planned']} runs; report "
+              f"{out / 'report.md'}", file=sys.stderr)
     print(f"campaign {s['name']}: {s['passed']} of {s['runs']} runs passed "
           f"({100 * (s['success_rate'] or 0):.2f}%, 95% [{100 * lo:.2f}%, {100 * hi:.2f}%]) in "
           f"{s['wall_s']:.1f} s on {s['workers']} workers; report {out / 'report.md'}")

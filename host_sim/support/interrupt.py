@@ -67,3 +67,45 @@ def signals_deferred() -> Iterator[list[int]]:
     finally:
         for s, h in old.items():
             signal.signal(s, h)
+
+
+class Flag:
+    """The first of SIGINT, SIGTERM and SIGHUP that arrived while signals_flagged() was
+    active (signum None: none yet). True once one has arrived."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def __bool__(self) -> bool:
+        return self.signum is not None
+
+    @property
+    def name(self) -> str | None:
+        """'SIGINT', 'SIGTERM', ... or None."""
+        return None if self.signum is None else signal.Signals(self.signum).name
+
+    def note(self, signum: int, _frame: FrameType | None = None) -> None:
+        """A signal handler: keep the first signal, raise nothing."""
+        if self.signum is None:
+            self.signum = signum
+
+
+@contextlib.contextmanager
+def signals_flagged(flag: Flag | None = None) -> Iterator[Flag]:
+    """Inside the block SIGINT, SIGTERM and SIGHUP only set the flag, which the code polls.
+    For code that runs other libraries' callbacks (Dask's event loop, the garbage collector's
+    callbacks): an exception raised by a handler inside a gc callback or a finaliser is
+    printed as "Exception ignored" and lost, so nothing is raised at all. Outside the main
+    thread (no handlers can be set there) the flag is only what the caller sets."""
+    import threading
+    flag = flag if flag is not None else Flag()
+    if threading.current_thread() is not threading.main_thread():
+        yield flag
+        return
+    sigs = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+    old = {s: signal.signal(s, flag.note) for s in sigs}
+    try:
+        yield flag
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
