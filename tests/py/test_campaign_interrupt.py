@@ -48,7 +48,8 @@ class _Stderr:
 
     def _read(self) -> None:
         assert self._proc.stderr is not None
-        while chunk := self._proc.stderr.read1(4096):
+        fd = self._proc.stderr.fileno()
+        while chunk := os.read(fd, 4096):
             self.text += chunk.decode(errors="replace")
 
     def join(self) -> str:
