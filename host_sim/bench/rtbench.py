@@ -20,22 +20,33 @@ import tempfile
 import time
 from pathlib import Path
 
+from host_sim.bench.machine_probe import (
+    MachineReading,
+    StallProbe,
+    machine_detail,
+    machine_suffix,
+)
 from host_sim.support.paths import BUILD, REPO
 
 SHIM = BUILD / "canshim.so"
 HUB = BUILD / "canshim_hub"
 
 
-def realtime_line(transport: str, s: dict, seconds: float, rate_hz: float) -> str:
+def realtime_line(transport: str, s: dict, seconds: float, rate_hz: float,
+                  machine: MachineReading | None = None) -> str:
     """The issue's form of the real-time line, from a `hil` JSON summary. Stale faults are
     those the plant saw during the run (FW_ACTUATOR's stale bit): the firmware's own count
-    also has the one when the plant stops first, at the end."""
+    also has the one when the plant stops first, at the end. With what the machine took in
+    the run's seconds, it ends `, lost L periods, machine stalled M ms (steal S %)`: L the
+    periods not controlled, M the probe's total stalled time (machine_probe)."""
     fw = s["firmware"]
+    tail = "" if machine is None else machine_suffix(
+        int(s["steps"]) - int(s["controlled_periods"] or 0), machine)
     return (f"realtime[{transport}]: {seconds:g} s at {rate_hz:g} Hz, controlled "
             f"{s['controlled_periods']} of {s['steps']}, stale faults {s['stale_faults_in_run']}, "
             f"plant misses {s['plant_missed_deadlines']}, firmware late p50/p99/max "
             f"{fw.get('late_p50_us')}/{fw.get('late_p99_us')}/{fw.get('late_max_us')} us, "
-            f"plant cpu {s['plant_cpu_percent']:.1f} %")
+            f"plant cpu {s['plant_cpu_percent']:.1f} %{tail}")
 
 
 def lockstep_line(transport: str, s: dict) -> str:
@@ -78,9 +89,13 @@ def inside(transport: str, seconds: float, lockstep_steps: int,
         env["LD_PRELOAD"] = str(SHIM)
         env["RBFCTL_TRANSPORT"] = "canshim"
     with tempfile.TemporaryDirectory() as tmp:
-        s = _hil(Path(tmp) / "rt", "realtime", int(round(seconds * 1000)), env,
-                 _placement(cpu, spin_us))
-        print(realtime_line(transport, s, seconds, 1000.0), flush=True)
+        with StallProbe(cpu) as probe:  # in the run's seconds, off the firmware's CPU
+            s = _hil(Path(tmp) / "rt", "realtime", int(round(seconds * 1000)), env,
+                     _placement(cpu, spin_us))
+        assert probe.reading is not None
+        print(realtime_line(transport, s, seconds, 1000.0, probe.reading), flush=True)
+        print(machine_detail(probe.reading) + f"; the run's loop {s['wall_s']:.1f} s",
+              flush=True)
         print("  real-time settings: " + "; ".join(
             f"{k}: {v}" for k, v in s["plant_rt_settings"].items()), flush=True)
         s = _hil(Path(tmp) / "ls", "lockstep", lockstep_steps, env,
