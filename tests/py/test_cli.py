@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -143,3 +144,46 @@ def test_the_installed_command_runs_from_any_folder(tmp_path) -> None:
                           text=True, cwd=tmp_path, timeout=120)
     assert proc.returncode == 0 and "accepted" in proc.stdout, proc.stderr
     assert (REPO / "LICENSE").read_text().startswith("MIT License")
+
+
+def _one_line_missing_module(proc: subprocess.CompletedProcess) -> None:
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    [line] = proc.stderr.splitlines()
+    assert line.startswith("host_sim: error: the Python module '"), line
+    assert "is missing" in line and "tools/setup.sh" in line and ". .venv/bin/activate" in line
+
+
+def test_without_the_venvs_packages_a_missing_module_is_one_line() -> None:
+    """python -S: the venv's interpreter without its site-packages, as a python outside the
+    venv (numpy, can, elftools, ... all missing): one line that says what to do, exit 2."""
+    hidden = subprocess.run([sys.executable, "-S", "-c", "import can"], capture_output=True)
+    assert hidden.returncode != 0, "python -S still finds python-can: the test shows nothing"
+    proc = subprocess.run([sys.executable, "-S", "-m", "host_sim", "--version"],
+                          capture_output=True, text=True, cwd=REPO, timeout=120)
+    _one_line_missing_module(proc)
+    assert sys.executable in proc.stderr  # which python it was
+
+
+def test_the_system_python_says_what_to_do() -> None:
+    """/usr/bin/python3, where it lacks the packages: what a user outside the venv meets."""
+    system = "/usr/bin/python3"
+    if not Path(system).exists() or subprocess.run([system, "-c", "import can, numpy"],
+                                                   capture_output=True).returncode == 0:
+        pytest.skip("no /usr/bin/python3 without python-can and numpy here")
+    proc = subprocess.run([system, "-m", "host_sim", "--version"], capture_output=True,
+                          text=True, cwd=REPO, timeout=120)
+    _one_line_missing_module(proc)
+
+
+def test_the_guard_names_the_package_and_keeps_our_own_bugs_loud() -> None:
+    from host_sim.__main__ import missing_module
+    said = missing_module(ModuleNotFoundError("No module named 'can'", name="can"))
+    assert said is not None and "'can' (package python-can)" in said
+    assert missing_module(ModuleNotFoundError("x", name="host_sim.nope")) is None
+
+
+def test_version_inside_the_venv() -> None:
+    from host_sim import __version__
+    proc = _cli("--version")
+    assert proc.returncode == 0 and proc.stdout.strip() == f"host_sim {__version__}"
