@@ -16,7 +16,12 @@ def add_parser(sub: Any) -> None:
                                    "SECONDS at 1 kHz, then lockstep, on each transport: "
                                    "canshim (a socket-level stand-in for CAN_RAW in a private "
                                    "network namespace, for timing only; needs root) and vcan "
-                                   "(where this kernel has vcan0).")
+                                   "(where this kernel has vcan0). The real-time line ends with what "
+                                   "the machine took in the run's seconds: 'lost L periods, "
+                                   "machine stalled M ms (steal S %)', M the total lateness "
+                                   "of a 1 ms probe beside the run (off the firmware's CPU) "
+                                   "over its wake-ups more than 1 ms late, S the CPU time "
+                                   "the hypervisor stole (/proc/stat).")
     p.add_argument("--transport", action="append", choices=("canshim", "vcan"),
                    help="repeatable; default both")
     p.add_argument("--seconds", type=number(0.0, 86_400.0), default=60.0,
