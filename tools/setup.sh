@@ -4,8 +4,35 @@
 #
 #   tools/setup.sh            install everything
 #   tools/setup.sh --no-apt   only (re)create .venv (system packages already present)
+#   tools/setup.sh --help     say what it does, install nothing
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+usage() {
+  cat <<'EOF_USAGE'
+usage: tools/setup.sh [--no-apt] | --help
+
+Sets up this machine for the project (Debian/Ubuntu); safe to run again:
+  1. the system packages below, with apt-get (as root, or through sudo)
+  2. a Python virtual environment .venv (Python >= 3.11) with the pinned requirements.txt,
+     and host_sim installed editable into it (the host-sim command)
+  3. the host artefacts (make all) into build/host/
+  4. where this kernel has no vcan: the emulated kernel of tools/vm/run-in-vm.sh, fetched
+     now so that every target runs offline afterwards
+
+Then activate the venv (. .venv/bin/activate) or call .venv/bin/python -m host_sim.
+
+options:
+  --no-apt   skip step 1 (the system packages are there already, or not root and no sudo)
+  -h, --help print this and exit, installing nothing
+
+environment:
+  PYTHON     the interpreter that creates .venv (python3)
+
+system packages:
+EOF_USAGE
+  printf '%s\n' "${APT_PACKAGES[*]}" | fold -s -w 92 | sed 's/^/  /; s/ *$//'
+}
 
 APT_PACKAGES=(
   build-essential make gcc            # host build
@@ -28,7 +55,17 @@ APT_PACKAGES=(
 
 say() { printf '[setup] %s\n' "$*"; }
 
-if [[ "${1:-}" != "--no-apt" ]]; then
+NO_APT=0
+for arg in "$@"; do
+  case "$arg" in
+    --no-apt) NO_APT=1 ;;
+    -h|--help) usage; exit 0 ;;
+    *) printf 'tools/setup.sh: unknown option %s (see tools/setup.sh --help)\n' "$arg" >&2
+       exit 2 ;;
+  esac
+done
+
+if ((NO_APT == 0)); then
   if [[ $(id -u) -eq 0 ]]; then SUDO=(); elif command -v sudo >/dev/null; then SUDO=(sudo); else
     say "not root and no sudo: install these packages by hand, then run $0 --no-apt:"
     say "  ${APT_PACKAGES[*]}"; exit 1

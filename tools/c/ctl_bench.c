@@ -5,6 +5,7 @@
  * Inputs are a deterministic tracking run (sine reference, state near it), so every branch
  * of the normal path runs. Prints ns per step; under valgrind --toggle-collect=ctl_step it
  * gives the instruction count per step. Figures are printed, never asserted.
+ * ctl_bench --version prints the project's version (firmware/version.h), --help the usage.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <errno.h>
@@ -16,6 +17,24 @@
 
 #include "ctl.h"
 #include "params_json.h"
+#include "version.h"
+
+static void usage(FILE *to)
+{
+    fprintf(to,
+            "usage: ctl_bench [--steps N] PARAMS.json\n"
+            "       ctl_bench --version | --help\n"
+            "\n"
+            "Times ctl_step() of the firmware's control core on this host, over a deterministic\n"
+            "tracking run (sine reference, state near it), and prints ns per step.\n"
+            "\n"
+            "  PARAMS.json    controller configuration (format rbfctl-params/1)\n"
+            "  --steps N      control periods to time, 1..1000000000 (2000000)\n"
+            "  -V, --version  print the version and exit\n"
+            "  -h, --help     print this and exit\n"
+            "\n"
+            "Exit status: 0 ok, 1 bad PARAMS.json, 2 bad usage.\n");
+}
 
 static double now_s(void)
 {
@@ -66,7 +85,11 @@ int main(int argc, char **argv)
     ctl_params_t p;
     static ctl_t c;
     for (int i = 1; i < argc; i++) {
-        if ((strcmp(argv[i], "--steps") == 0) && ((i + 1) < argc)) {
+        if (strcmp(argv[i], "--steps") == 0) {
+            if ((i + 1) >= argc) {
+                fprintf(stderr, "ctl_bench: --steps needs a number (see ctl_bench --help)\n");
+                return 2;
+            }
             char *end = NULL;
             const char *text = argv[++i];
             errno = 0;
@@ -78,15 +101,24 @@ int main(int argc, char **argv)
                 return 2;
             }
         } else if ((strcmp(argv[i], "--help") == 0) || (strcmp(argv[i], "-h") == 0)) {
-            printf("usage: ctl_bench [--steps N] PARAMS.json\n"
-                   "Times ctl_step() for N steps (default 2000000) and prints ns per step.\n");
+            usage(stdout);
             return 0;
+        } else if ((strcmp(argv[i], "--version") == 0) || (strcmp(argv[i], "-V") == 0)) {
+            printf("ctl_bench (rbfctl) %s\n", RBFCTL_VERSION);
+            return 0;
+        } else if ((argv[i][0] == '-') && (argv[i][1] != '\0')) {
+            fprintf(stderr, "ctl_bench: unknown option '%s' (see ctl_bench --help)\n", argv[i]);
+            return 2;
+        } else if (path != NULL) {
+            fprintf(stderr, "ctl_bench: one PARAMS.json, not '%s' too (see ctl_bench --help)\n",
+                    argv[i]);
+            return 2;
         } else {
             path = argv[i];
         }
     }
     if ((path == NULL) || (steps == 0UL)) {
-        fprintf(stderr, "usage: ctl_bench [--steps N] PARAMS.json\n");
+        usage(stderr);
         return 2;
     }
     if (!params_load_file(path, &cfg, err, sizeof err) || (ctl_init(&c, &cfg.ctl) != CTL_OK)) {
