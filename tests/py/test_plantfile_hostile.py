@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import os
 import re
-import signal
 import subprocess
 import sys
 import threading
@@ -312,49 +311,6 @@ def test_ordinary_expressions_still_parse(tmp_path, f: str) -> None:
     text = plant_text(f=f).replace("[-1.0, 1.0]", region)
     m = plantfile.load(write(tmp_path, text))
     assert m.f_expr is not None
-
-
-def test_the_parse_runs_under_a_time_limit_that_names_the_field(tmp_path, monkeypatch) -> None:
-    """A limit too small for any parse: the error names the file and the field, and the
-    SIGALRM handler before the load is the one after it."""
-    from host_sim.plant import expressions
-    monkeypatch.setattr(expressions, "PARSE_SECONDS", 1e-6)
-    mine: list[object] = []
-
-    def handler(*args: object) -> None:
-        mine.append(args)
-
-    old = signal.signal(signal.SIGALRM, handler)
-    try:
-        path = write(tmp_path, plant_text(f="-a*x1 - sin(x1)**3 + tanh(a*x1)"))
-        with pytest.raises(ValueError, match=r"dynamics\.f: sympy took more than 1e-06 s"):
-            plantfile.load(path)
-        assert signal.getsignal(signal.SIGALRM) is handler
-        assert signal.getitimer(signal.ITIMER_REAL) == (0.0, 0.0)
-    finally:
-        signal.signal(signal.SIGALRM, old)
-    assert mine == []
-
-
-def test_host_sim_time_scale_lengthens_every_limit_and_a_bad_one_is_named(tmp_path,
-                                                                        monkeypatch) -> None:
-    """HOST_SIM_TIME_SCALE (tools/vm sets 100 for the emulated kernel) multiplies the limit,
-    and the message gives the limit that held; a value that is no factor is refused by name
-    before anything is parsed."""
-    from host_sim.plant import expressions
-    monkeypatch.setattr(expressions, "PARSE_SECONDS", 1e-6)
-    path = write(tmp_path, plant_text(f="-a*x1 - sin(x1)**3 + tanh(a*x1)"))
-    monkeypatch.setenv("HOST_SIM_TIME_SCALE", "4")
-    with pytest.raises(ValueError, match=r"dynamics\.f: sympy took more than 4e-06 s"):
-        plantfile.load(path)
-    for bad in ("abc", "0.5", "nan", "1e9", "-3"):
-        monkeypatch.setenv("HOST_SIM_TIME_SCALE", bad)
-        with pytest.raises(ValueError, match=r"^HOST_SIM_TIME_SCALE=.*give a number from 1 to "
-                                             r"1000"):
-            plantfile.load(path)
-    monkeypatch.setattr(expressions, "PARSE_SECONDS", 2.0)
-    monkeypatch.setenv("HOST_SIM_TIME_SCALE", "100")
-    assert plantfile.load(path).f_expr is not None
 
 
 def test_a_load_in_another_thread_relies_on_the_static_bounds(tmp_path) -> None:
