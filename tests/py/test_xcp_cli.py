@@ -158,3 +158,28 @@ def test_the_command_line_over_the_stand_in(tmp_path) -> None:
     assert "over the CAN-socket stand-in" in b[9] and "rc=0" in b[9]
     ping = json.loads((tmp_path / "ping.json").read_text())
     assert len(ping["round_trip_us"]) == 50 and ping["lost"] == 0
+
+
+def test_a_slave_that_goes_quiet_is_named_with_the_command() -> None:
+    """After CONNECT: pyxcp's timeout of a command becomes XcpNoAnswer (status 2) naming it,
+    its refusal an XcpError; no bus needed (the Session's command wrapper alone)."""
+    from pyxcp.types import XcpResponseError, XcpTimeoutError
+
+    from host_sim.bus.firmware import FirmwareNotAnswering
+    from host_sim.xcp import master
+    s = master.Session.__new__(master.Session)
+    s.where = ("vcan0", 0x7F0, 0x7F1, 0.5)
+
+    def shortUpload(*_: object) -> None:  # noqa: N802 - as pyxcp names it
+        raise XcpTimeoutError("Response timed out\nTry: c.Transport.timeout = 1.0")
+
+    def download(*_: object) -> None:
+        raise XcpResponseError("ERR_OUT_OF_RANGE")
+    with pytest.raises(master.XcpNoAnswer) as e:
+        s.call(shortUpload, 4, 0x1000, 0)
+    assert isinstance(e.value, FirmwareNotAnswering)
+    assert str(e.value).startswith("the XCP slave stopped answering shortUpload on vcan0 "
+                                   "(ids 0x7F0/0x7F1) within 0.5 s")
+    assert "Transport" not in str(e.value)
+    with pytest.raises(master.XcpError, match="ERR_OUT_OF_RANGE"):
+        s.call(download, b"")
