@@ -22,6 +22,27 @@ from host_sim.sil.runner import case_params  # noqa: E402
 
 CHANNEL = os.environ.get("RBFCTL_CAN", "vcan0")
 
+# The tests' time-outs are sized from measured progress, not constants: pace() times a fixed
+# piece of Python work (best of 3) against what it takes on one unloaded native core here
+# (PACE_REF_S, measured at 0.045 s; 0.04 s taken), so that in the emulated kernel (about 60
+# times slower) or on a machine with both cores busy (2 to 3 times) each wait grows with the
+# slowness measured when the rig starts, and never shrinks below its native value.
+PACE_REF_S = 0.04
+
+
+def _work() -> float:
+    t = time.perf_counter()
+    s = 0
+    for i in range(300_000):
+        s += i * i % 7
+    return time.perf_counter() - t
+
+
+def pace() -> float:
+    """How many times slower than an unloaded native core this machine runs Python now (at
+    least 1): the factor the HIL tests' time-outs are multiplied by."""
+    return max(1.0, min(_work() for _ in range(3)) / PACE_REF_S)
+
 
 def _channel_exists(name: str) -> bool:
     return subprocess.run(["ip", "link", "show", name], capture_output=True).returncode == 0
@@ -59,10 +80,12 @@ class Rig:
         self.fw = Firmware(self.p_path, CHANNEL, lockstep, tmp / "fw.json", extra)
         self.counter = 0
         self.t_us = 0
+        self.pace = pace()  # measured now, while this rig's firmware starts
         self.wait_heartbeat()
 
     def wait_heartbeat(self, timeout: float = 20.0) -> protocol.Actuator:
-        end = time.monotonic() + timeout
+        """The firmware's first FW_ACTUATOR, within timeout native seconds (times the pace)."""
+        end = time.monotonic() + timeout * self.pace
         while time.monotonic() < end:
             act = protocol.decode_actuator(self.bus.recv(timeout=0.2) or _none())
             if act is not None:
@@ -82,8 +105,9 @@ class Rig:
         return counter
 
     def answer(self, counter: int, timeout: float = 3.0) -> protocol.Actuator | None:
-        """The FW_ACTUATOR echoing counter, or None if none comes in time."""
-        end = time.monotonic() + timeout
+        """The FW_ACTUATOR echoing counter, or None if none comes within timeout native
+        seconds (times the rig's pace: a "none comes" test stays as strict as it was)."""
+        end = time.monotonic() + timeout * self.pace
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=max(end - time.monotonic(), 0.0))
             act = protocol.decode_actuator(msg) if msg is not None else None

@@ -142,7 +142,7 @@ def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
         for x in xs[1:]:
             _step(xrig, x)
         ticks1 = s.read("ticks")
-        time.sleep(0.3)
+        time.sleep(0.3 * xrig.pace)  # the last records still on their way
         col.policy.stop()
         assert s.read("xcp_daq_overload") == 0
     tick = np.array(col.column("ticks"))
