@@ -4,6 +4,10 @@
 #   2. it can be created here (root, vcan module): create it, run COMMAND here.
 #   3. otherwise (no vcan in this kernel): run COMMAND inside tools/vm/run-in-vm.sh.
 # Exits with COMMAND's status. RBFCTL_FORCE_VM=1 always takes the VM path.
+# In the VM path the environment passes through: HIL_TIMEOUT (the limit on silence, seconds,
+# default 1800, 0 none) and RBFCTL_VM_GRACE (how long the command may take to end after a
+# signal); Ctrl-C reaches the command inside, which keeps its partial result (exit 130).
+# See docs/emulated-kernel.md.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ -z ${RBFCTL_FORCE_VM:-} ]]; then
