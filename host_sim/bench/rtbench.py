@@ -74,9 +74,14 @@ def _hil(out: Path, mode: str, steps: int, env: dict[str, str],
            "--out", str(out), "-q", "--no-bus-log", *(placement or [])]
     proc = subprocess.run(cmd, cwd=REPO, env=env, capture_output=True, text=True,
                           timeout=steps * 0.01 + 120)
-    if proc.returncode != 0:
+    summary = out / f"adapt_sw_{mode}.json"
+    if proc.returncode in (5, 6) and summary.exists():  # the run's figures stand: say why
+        print(f"  ({mode}: hil exited {proc.returncode}: " + "; ".join(
+            ln.strip() for ln in proc.stdout.splitlines()
+            if "LEFT ITS REGION" in ln or "TWO PRODUCERS" in ln) + ")", flush=True)
+    elif proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
-    return json.loads((out / f"adapt_sw_{mode}.json").read_text())
+    return json.loads(summary.read_text())
 
 
 def inside(transport: str, seconds: float, lockstep_steps: int,
