@@ -121,14 +121,16 @@ static void bad_values_spoil_the_sample(void **state)
     proto_sample_t s;
     assert_false(send_sample(1U, 0U, NAN, 0.0f, 0U, &s));
     assert_false(send_sample(2U, 0U, 0.0f, -INFINITY, 0U, &s));
-    assert_false(send_sample(3U, 0U, 10001.0f, 0.0f, 0U, &s)); /* DBC range +-10000 */
-    assert_int_equal(rx.stats.bad_value, 3);
+    assert_int_equal(rx.stats.bad_value, 2);
     proto_frame_t f;
     proto_encode_plant_time(&f, 4U, 0U, 3U, 0U); /* NStates 3 for an order-2 receiver */
     assert_false(proto_rx_frame(&rx, f.id, 8U, f.data, &s));
-    assert_int_equal(rx.stats.bad_value, 4);
-    assert_true(send_sample(5U, 0U, 10000.0f, 0.0f, 0U, &s));
-    assert_int_equal(rx.stats.samples, 1);
+    assert_int_equal(rx.stats.bad_value, 3);
+    /* any finite single-precision state is a value (a plant in Pa, 1e5, too): the DBC's
+     * range is the float's, the design's DBC gives the plant's own */
+    assert_true(send_sample(5U, 0U, 1.0e5f, -3.4e38f, 0U, &s));
+    assert_true(send_sample(6U, 0U, 3.4e38f, 0.0f, 0U, &s));
+    assert_int_equal(rx.stats.samples, 2);
 }
 
 /* FlagsReserved (PLANT_TIME bits 58..63, byte 7 bits 2..7) must be 0: the DBC's range [0|0]

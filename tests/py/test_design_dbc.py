@@ -73,8 +73,8 @@ transient_s = 2.0
 def test_the_ranges_and_cycle_times_come_from_the_design(tmp_path) -> None:
     """A plant in Pa (its region [90,000, 130,000]): the DBC's pressure range covers the
     region (rbfctl.dbc's +-10,000 does not), every plant frame and the actuator frame have
-    the design's Ts as their cycle time, the telemetry 10 Ts; the design warns that the
-    firmware's own bus check would reject such samples."""
+    the design's Ts as their cycle time, the telemetry 10 Ts; and the firmware's own bus
+    check takes such samples (rbfctl.dbc's range is the float's), so no warning."""
     plant = tmp_path / "vessel.toml"
     plant.write_text(VESSEL)
     s = design(plantfile.find(str(plant)), tmp_path / "out", progress=False)
@@ -89,7 +89,7 @@ def test_the_ranges_and_cycle_times_come_from_the_design(tmp_path) -> None:
     for name in ("FW_TLM_METRIC", "FW_TLM_TIME"):
         assert db.get_message_by_name(name).cycle_time == 50, name
     assert "Ts = 5 ms" in db.get_message_by_name("PLANT_X1").comment
-    assert any("rejects such samples" in w and "x1 (pressure)" in w for w in s["warnings"])
+    assert not any("rejects such samples" in w for w in s["warnings"])
     # a value in the region encodes and decodes within the DBC's range (strict cantools)
     msg = db.get_message_by_name("PLANT_X1")
     data = msg.encode({"Counter": 1, "Crc": 0, "Reserved": 0, "X1": 101325.0}, strict=True)
