@@ -137,8 +137,8 @@ def test_bad_frames_are_rejected_and_counted(rig) -> None:
     # wrong length (7 bytes) and an unknown id in the plant's block
     rig.send_raw(0x101, bytes(7))
     rig.send_raw(0x105, bytes(8))
-    # NaN, Inf, out of range (DBC: |x| <= 10000)
-    for bad_x in (math.nan, math.inf, 1e5):
+    # NaN, +Inf, -Inf (the DBC's range is the float's: any finite value is one)
+    for bad_x in (math.nan, math.inf, -math.inf):
         c = rig.sample((bad_x, 0.0))
         assert rig.answer(c, timeout=0.5) is None
     # a good sample, then the same counter again (repeated), then an older one (stale)
