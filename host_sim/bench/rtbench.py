@@ -108,6 +108,8 @@ def inside(transport: str, seconds: float, lockstep_steps: int,
         print(lockstep_line(transport, s), flush=True)
         if xcp_seconds > 0:
             d = _xcp_daq(Path(tmp) / "xcp", xcp_seconds, env, _placement(cpu, spin_us))
+            if d is None:
+                return 1
             print(xcp_line(d), flush=True)
             print(f"  {transport}: {d['records']} records of {', '.join(d['signals'])} in "
                   f"{d['seconds']:g} s during a real-time HIL run; the bus load is the "
@@ -129,8 +131,9 @@ XCP_SIGNALS = ("S", "ticks")
 
 
 def _xcp_daq(out: Path, seconds: float, env: dict[str, str],
-             placement: list[str] | None = None) -> dict:
-    """A DAQ list on the running firmware (a real-time HIL run around it)."""
+             placement: list[str] | None = None) -> dict | None:
+    """A DAQ list on the running firmware (a real-time HIL run around it); None, said in a
+    printed line, when the DAQ failed."""
     out.mkdir(parents=True, exist_ok=True)
     secret = out / "secret.hex"
     secret.write_text(os.urandom(16).hex() + "\n")
@@ -154,9 +157,11 @@ def _xcp_daq(out: Path, seconds: float, env: dict[str, str],
                                str(secret), "daq", *XCP_SIGNALS, "--seconds", f"{seconds:g}",
                                "--json", str(result)], cwd=REPO, env=env, capture_output=True,
                               text=True, timeout=seconds + 60)
-        if proc.returncode != 0:
-            raise RuntimeError(f"host_sim xcp daq failed ({proc.returncode}):\n"
-                               f"{proc.stderr[-2000:]}")
+        if proc.returncode != 0 or not result.exists():
+            last = (proc.stderr.strip().splitlines() or ["no message"])[-1]
+            print(f"xcp: DAQ failed (host_sim xcp daq exited {proc.returncode}: {last[-300:]})",
+                  flush=True)
+            return None
         return json.loads(result.read_text())
     finally:
         _err = hil.communicate(timeout=seconds + 120)[1]

@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit status: 0 done, 2 an error (said on stderr), 3 a paper
     claim does not hold, a design misses its target or a campaign is not accepted
     (--require), 4 lockstep differs from SIL, 5 a HIL plant left its operating region,
+    6 a HIL run's firmware saw samples from two producers (the two-sources fault),
     128 + N stopped by signal N (130 for Ctrl-C, 143 for SIGTERM) with the partial result
     saved."""
     from host_sim.bus.firmware import FirmwareNotAnswering

@@ -25,7 +25,7 @@ import can
 from host_sim.bus import protocol
 
 ROLLOVER = 50_000  # points kept per line on the page
-STATES = {0: "running", 1: "waiting", 2: "stale"}
+STATES = {0: "running", 1: "waiting", 2: "stale", 3: "two sources"}
 
 @dataclass
 class Telemetry:
