@@ -73,10 +73,17 @@ static uint64_t sample_time(app_t *a, const proto_sample_t *s, uint64_t *t_plant
     }
     if (new_run && a->have_time) {
         a->restarts++;
+        /* the plant's start resent (a lockstep or real-time plant sends its first sample
+         * again, under a new counter, until it is answered: under load that is many
+         * periods) is one start, not a source event */
+        if (!(restart && a->last_restart && (s->time_us == a->last_plant_us))) {
+            a->source_restarts++;
+        }
         a->plant_epoch_us = 0U;
         a->t_offset_us = a->t_ctl_us + 1U;
     }
     a->have_time = true;
+    a->last_restart = restart;
     a->last_plant_us = s->time_us;
     *t_plant = a->plant_epoch_us + (uint64_t)s->time_us;
     return *t_plant + a->t_offset_us;
@@ -172,7 +179,7 @@ static void queue_telemetry(app_t *a)
  * ends it, and the next fresh sample re-enters as after a stale fault. */
 static void check_sources(app_t *a)
 {
-    const uint32_t now = a->rx.stats.bad_counter + a->restarts;
+    const uint32_t now = a->rx.stats.bad_counter + a->source_restarts;
     const uint32_t events = now - a->source_events;
     if ((events > APP_SOURCES_MAX_EVENTS) && !a->two_sources) {
         a->two_sources = true;

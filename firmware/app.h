@@ -70,13 +70,14 @@ typedef enum {
  * HIL run's) interleave their counters and times: the lagging one's frames are stale or
  * repeated counters (proto_rx_stats_t.bad_counter), and a time that goes back and forth reads
  * as plant restarts. One plant does neither at a rate: it restarts once when it starts (not
- * counted: the first sample has no time before it) and once per restart of its own process
- * (seconds apart); a lost or corrupted frame is an incomplete sample or a CRC reject, not a
+ * counted: the first sample has no time before it; nor its first sample resent with
+ * PROTO_FLAG_RESTART at the same time until it is answered, which under load takes many
+ * periods) and once per restart of its own process (seconds apart); a lost or corrupted frame is an incomplete sample or a CRC reject, not a
  * counter fault; a frame received twice (CAN's rare double reception) is one bad_counter.
  * Two producers at one rate give n + 1 bad_counter per period (every frame of the lagging
  * one), or a restart per period.
  *
- * So source events = bad_counter + restarts are counted in windows of APP_SOURCES_WINDOW
+ * So source events = bad_counter + restarts (app_t.source_restarts) are counted in windows of APP_SOURCES_WINDOW
  * ticks; more than APP_SOURCES_MAX_EVENTS in one window starts the fault (app_t.two_sources,
  * counted in app_t.source_faults). At a second producer of an order-2 plant that takes at most 4
  * periods of a window, and a window at 1 kHz is 0.1 s, at the emulated kernel's 25 Hz 4 s.
@@ -163,9 +164,12 @@ typedef struct {
     uint32_t stale_faults;   /**< entries into APP_STALE */
     uint32_t recoveries;     /**< exits from APP_STALE */
     uint32_t restarts;       /**< plant restarts seen */
+    uint32_t source_restarts; /**< restarts that count as source events: not a restart
+                                   sample resent at the same time after a restart sample */
+    bool last_restart;       /**< the last sample had PROTO_FLAG_RESTART */
     bool two_sources;        /**< the two-sources fault holds (see APP_SOURCES_WINDOW) */
     uint32_t source_faults;  /**< entries into the two-sources fault */
-    uint32_t source_events;  /**< bad_counter + restarts at the start of this window */
+    uint32_t source_events;  /**< bad_counter + source_restarts at the start of this window */
     uint32_t tlm_count;
     uint8_t theta_cursor;
     app_hal_stats_t hal;     /**< written by the HAL */

@@ -163,6 +163,33 @@ static void a_quiet_window_ends_the_fault_and_the_plant_is_controlled_again(void
     assert_int_equal(app.ctl.count.rejected_time, 0); /* the controller's clock increased */
 }
 
+/* Under load a plant's first sample goes unanswered for many periods: lockstep and real-time
+ * plants resend it, under a new counter, with PROTO_FLAG_RESTART and time 0, until it is
+ * answered. That is one start: restarts counts each (as before), the source check none. */
+static void a_start_resent_for_many_periods_is_one_plant(void **state)
+{
+    (void)state;
+    unsigned fs = 99U;
+    uint8_t c = 1U;
+    for (unsigned k = 0U; k < 3U * APP_SOURCES_WINDOW; k++, c++) {
+        feed(c, 0U, PROTO_FLAG_RESTART);
+        (void)tick(&fs);
+    }
+    assert_true(app.restarts >= 3U * APP_SOURCES_WINDOW - 1U);
+    assert_int_equal(app.source_restarts, 0);
+    for (unsigned k = 1U; k < 200U; k++, c++) {
+        feed(c, k * 1000U, 0U);
+        (void)tick(&fs);
+    }
+    assert_false(app.two_sources);
+    assert_int_equal(app.source_faults, 0);
+    assert_int_equal(fs, APP_RUNNING);
+    /* a restart at another time (a second plant's start in a run) still counts */
+    feed(c, 0U, PROTO_FLAG_RESTART);
+    (void)tick(&fs);
+    assert_int_equal(app.source_restarts, 1);
+}
+
 static void the_threshold_is_more_than_max_events_in_a_window(void **state)
 {
     (void)state;
@@ -204,6 +231,7 @@ int main(void)
         cmocka_unit_test_setup(a_quiet_window_ends_the_fault_and_the_plant_is_controlled_again,
                                setup),
         cmocka_unit_test_setup(the_threshold_is_more_than_max_events_in_a_window, setup),
+        cmocka_unit_test_setup(a_start_resent_for_many_periods_is_one_plant, setup),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
