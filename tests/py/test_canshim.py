@@ -397,3 +397,41 @@ def test_with_bus_passes_the_status_and_says_what_is_wrong(tmp_path) -> None:
         assert e.returncode == 2, cmd
         assert e.stderr.startswith("with-bus: error: ") and what in e.stderr, e.stderr
         assert len(e.stderr.splitlines()) == 1
+
+
+ORDER_AND_FILTER = textwrap.dedent("""
+    import socket, struct, time
+    F = struct.Struct("=IB3x8s")
+    def sock():
+        s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+        s.bind(("vcan0",))
+        return s
+    a, b, seen, xcp = sock(), sock(), sock(), sock()
+    xcp.setsockopt(socket.SOL_CAN_RAW, socket.CAN_RAW_FILTER, struct.pack("=II", 0x7F1, 0x7FF))
+    for i in range(20000):  # two senders, one after the other, as one process sends
+        (a if i % 2 == 0 else b).send(F.pack(0x100 + (i % 2), 8, i.to_bytes(8, "little")))
+    a.send(F.pack(0x7F1, 8, bytes(8)))
+    time.sleep(1.0)
+    seen.settimeout(2.0)
+    got = [int.from_bytes(F.unpack(seen.recv(16))[2], "little") for _ in range(2000)]
+    print("in the order sent" if got == list(range(2000)) else "reordered")
+    xcp.settimeout(2.0)
+    print("filtered member got", hex(F.unpack(xcp.recv(16))[0]))
+""")
+
+
+@needs_ns
+def test_the_bus_keeps_the_order_of_sending_and_filters_at_the_hub(tmp_path) -> None:
+    """Frames sent in turn from two sockets reach a third in the order they were sent (one
+    CAN interface has one order, whichever socket sent); a member whose CAN_RAW_FILTER takes
+    only 0x7F1 and reads late gets it after 20,000 other frames, which the hub never queued
+    for it (the kernel's CAN_RAW filters before a socket's queue too)."""
+    (tmp_path / "of.py").write_text(ORDER_AND_FILTER)
+    sh = (f"{HUB} > hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} timeout 60 "
+          f"{sys.executable} of.py; kill $hub; wait $hub")
+    proc = _in_ns(sh, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["in the order sent", "filtered member got 0x7f1"]
+    # without the hub's filtering, 20,000 frames would have filled the filtered member's ring
+    # (8,192) and socket (about 2,700), and its 0x7F1, the last, would have been dropped
+    assert "frames forwarded" in (tmp_path / "hub.log").read_text()

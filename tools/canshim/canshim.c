@@ -37,10 +37,11 @@
 #include "canshim.h"
 
 #define MAX_FD 1024
-#define MAX_FILTERS 64
+#define MAX_FILTERS CANSHIM_MAX_FILTERS
 
 typedef struct {
     int active;
+    int joined; /* connected to its hub socket */
     int have_filters;
     unsigned n_filters;
     struct can_filter filters[MAX_FILTERS];
@@ -119,18 +120,19 @@ static int join_bus(int fd)
 /* Whether the socket's CAN_RAW_FILTER list lets the frame through (none set: all). */
 static int passes(const shim_sock_t *s, const struct can_frame *f)
 {
-    if (!s->have_filters) {
-        return 1;
-    }
-    for (unsigned i = 0U; i < s->n_filters; i++) {
-        const struct can_filter *q = &s->filters[i];
-        const int inv = (q->can_id & CAN_INV_FILTER) != 0U;
-        const int hit = ((f->can_id & q->can_mask) == (q->can_id & ~CAN_INV_FILTER & q->can_mask));
-        if (hit != inv) {
-            return 1;
-        }
-    }
-    return 0;
+    return canshim_passes(s->filters, s->n_filters, s->have_filters, f->can_id);
+}
+
+/* The socket's filter list to its hub socket, which then forwards only what passes (as the
+ * kernel filters before a socket's queue). */
+static void send_filters(int fd)
+{
+    unsigned char m[1U + (MAX_FILTERS * sizeof(struct can_filter))];
+    m[0] = (unsigned char)CANSHIM_FILTER;
+    const size_t n = socks[fd].n_filters * sizeof(struct can_filter);
+    memcpy(&m[1], socks[fd].filters, n);
+    load_sendto();
+    (void)real_sendto(fd, m, 1U + n, 0, NULL, 0);
 }
 
 int socket(int domain, int type, int protocol)
@@ -163,6 +165,10 @@ int bind(int fd, const struct sockaddr *addr, socklen_t len)
         errno = ENODEV; /* no hub: as if the interface did not exist */
         return -1;
     }
+    socks[fd].joined = 1;
+    if (socks[fd].have_filters) {
+        send_filters(fd);
+    }
     return 0;
 }
 
@@ -183,6 +189,9 @@ int setsockopt(int fd, int level, int name, const void *val, socklen_t len)
             socks[fd].n_filters = n;
             if (n > 0U) {
                 memcpy(socks[fd].filters, val, n * sizeof(struct can_filter));
+            }
+            if (socks[fd].joined) {
+                send_filters(fd);
             }
         }
         return 0; /* error filter, own messages, FD frames: nothing to emulate */

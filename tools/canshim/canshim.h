@@ -8,6 +8,7 @@
 #ifndef CANSHIM_H
 #define CANSHIM_H
 
+#include <linux/can.h>
 #include <stddef.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -19,6 +20,27 @@
 #define CANSHIM_HELLO 'H' /* member -> hub's address: join */
 #define CANSHIM_ACK 'A'   /* hub's socket for the member -> member: joined, talk to me */
 #define CANSHIM_BYE 'B'   /* member -> its hub socket: leaving */
+#define CANSHIM_FILTER 'F' /* member -> its hub socket: 'F' + its CAN_RAW_FILTER list */
+#define CANSHIM_MAX_FILTERS 64U
+
+/* Frames are 16 (CAN_MTU) or 72 bytes (CANFD_MTU) long, control messages an odd length. */
+
+/** Whether a CAN_RAW_FILTER list (have == 0: none set, everything passes) lets id through,
+ *  as the kernel's CAN_RAW decides it. */
+static inline int canshim_passes(const struct can_filter *f, unsigned n, int have, canid_t id)
+{
+    if (!have) {
+        return 1;
+    }
+    for (unsigned i = 0U; i < n; i++) {
+        const int inv = (f[i].can_id & CAN_INV_FILTER) != 0U;
+        const int hit = ((id & f[i].can_mask) == (f[i].can_id & ~CAN_INV_FILTER & f[i].can_mask));
+        if (hit != inv) {
+            return 1;
+        }
+    }
+    return 0;
+}
 
 /** Whether name is a usable bus name: 1 to CANSHIM_BUS_MAX of [A-Za-z0-9._-]. */
 static inline int canshim_bus_ok(const char *name)

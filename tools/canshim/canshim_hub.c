@@ -12,6 +12,14 @@
  * again (poll for POLLOUT). A frame is dropped only when that ring is full, so a member that
  * reads a burst late loses nothing, and no sysctl is ever read or written.
  *
+ * One CAN interface delivers frames in the one order they were sent, whichever socket sent
+ * them. With a socket per member the hub would read them member by member, so each frame
+ * carries the kernel's time of its send (SO_TIMESTAMPNS) and each round forwards, in that
+ * order, every frame sent before the round began (later ones wait for the next round). A
+ * member's CAN_RAW_FILTER list is applied here too, as the kernel applies it before a
+ * socket's queue, so that a member which reads now and then (an XCP master) does not fill
+ * its queue with frames it would throw away.
+ *
  * Usage: canshim_hub [--bus NAME]; exit 0 when stopped, 2 on a bad command line, 3 when the
  * bus already has a hub (its address is in use), 1 on any other failure.
  */
@@ -24,25 +32,45 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "canshim.h"
 
 #define CANSHIM_RING 8192U /* frames a member may be behind, beyond its socket's buffer */
 #define FRAME_MAX 72U      /* struct canfd_frame */
+#define HELD_MAX 8192U     /* frames read in one round */
 
 typedef struct {
     int fd;
+    unsigned id; /* unique while the hub runs */
     int dead;
+    int behind; /* its ring was full at the last frame for it */
+    int have_filters;
+    unsigned n_filters;
+    struct can_filter filters[CANSHIM_MAX_FILTERS];
     unsigned head;
     unsigned count;
     unsigned char (*frames)[FRAME_MAX];
     unsigned char *lens;
 } member_t;
 
+/* A frame read, not yet forwarded: its time of sending orders it. */
+typedef struct {
+    uint64_t ts;
+    unsigned long seq; /* the order it was read in: ties */
+    unsigned from;     /* its sender's id */
+    unsigned char len;
+    unsigned char data[FRAME_MAX];
+} held_t;
+
 typedef struct {
     member_t m[CANSHIM_MAX_MEMBERS];
     unsigned n;
+    unsigned next_id;
+    held_t held[HELD_MAX];
+    unsigned n_held;
+    unsigned long seq;
     unsigned long forwarded;
     unsigned long dropped;
 } hub_t;
@@ -103,12 +131,16 @@ static void flush(hub_t *h, member_t *j)
     }
 }
 
-/* One frame from member `from` to every other member, in order behind what each has queued. */
+/* One frame from the member of id `from` to every other member its filters let it through
+ * to, in order behind what each has queued. */
 static void forward(hub_t *h, unsigned from, const unsigned char *buf, size_t len)
 {
+    canid_t id;
+    memcpy(&id, buf, sizeof id);
     for (unsigned i = 0U; i < h->n; i++) {
         member_t *j = &h->m[i];
-        if ((i == from) || j->dead) {
+        if ((j->id == from) || j->dead ||
+            !canshim_passes(j->filters, j->n_filters, j->have_filters, id)) {
             continue;
         }
         if (j->count == 0U) {
@@ -128,8 +160,14 @@ static void forward(hub_t *h, unsigned from, const unsigned char *buf, size_t le
         }
         if (j->count == CANSHIM_RING) {
             h->dropped++; /* the member is CANSHIM_RING frames behind */
+            if (!j->behind) {
+                j->behind = 1;
+                fprintf(stderr, "canshim_hub: a member is %u frames behind: frames to it are "
+                        "dropped until it reads\n", CANSHIM_RING);
+            }
             continue;
         }
+        j->behind = 0;
         const unsigned t = (j->head + j->count) % CANSHIM_RING;
         memcpy(j->frames[t], buf, len);
         j->lens[t] = (unsigned char)len;
@@ -161,10 +199,12 @@ static void join(hub_t *h, int fd)
     m->frames = malloc(CANSHIM_RING * sizeof *m->frames);
     m->lens = malloc(CANSHIM_RING);
     const int big = 1 << 20; /* as far as net.core.wmem_max lets it */
+    const int on = 1;        /* before the member knows the socket: its every frame stamped */
     if ((m->fd < 0) || (m->frames == NULL) || (m->lens == NULL) ||
         (bind(m->fd, (struct sockaddr *)&any, sizeof(sa_family_t)) != 0) ||
         (connect(m->fd, (struct sockaddr *)&from, fl) != 0) ||
         (setsockopt(m->fd, SOL_SOCKET, SO_SNDBUF, &big, sizeof big) != 0) ||
+        (setsockopt(m->fd, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on) != 0) ||
         (send(m->fd, "A", 1U, MSG_DONTWAIT) != 1)) {
         perror("canshim_hub: a member's socket");
         if (m->fd >= 0) {
@@ -174,27 +214,116 @@ static void join(hub_t *h, int fd)
         free(m->lens);
         return;
     }
+    m->id = h->next_id;
+    h->next_id++;
     h->n++;
 }
 
-/* What member i sent: frames to forward, or its goodbye. */
-static void from_member(hub_t *h, unsigned i)
+static uint64_t now_ns(void)
+{
+    struct timespec t;
+    (void)clock_gettime(CLOCK_REALTIME, &t); /* the clock of SO_TIMESTAMPNS */
+    return ((uint64_t)t.tv_sec * 1000000000ULL) + (uint64_t)t.tv_nsec;
+}
+
+/* A member's control message: its goodbye, or its filter list. */
+static void control(member_t *m, const unsigned char *buf, size_t len)
+{
+    if ((len == 1U) && (buf[0] == (unsigned char)CANSHIM_BYE)) {
+        m->dead = 1;
+    } else if ((buf[0] == (unsigned char)CANSHIM_FILTER) &&
+               ((len - 1U) / sizeof(struct can_filter) <= CANSHIM_MAX_FILTERS)) {
+        m->have_filters = 1;
+        m->n_filters = (unsigned)((len - 1U) / sizeof(struct can_filter));
+        memcpy(m->filters, &buf[1], m->n_filters * sizeof(struct can_filter));
+    }
+}
+
+/* What member i sent, read into the held frames until its queue is empty or it sent a frame
+ * after `until` (that one is held too; the ones behind it are later still). */
+static void gather(hub_t *h, unsigned i, uint64_t until)
 {
     member_t *m = &h->m[i];
-    for (unsigned k = 0U; (k < 64U) && !m->dead; k++) {
-        unsigned char buf[FRAME_MAX + 8U];
-        const ssize_t len = recv(m->fd, buf, sizeof buf, MSG_DONTWAIT);
+    while (!m->dead && (h->n_held < HELD_MAX)) {
+        unsigned char buf[1U + (CANSHIM_MAX_FILTERS * sizeof(struct can_filter))];
+        union {
+            struct cmsghdr align;
+            unsigned char space[CMSG_SPACE(sizeof(struct timespec))];
+        } c;
+        struct iovec v = {buf, sizeof buf};
+        struct msghdr msg;
+        memset(&msg, 0, sizeof msg);
+        msg.msg_iov = &v;
+        msg.msg_iovlen = 1U;
+        msg.msg_control = c.space;
+        msg.msg_controllen = sizeof c.space;
+        const ssize_t len = recvmsg(m->fd, &msg, MSG_DONTWAIT);
         if ((len < 0) && would_block(errno)) {
             return;
         }
-        if ((len < 0) || ((len == 1) && (buf[0] == (unsigned char)CANSHIM_BYE))) {
+        if (len <= 0) {
             m->dead = 1;
             return;
         }
-        if ((len > 1) && ((size_t)len <= FRAME_MAX)) {
-            forward(h, i, buf, (size_t)len);
+        if (((size_t)len % 2U) == 1U) {
+            control(m, buf, (size_t)len);
+            continue;
+        }
+        if ((size_t)len > FRAME_MAX) {
+            continue;
+        }
+        uint64_t ts = until;
+        for (struct cmsghdr *k = CMSG_FIRSTHDR(&msg); k != NULL; k = CMSG_NXTHDR(&msg, k)) {
+            if ((k->cmsg_level == SOL_SOCKET) && (k->cmsg_type == SCM_TIMESTAMPNS)) {
+                struct timespec t;
+                memcpy(&t, CMSG_DATA(k), sizeof t);
+                ts = ((uint64_t)t.tv_sec * 1000000000ULL) + (uint64_t)t.tv_nsec;
+            }
+        }
+        held_t *f = &h->held[h->n_held];
+        h->n_held++;
+        f->ts = ts;
+        f->seq = h->seq;
+        h->seq++;
+        f->from = m->id;
+        f->len = (unsigned char)len;
+        memcpy(f->data, buf, (size_t)len);
+        if (ts > until) {
+            return;
         }
     }
+}
+
+static int by_time(const void *a, const void *b)
+{
+    const held_t *x = a;
+    const held_t *y = b;
+    if (x->ts != y->ts) {
+        return (x->ts < y->ts) ? -1 : 1;
+    }
+    return (x->seq < y->seq) ? -1 : ((x->seq > y->seq) ? 1 : 0);
+}
+
+/* One round: every member's frames sent before it began, forwarded in the order they were
+ * sent; a frame sent later waits (a clock step of over a second does not hold it). */
+static void round_trip(hub_t *h)
+{
+    const uint64_t until = now_ns();
+    for (unsigned i = 0U; i < h->n; i++) {
+        gather(h, i, until);
+    }
+    qsort(h->held, h->n_held, sizeof h->held[0], by_time);
+    unsigned k = 0U;
+    for (unsigned i = 0U; i < h->n_held; i++) {
+        const held_t *f = &h->held[i];
+        if ((f->ts <= until) || (f->ts > until + 1000000000ULL)) {
+            forward(h, f->from, f->data, f->len);
+        } else {
+            h->held[k] = *f;
+            k++;
+        }
+    }
+    h->n_held = k;
 }
 
 /* The members that left or whose socket is gone. */
@@ -261,7 +390,12 @@ int main(int argc, char **argv)
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
     (void)sigaction(SIGTERM, &sa, NULL);
-    (void)sigaction(SIGINT, &sa, NULL);
+    /* Started in the background (by tools/with-bus), SIGINT comes ignored: Ctrl-C is then
+     * for the command in the foreground, and the hub stays until that one has finished. */
+    struct sigaction old;
+    if ((sigaction(SIGINT, NULL, &old) != 0) || (old.sa_handler != SIG_IGN)) {
+        (void)sigaction(SIGINT, &sa, NULL);
+    }
     const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     struct sockaddr_un me;
     const socklen_t ml = canshim_hub_address(&me, bus);
@@ -290,7 +424,8 @@ int main(int argc, char **argv)
             p[i + 1U].revents = 0;
         }
         const unsigned np = h.n + 1U;
-        if (ppoll(p, np, NULL, &orig) < 0) {
+        const struct timespec zero = {0, 0};
+        if (ppoll(p, np, (h.n_held > 0U) ? &zero : NULL, &orig) < 0) {
             if (errno == EINTR) {
                 continue;
             }
@@ -301,10 +436,8 @@ int main(int argc, char **argv)
             if ((p[i + 1U].revents & POLLOUT) != 0) {
                 flush(&h, &h.m[i]);
             }
-            if ((p[i + 1U].revents & (POLLIN | POLLERR | POLLHUP)) != 0) {
-                from_member(&h, i);
-            }
         }
+        round_trip(&h);
         if ((p[0].revents & POLLIN) != 0) {
             for (unsigned k = 0U; k < 16U; k++) {
                 const unsigned before = h.n;
