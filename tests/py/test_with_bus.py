@@ -1,0 +1,92 @@
+"""tools/with-bus, the one way to a CAN bus where the kernel has no vcan (docs/bus.md): no root
+and no network namespace of its own; two sessions on one named bus hear each other, the first
+starts the hub and reports its count; the command's status passes through; its errors are one
+line, exit 2."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from conftest import HUB, REPO, SHIM
+
+WITH_BUS = REPO / "tools" / "with-bus"
+pytestmark = pytest.mark.skipif(not (SHIM.exists() and HUB.exists()), reason="needs make all")
+
+LISTEN = textwrap.dedent("""
+    import socket, struct, sys
+    F = struct.Struct("=IB3x8s")
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind(("vcan0",))
+    s.settimeout(30)
+    print("listening", flush=True)
+    fid, _, data = F.unpack(s.recv(16))
+    print("heard", hex(fid), data.hex(), flush=True)
+    s.send(F.pack(0x222, 8, bytes(8)))
+""")
+SPEAK = textwrap.dedent("""
+    import socket, struct
+    F = struct.Struct("=IB3x8s")
+    s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW)
+    s.bind(("vcan0",))
+    s.settimeout(30)
+    s.send(F.pack(0x111, 8, bytes(range(8))))
+    print("answer", hex(F.unpack(s.recv(16))[0]))
+""")
+
+
+def test_two_with_bus_sessions_on_one_named_bus_hear_each_other(tmp_path) -> None:
+    """tools/with-bus --bus NAME twice, in this machine's own network namespace, without a
+    namespace of their own: the first starts the hub, the second joins it, their frames
+    cross; each exits with its command's status, and the first reports the hub's count."""
+    (tmp_path / "listen.py").write_text(LISTEN)
+    (tmp_path / "speak.py").write_text(SPEAK)
+    bus = f"test-canshim-{os.getpid()}"
+    first = subprocess.Popen([str(WITH_BUS), "--bus", bus, "--", sys.executable,
+                              str(tmp_path / "listen.py")], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True)
+    try:
+        assert first.stdout is not None
+        assert first.stdout.readline() == "listening\n"
+        second = subprocess.run([str(WITH_BUS), "--bus", bus, sys.executable,
+                                 str(tmp_path / "speak.py")], capture_output=True, text=True,
+                                timeout=60)
+        out, err = first.communicate(timeout=60)
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert second.returncode == 0, second.stderr
+    assert second.stdout == "answer 0x222\n"
+    assert f"with-bus: joined bus {bus}" in second.stderr
+    assert first.returncode == 0, err
+    assert out == "heard 0x111 0001020304050607\n"
+    assert f"with-bus: bus {bus}: canshim_hub: 2 frames forwarded, 0 dropped" in err
+
+
+def test_with_bus_passes_the_status_and_says_what_is_wrong(tmp_path) -> None:
+    """with-bus exits with its command's status on a private bus whose hub it stops; --help
+    is the usage (exit 0); no command, an unknown option, a bad bus name and a tree without
+    make all's stand-in are each one line and exit 2."""
+    r = subprocess.run([str(WITH_BUS), "sh", "-c", 'echo "$RBFCTL_TRANSPORT $CANSHIM_BUS"; '
+                        "exit 7"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 7, r.stderr
+    transport, bus = r.stdout.split()
+    assert transport == "canshim" and bus.startswith("private-")
+    assert f"with-bus: bus {bus}: canshim_hub: 0 frames forwarded, 0 dropped" in r.stderr
+    h = subprocess.run([str(WITH_BUS), "--help"], capture_output=True, text=True, timeout=10)
+    assert h.returncode == 0 and h.stdout.startswith("usage: tools/with-bus [--bus NAME]")
+    bare = tmp_path / "tree" / "tools"
+    bare.mkdir(parents=True)
+    (bare / "with-bus").write_bytes(WITH_BUS.read_bytes())
+    (bare / "with-bus").chmod(0o755)
+    for cmd, what in (([str(WITH_BUS)], "no COMMAND"),
+                      ([str(WITH_BUS), "--nope", "true"], "unknown option --nope"),
+                      ([str(WITH_BUS), "--bus", "a b", "true"], "bus name 'a b'"),
+                      ([str(bare / "with-bus"), "true"], "is missing: run make all")):
+        e = subprocess.run(cmd, capture_output=True, text=True, timeout=10)
+        assert e.returncode == 2, cmd
+        assert e.stderr.startswith("with-bus: error: ") and what in e.stderr, e.stderr
+        assert len(e.stderr.splitlines()) == 1
