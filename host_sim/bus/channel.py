@@ -35,6 +35,12 @@ def open_bus(channel: str, interface: str = "socketcan", bitrate: int | None = N
         if interface != "socketcan":
             raise ValueError(f"cannot open python-can interface {interface!r} channel "
                              f"{channel!r}: {exc}") from None
+        if os.environ.get("RBFCTL_TRANSPORT") == "canshim":
+            bus = os.environ.get("CANSHIM_BUS") or "(unnamed)"
+            raise ValueError(
+                f"cannot open {channel!r} on the CAN-socket stand-in's bus {bus}: {exc}. Its hub "
+                "is not running: a --bus NAME bus lasts as long as the tools/with-bus that "
+                "started it; start that one first (docs/bus.md)") from None
         raise ValueError(
             f"cannot open SocketCAN interface {channel!r}: {exc}. Create a virtual one with "
             f"'ip link add dev {channel} type vcan && ip link set up {channel}' (as root, needs "

@@ -90,3 +90,24 @@ def test_with_bus_passes_the_status_and_says_what_is_wrong(tmp_path) -> None:
         assert e.returncode == 2, cmd
         assert e.stderr.startswith("with-bus: error: ") and what in e.stderr, e.stderr
         assert len(e.stderr.splitlines()) == 1
+
+
+def test_a_missing_bus_names_the_way_to_one() -> None:
+    """Without a bus, a bus command's one-line error names tools/with-bus (no vcan here); on
+    the stand-in with no hub on its bus, it says the hub is not running and why."""
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("LD_PRELOAD", "RBFCTL_TRANSPORT", "CANSHIM_BUS")}
+    cmd = [sys.executable, "-m", "host_sim", "xcp", "-c", "nosuchcan0", "read", "S"]
+    plain = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=REPO, env=env)
+    assert plain.returncode == 2
+    last = plain.stderr.strip().splitlines()[-1]
+    assert last.startswith("host_sim: error: cannot open SocketCAN interface 'nosuchcan0'")
+    assert "run the command under tools/with-bus" in last
+    shim = dict(env, LD_PRELOAD=str(SHIM), RBFCTL_TRANSPORT="canshim",
+                CANSHIM_BUS=f"nohub-{os.getpid()}")
+    none = subprocess.run(cmd, capture_output=True, text=True, timeout=60, cwd=REPO, env=shim)
+    assert none.returncode == 2
+    last = none.stderr.strip().splitlines()[-1]
+    assert last.startswith(f"host_sim: error: cannot open 'nosuchcan0' on the CAN-socket "
+                           f"stand-in's bus nohub-{os.getpid()}")
+    assert "Its hub is not running" in last
