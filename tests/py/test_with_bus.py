@@ -111,3 +111,34 @@ def test_a_missing_bus_names_the_way_to_one() -> None:
     assert last.startswith(f"host_sim: error: cannot open 'nosuchcan0' on the CAN-socket "
                            f"stand-in's bus nohub-{os.getpid()}")
     assert "Its hub is not running" in last
+
+
+def test_a_killed_with_bus_leaves_no_hub_behind() -> None:
+    """with-bus killed outright (SIGKILL: no trap runs) still takes its hub with it: the
+    bus's name is free again, and a new hub on it starts."""
+    import signal
+    import time
+    bus = f"test-orphan-{os.getpid()}"
+    wb = subprocess.Popen([str(WITH_BUS), "--bus", bus, "sleep", "30"],
+                          stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        assert wb.stderr is not None
+        assert wb.stderr.readline().startswith(f"with-bus: bus {bus} ")  # its hub is up
+        os.kill(wb.pid, signal.SIGKILL)
+        wb.wait(timeout=10)
+        for _ in range(100):  # the hub's end follows its parent's within moments
+            again = subprocess.Popen([str(HUB), "--bus", bus], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True)
+            assert again.stdout is not None
+            line = again.stdout.readline()
+            if line.startswith(f"canshim_hub: ready on bus {bus}"):
+                again.terminate()
+                again.wait(timeout=10)
+                break
+            again.wait(timeout=10)
+            assert again.returncode == 3
+            time.sleep(0.05)
+        else:
+            raise AssertionError("the killed with-bus's hub still holds the bus")
+    finally:
+        os.killpg(wb.pid, signal.SIGKILL)  # its command (sleep), left without a parent

@@ -20,6 +20,7 @@
  * socket's queue, so that a member which reads now and then (an XCP master) does not fill
  * its queue with frames it would throw away.
  *
+ * It stops when the process that started it ends (PR_SET_PDEATHSIG).
  * Usage: canshim_hub [--bus NAME]; exit 0 when stopped, 2 on a bad command line, 3 when the
  * bus already has a hub (its address is in use), 1 on any other failure.
  */
@@ -30,6 +31,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/prctl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <time.h>
@@ -94,8 +96,9 @@ static void usage(FILE *to)
             "  --bus NAME  the bus (1 to 64 of A-Z a-z 0-9 . _ -); default: $CANSHIM_BUS, or\n"
             "              the unnamed bus when that is unset\n"
             "  --help      this text\n"
-            "Stops on SIGTERM or SIGINT and prints the frames forwarded and dropped. Exit 3:\n"
-            "the bus already has a hub. It never changes a sysctl.\n");
+            "Stops on SIGTERM or SIGINT, or when the process that started it ends, and prints\n"
+            "the frames forwarded and dropped. Exit 3: the bus already has a hub. It never\n"
+            "changes a sysctl.\n");
 }
 
 /* Whether errno says the member's socket is gone. */
@@ -395,6 +398,12 @@ int main(int argc, char **argv)
     struct sigaction old;
     if ((sigaction(SIGINT, NULL, &old) != 0) || (old.sa_handler != SIG_IGN)) {
         (void)sigaction(SIGINT, &sa, NULL);
+    }
+    /* The hub ends with the process that started it (tools/with-bus), even one killed
+     * without a chance to stop it: no hub is left behind holding a bus's name. */
+    const pid_t parent = getppid();
+    if ((prctl(PR_SET_PDEATHSIG, SIGTERM) != 0) || (getppid() != parent)) {
+        stop = 1;
     }
     const int fd = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
     struct sockaddr_un me;
