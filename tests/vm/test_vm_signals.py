@@ -87,3 +87,41 @@ def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
     while _qemus() - before and time.monotonic() < end:
         time.sleep(0.2)
     assert not _qemus() - before, "a qemu was left running"
+
+
+def test_ctrl_c_to_a_hil_run_in_the_vm_keeps_its_partial_result(tmp_path: Path) -> None:
+    """The issue's case itself: Ctrl-C to `host_sim hil` running in the emulated kernel (what
+    `make hil` does there) once its progress shows: the run writes its partial result
+    (adapt_sw_lockstep.partial.csv and .partial.json inside the VM, on this machine's disk
+    over 9p), says where it stopped, and run-in-vm.sh exits 130."""
+    out = tmp_path / "hil"
+    proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", sys.executable,
+                             "-m", "host_sim", "hil", "--mode", "lockstep", "--steps", "20000",
+                             "--no-bus-log", "--out", str(out)], cwd=REPO,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    out_lines: list[str] = []
+    reader = threading.Thread(target=lambda: out_lines.extend(proc.stdout or []), daemon=True)
+    reader.start()
+    assert proc.stderr is not None
+    err = []
+    try:
+        for line in proc.stderr:  # the progress lines go to stderr
+            err.append(line)
+            if "hil lockstep adapt_sw: 10%" in line:
+                os.killpg(proc.pid, signal.SIGINT)
+                break
+        err += proc.stderr.readlines()
+        rc = proc.wait(timeout=900)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    reader.join(timeout=60)
+    text = "".join(out_lines) + "".join(err)
+    assert rc == 130, text
+    partial = out / "adapt_sw_lockstep.partial.json"
+    assert partial.exists(), text
+    assert (out / "adapt_sw_lockstep.partial.csv").stat().st_size > 0, text
+    assert "SIGINT" in partial.read_text(), partial.read_text()
+    assert "Power down" not in text and "stopped without running" not in text, text
