@@ -43,7 +43,7 @@ HAL_CFLAGS := $(BASE_CFLAGS) -D_DEFAULT_SOURCE -Ihal -Ihal/linux
 TEST_SRC := $(sort $(wildcard tests/c/test_*.c))
 TEST_BIN := $(patsubst tests/c/%.c,$(BUILD)/tests/%,$(TEST_SRC))
 
-.PHONY: all test test-c test-py test-hil cppcheck lint target-check target target-boot pil bench seedkey \
+.PHONY: all test test-c test-py test-hil test-vm cppcheck lint target-check target target-boot pil bench seedkey \
         paper designs hil fuzz fuzz-burst clean distclean help FORCE
 
 # ---- Cortex-M4F (STM32F405/407) -------------------------------------------------------------
@@ -146,6 +146,7 @@ help:
 	@echo "make test-c     the cmocka suites (tests/c)"
 	@echo "make test-py    pytest tests/py (SIL, loaders, command lines, the paper's claims)"
 	@echo "make test-hil   pytest tests/hil over vcan0 (in an emulated kernel if this one has none)"
+	@echo "make test-vm    pytest tests/vm: the emulated kernel's signals and output (where it is used)"
 	@echo "make cppcheck   static analysis of the C, warnings as errors"
 	@echo "make lint       ruff and mypy over the Python"
 	@echo "make target-check  firmware/ compiles for the Cortex-M4F"
@@ -269,7 +270,7 @@ $(BUILD)/tests/%: tests/c/%.c $(HOST_OBJ) $(MCU_PURE) $(BUILD)/libctl.a $(wildca
 $(BUILD) $(BUILD)/fw $(BUILD)/tools $(BUILD)/config $(BUILD)/tests $(BUILD)/hal $(BUILD)/mcu:
 	mkdir -p $@
 
-test: all cppcheck lint target-check target pil target-boot test-c fuzz-burst test-py test-hil
+test: all cppcheck lint target-check target pil target-boot test-c fuzz-burst test-py test-hil test-vm
 
 # Python lint and types (configured in pyproject.toml).
 lint:
@@ -432,6 +433,13 @@ test-py: all
 # HIL tests need SocketCAN: vcan0 here if this kernel has it, else an emulated kernel.
 test-hil: all
 	tools/with-vcan.sh $(PY) -m pytest -q --color=no -p no:cacheprovider tests/hil
+
+# The emulated kernel's own behaviour (Ctrl-C reaching the command inside, its output), from
+# this machine: only where the HIL goes through it, i.e. this kernel has no vcan0.
+test-vm: all
+	@if ip link show vcan0 >/dev/null 2>&1; then \
+	  echo "test-vm: skipped: this kernel has vcan0, so the HIL does not use the emulated kernel"; \
+	else $(PY) -m pytest -q --color=no -p no:cacheprovider tests/vm; fi
 
 # Real time in the emulated kernel (about 1.5% of real speed) runs the firmware at 25 Hz: the
 # plant integrates in the firmware's Ts on FW_SYNC, so it is the same run, slowed down. There
