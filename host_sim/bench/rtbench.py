@@ -3,8 +3,9 @@ lockstep round trips, printed per transport (`make bench`, `python -m host_sim r
 
 Transports:
 - canshim: on a kernel without SocketCAN, tools/canshim maps both processes' CAN_RAW
-  sockets onto AF_UNIX datagrams through a hub, in a private network namespace (unshare -n,
-  as root). A timing instrument only, not CAN: every line it prints says canshim.
+  sockets onto AF_UNIX datagrams through a hub, on a private bus of tools/with-bus (no root
+  needed), or on the bus of the with-bus rtbench runs in. A socket-level stand-in, not CAN:
+  every line it prints says canshim.
 - vcan: where this kernel has vcan (vcan0 up), the same runs on it.
 Under software emulation (tools/vm) the timing would measure the emulator, so it is not run
 there.
@@ -172,20 +173,18 @@ def _xcp_daq(out: Path, seconds: float, env: dict[str, str],
 
 def run_canshim(seconds: float, lockstep_steps: int, cpu: int | None = None,
                 spin_us: int = 0) -> int:
-    """The shim's run, in a private network namespace with its hub."""
+    """The shim's run on a bus of its own: inside a tools/with-bus already (its bus is
+    ready), at once; otherwise under tools/with-bus (a private bus, no root needed)."""
     if not (SHIM.exists() and HUB.exists()):
         print(f"realtime[canshim]: skipped: {SHIM.name} or {HUB.name} not built (make all)")
         return 0
-    if shutil.which("unshare") is None or os.geteuid() != 0:
-        print("realtime[canshim]: skipped: needs root and unshare for a private network "
-              "namespace")
-        return 0
-    script = (f"chrt -f 60 {HUB} >/dev/null & hub=$!; sleep 0.2; "
-              f"{sys.executable} -m host_sim rtbench --transport canshim --inside "
-              f"--seconds {seconds:g} --lockstep-steps {lockstep_steps} "
-              f"--cpu {'none' if cpu is None else cpu} --spin-us {spin_us}; rc=$?; "
-              "kill $hub; wait $hub 2>/dev/null; exit $rc")
-    return subprocess.run(["unshare", "-n", "sh", "-c", script], cwd=REPO).returncode
+    if os.environ.get("RBFCTL_TRANSPORT") == "canshim" and os.environ.get("CANSHIM_BUS"):
+        return inside("canshim", seconds, lockstep_steps, cpu=cpu, spin_us=spin_us)
+    cmd = [str(REPO / "tools" / "with-bus"), "--", sys.executable, "-m", "host_sim",
+           "rtbench", "--transport", "canshim", "--inside", "--seconds", f"{seconds:g}",
+           "--lockstep-steps", str(lockstep_steps), "--cpu",
+           "none" if cpu is None else str(cpu), "--spin-us", str(spin_us)]
+    return subprocess.run(cmd, cwd=REPO).returncode
 
 
 def machine_line(seconds: float, cpu: int | None) -> str:

@@ -14,11 +14,12 @@ def add_parser(sub: Any) -> None:
                                        "transport (figures printed)",
                        description="Run the firmware's real-time loop against the plant for "
                                    "SECONDS at 1 kHz, then lockstep, on each transport: "
-                                   "canshim (a socket-level stand-in for CAN_RAW in a private "
-                                   "network namespace, for timing only; needs root) and vcan "
-                                   "(where this kernel has vcan0). The real-time line ends with what "
-                                   "the machine took in the run's seconds: 'lost L periods, "
-                                   "machine stalled M ms (steal S %)', M the total lateness "
+                                   "canshim (a socket-level stand-in for CAN_RAW, on a private "
+                                   "bus of tools/with-bus; no root needed) and vcan "
+                                   "(where this kernel has vcan0). The real-time line ends "
+                                   "with what the machine took in the run's seconds: "
+                                   "'lost L periods, machine stalled M ms (steal S %)', M "
+                                   "the total lateness "
                                    "of a 1 ms probe beside the run (off the firmware's CPU) "
                                    "over its wake-ups more than 1 ms late, S the CPU time "
                                    "the hypervisor stole (/proc/stat).")
