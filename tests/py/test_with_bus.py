@@ -142,3 +142,38 @@ def test_a_killed_with_bus_leaves_no_hub_behind() -> None:
             raise AssertionError("the killed with-bus's hub still holds the bus")
     finally:
         os.killpg(wb.pid, signal.SIGKILL)  # its command (sleep), left without a parent
+
+
+TRAPS = textwrap.dedent("""
+    import signal, sys, time
+    got = []
+    signal.signal(signal.SIGTERM, lambda s, f: got.append("TERM"))
+    print("ready", flush=True)
+    for _ in range(300):
+        if got:
+            print("partial result written on SIG" + got[0], flush=True)
+            sys.exit(143)
+        time.sleep(0.02)
+    sys.exit(0)
+""")
+
+
+def test_sigterm_to_with_bus_alone_reaches_the_command_and_its_status_comes_back() -> None:
+    """kill (SIGTERM) to with-bus only, as a CI time-out sends it: the command gets the
+    signal while it runs (bash would otherwise hold the trap until the command ended on its
+    own), writes what it has, and its status, 143, is with-bus's."""
+    import signal
+    wb = subprocess.Popen([str(WITH_BUS), sys.executable, "-c", TRAPS],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                          start_new_session=True)
+    try:
+        assert wb.stdout is not None
+        assert wb.stdout.readline().strip() == "ready"
+        os.kill(wb.pid, signal.SIGTERM)
+        out, err = wb.communicate(timeout=30)
+    finally:
+        if wb.poll() is None:
+            os.killpg(wb.pid, signal.SIGKILL)
+    assert "partial result written on SIGTERM" in out, (out, err)
+    assert wb.returncode == 143, err
+    assert "frames forwarded" in err  # the hub it started was stopped and reported
