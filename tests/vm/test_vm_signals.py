@@ -48,6 +48,15 @@ def _qemus() -> set[int]:
     return pids
 
 
+def _stop_qemus(before: set[int]) -> None:
+    """Whatever qemu a failed test left (it dies with run-in-vm.sh; this is the backstop)."""
+    for pid in _qemus() - before:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
 def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
     """SIGINT to run-in-vm.sh's process group (as a terminal sends it) after the command
     printed its first line: exit 130, the partial file written inside, the command's output
@@ -58,7 +67,8 @@ def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
     result = tmp_path / "result"
     proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", sys.executable,
                              str(prog), str(result)], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, "HIL_TIMEOUT": "600"})
     err: list[str] = []
     reader = threading.Thread(target=lambda: err.extend(proc.stderr or []), daemon=True)
     reader.start()
@@ -76,6 +86,7 @@ def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+        _stop_qemus(before)
     reader.join(timeout=60)
     text = "".join(lines) + "".join(err)
     assert rc == 130, text
@@ -94,12 +105,14 @@ def test_ctrl_c_to_a_hil_run_in_the_vm_keeps_its_partial_result(tmp_path: Path) 
     `make hil` does there) once its progress shows: the run writes its partial result
     (adapt_sw_lockstep.partial.csv and .partial.json inside the VM, on this machine's disk
     over 9p), says where it stopped, and run-in-vm.sh exits 130."""
+    before = _qemus()
     out = tmp_path / "hil"
     proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", sys.executable,
                              "-m", "host_sim", "hil", "--mode", "lockstep", "--steps", "20000",
                              "--no-bus-log", "--out", str(out)], cwd=REPO,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            env={**os.environ, "HIL_TIMEOUT": "600"})
     out_lines: list[str] = []
     reader = threading.Thread(target=lambda: out_lines.extend(proc.stdout or []), daemon=True)
     reader.start()
@@ -117,6 +130,7 @@ def test_ctrl_c_to_a_hil_run_in_the_vm_keeps_its_partial_result(tmp_path: Path) 
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+        _stop_qemus(before)
     reader.join(timeout=60)
     text = "".join(out_lines) + "".join(err)
     assert rc == 130, text

@@ -147,7 +147,8 @@ fi
 
 # ---- the job ------------------------------------------------------------------------------
 JOB=$(mktemp -d "$VM/job.XXXXXX")
-trap 'rm -rf "$JOB"' EXIT
+qpid=
+trap 'if [[ -n $qpid ]]; then kill -KILL "$qpid" 2>/dev/null || true; fi; rm -rf "$JOB"' EXIT
 : > "$JOB/out"; : > "$JOB/err"; : > "$JOB/console"
 {
   echo "echo \$\$ > $(printf '%q' "$JOB/pid")"
@@ -165,8 +166,9 @@ trap 'rm -rf "$JOB"' EXIT
   printf '%q ' "$@"; echo
 } > "$JOB/cmd.sh"
 echo "run-in-vm: booting $KVER under qemu (tcg), then: $*" >&2
-# qemu in its own session: a terminal's Ctrl-C reaches this script, which passes it on.
-setsid qemu-system-x86_64 -accel tcg -cpu max -m 2048 -smp 2 \
+# qemu in its own session: a terminal's Ctrl-C reaches this script, which passes it on; and
+# it dies with this script, however the script ends (setpriv --pdeathsig: SIGKILL too).
+setsid setpriv --pdeathsig KILL qemu-system-x86_64 -accel tcg -cpu max -m 2048 -smp 2 \
   -kernel "$VMLINUZ" -initrd "$INITRD" \
   -append "console=ttyS0 quiet loglevel=1 panic=-1 rbfctl_job=$JOB" \
   -virtfs "local,path=/,mount_tag=hostroot,security_model=passthrough,id=hostroot,multidevs=remap" \
@@ -183,9 +185,13 @@ t_err=$!
 ( trap '' INT TERM HUP; tail -n +1 -s 0.2 -f --pid=$qpid "$JOB/console" \
     | grep --line-buffered -a '^vm: ' >&2 ) &
 t_con=$!
-sig=; sig_at=; timed_out=; grace_out=
+sig=; sig_at=; timed_out=; grace_out=; forced=
 forward() {  # a signal here: into the VM once the command runs, else stop the VM now
-  sig=${sig:-$1}; sig_at=${sig_at:-$SECONDS}
+  if [[ -n $sig ]]; then  # a second one: the user wants it stopped now
+    echo "run-in-vm: SIG$1 again: stopping the VM now" >&2
+    forced=1; kill -KILL "$qpid" 2>/dev/null || true; return
+  fi
+  sig=$1; sig_at=$SECONDS
   if [[ -e $JOB/started ]]; then
     echo "run-in-vm: SIG$1: passing it to the command in the VM (it has ${GRACE}s to end)" >&2
     echo "$1" >> "$JOB/signal"
@@ -225,7 +231,9 @@ fi
 if [[ -f $JOB/rc ]]; then exit "$(cat "$JOB/rc")"; fi
 code=125
 if [[ -n $sig ]]; then code=$((128 + $(kill -l "$sig"))); fi
-if [[ -n $grace_out ]]; then
+if [[ -n $forced ]]; then
+  echo "run-in-vm: stopped at the second signal, before the command ended" >&2
+elif [[ -n $grace_out ]]; then
   echo "run-in-vm: the command had not ended ${GRACE}s after SIG$sig: the VM was stopped" >&2
 elif [[ ! -e $JOB/started ]]; then
   [[ -n $sig ]] || { echo "run-in-vm: the console's last lines:" >&2; tail -n 30 "$JOB/console" >&2; }
