@@ -310,7 +310,8 @@ def test_two_buses_of_different_names_do_not_mix(tmp_path) -> None:
     not beta's, and beta's frame reaches neither of alpha's; a second hub on alpha is
     refused with exit 3."""
     (tmp_path / "two.py").write_text(TWO_BUSES)
-    sh = (f"{HUB} --bus alpha >a.log & a=$!; CANSHIM_BUS=beta {HUB} >b.log & b=$!; sleep 0.2; "
+    sh = (f"{HUB} --bus alpha >a.log & a=$!; CANSHIM_BUS=beta {HUB} >b.log & b=$!; "
+          "until grep -q ready a.log && grep -q ready b.log; do sleep 0.05; done; "
           f"{HUB} --bus alpha 2>dup.err; echo dup=$?; LD_PRELOAD={SHIM} timeout 30 "
           f"{sys.executable} two.py; kill $a $b; wait $a $b")
     proc = _in_ns(sh, tmp_path)
@@ -357,3 +358,19 @@ def test_the_bus_keeps_the_order_of_sending_and_filters_at_the_hub(tmp_path) -> 
     # without the hub's filtering, 20,000 frames would have filled the filtered member's ring
     # (8,192) and socket (about 2,700), and its 0x7F1, the last, would have been dropped
     assert "frames forwarded" in (tmp_path / "hub.log").read_text()
+
+
+@needs_ns
+def test_a_member_started_just_before_its_hub_waits_for_it(tmp_path) -> None:
+    """A script that starts the hub and at once its members must not lose the race: a
+    member whose hub is not bound yet waits for it (up to 2 s) and joins; with no hub at all
+    its bind fails, as a missing interface does."""
+    join = ('import socket; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW); '
+            's.bind(("vcan0",)); print("joined")')
+    sh = (f"LD_PRELOAD={SHIM} {sys.executable} -c '{join}' & m=$!; sleep 0.5; "
+          f"{HUB} > hub.log & hub=$!; wait $m; rc=$?; kill $hub; wait $hub; "
+          f"LD_PRELOAD={SHIM} {sys.executable} -c '{join}' 2>none.err; echo none=$?; exit $rc")
+    proc = _in_ns(sh, tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines() == ["joined", "none=1"], proc.stdout
+    assert "No such device" in (tmp_path / "none.err").read_text()

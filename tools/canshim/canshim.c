@@ -32,6 +32,7 @@
 #include <sys/ioctl.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "canshim.h"
@@ -92,6 +93,8 @@ static socklen_t hub_address(struct sockaddr_un *a)
 
 /* Join the bus: hello to the hub, its answer names the socket this one connects to. Done
  * blocking (with a deadline) whatever the socket's O_NONBLOCK; 0 or -1. */
+#define JOIN_WAIT_MS 2000U
+
 static int join_bus(int fd)
 {
     struct sockaddr_un hub;
@@ -105,7 +108,16 @@ static int join_bus(int fd)
     }
     load_sendto();
     load_recvfrom();
-    int ok = real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl) == 1;
+    /* A hub started a moment ago may not be bound yet (a script that starts it and then
+     * its members): wait for it up to JOIN_WAIT_MS before saying there is none. */
+    ssize_t sent = real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl);
+    for (unsigned waited = 0U; (sent != 1) && ((errno == ECONNREFUSED) || (errno == ENOENT)) &&
+                               (waited < JOIN_WAIT_MS); waited += 20U) {
+        const struct timespec step = {0, 20000000L};
+        (void)nanosleep(&step, NULL);
+        sent = real_sendto(fd, "H", 1U, 0, (struct sockaddr *)&hub, hl);
+    }
+    int ok = sent == 1;
     struct pollfd p = {fd, POLLIN, 0};
     ok = ok && (poll(&p, 1U, 5000) == 1);
     struct sockaddr_un from;
