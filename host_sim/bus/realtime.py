@@ -15,7 +15,7 @@ from host_sim.bus import fastcodec, rt_settings
 from host_sim.bus.firmware import FirmwareNotAnswering
 from host_sim.bus.hil_result import HilResult, PeriodLog
 from host_sim.bus.node import PlantNode
-from host_sim.bus.protocol import FLAG_RESTART, status_value
+from host_sim.bus.protocol import FLAG_RESTART, STATUS_SIGNALS, status_value
 from host_sim.support.interrupt import INTERRUPTIONS, signal_name
 
 
@@ -90,7 +90,9 @@ def run(node: PlantNode, steps: int | None = None, progress: bool = False,
                 elif k > 0:  # period k - 1 ends: log it, then advance with its command
                     started = True
                     t = (k - 1) * ts
-                    ok = echo == sent_counter
+                    # answered by the law: not by a safe output (the two-sources fault
+                    # echoes each sample's counter with SAFE)
+                    ok = echo == sent_counter and not status & STATUS_SIGNALS["Safe"]
                     log.add(k - 1, t, x, node.ref.derivatives(t, n), None,
                             act_at - sent_at[echo] if echo >= 0 else math.nan, u=u,
                             status=status, late=log.late[k - 1])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import socket
 import threading
 from collections.abc import Callable, Iterable
 from typing import Any
@@ -118,6 +119,10 @@ def serve(sources: Iterable[Any], tel: Telemetry, port: int, window_s: float, fo
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
     app = Application(FunctionHandler(make_document(tel, window_s, follow)))
+    if port == 0:  # the websocket's allowed origin names the port: choose it here
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = int(probe.getsockname()[1])
     server = Server({"/": app}, port=port, address="127.0.0.1",
                     allow_websocket_origin=[f"127.0.0.1:{port}", f"localhost:{port}"])
     server.start()

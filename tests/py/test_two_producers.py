@@ -19,6 +19,7 @@ pytestmark = pytest.mark.skipif(
     reason="needs make all, and root allowed to make a network namespace (unshare -n)")
 
 PY = REPO / ".venv" / "bin" / "python"
+APP_SOURCES_WINDOW = 100  # firmware/app.h: a fault lasts at least until a quiet window
 
 # Runs inside the namespace, over the stand-in: starts the first host_sim hil, waits until its
 # firmware's frames are on the bus, then does ACTION (the second hil, or a rogue plant), and
@@ -115,3 +116,5 @@ def test_a_second_producer_is_named_by_the_firmware(tmp_path, mode: str) -> None
     fw = summary["firmware"]
     assert fw["source_faults"] >= 1 and fw["bad_counter"] > 10, fw
     assert summary["steps"] == 1500
+    if mode == "realtime":  # the fault's periods are answered safely, not controlled
+        assert summary["uncontrolled_periods_after_start"] >= APP_SOURCES_WINDOW, summary
