@@ -18,6 +18,7 @@ import datetime
 import json
 import os
 import shutil
+import signal
 import sys
 from pathlib import Path
 from typing import Any
@@ -104,7 +105,7 @@ def _fresh(work: Path) -> Path:
 def _publish(work: Path, out: Path, cases: list[str]) -> None:
     """Move every file of the complete run from work into out, signals held off meanwhile;
     an earlier interrupted run's <case>.partial.* files in out go, work goes."""
-    with signals_deferred():
+    with signals_deferred() as seen:
         for p in sorted(work.iterdir()):
             if p.name != MARK:
                 os.replace(p, out / p.name)
@@ -112,6 +113,8 @@ def _publish(work: Path, out: Path, cases: list[str]) -> None:
             for stale in out.glob(f"{c}.partial.*"):
                 stale.unlink()
         shutil.rmtree(work)
+    if seen:  # held off while the run moved in (whole now), acted on now
+        signal.raise_signal(seen[0])
 
 
 def reproduce(out: Path, scenario_path: Path = DEFAULT_SCENARIO,

@@ -85,9 +85,21 @@ class Flag:
         return None if self.signum is None else signal.Signals(self.signum).name
 
     def note(self, signum: int, _frame: FrameType | None = None) -> None:
-        """A signal handler: keep the first signal, raise nothing."""
+        """A signal handler: keep the first signal, raise nothing. A second one (the code
+        did not get to its next poll, or a library hangs in its shutdown) ends the process
+        at once, by that signal's default action, after saying so."""
         if self.signum is None:
             self.signum = signum
+            return
+        import os
+        import sys
+        try:
+            os.write(sys.stderr.fileno(), f"host_sim: {signal.Signals(signum).name} again: "
+                     "stopping now, without the rest of the clean-up\n".encode())
+        except (OSError, ValueError):
+            pass
+        signal.signal(signum, signal.SIG_DFL)
+        signal.raise_signal(signum)
 
 
 @contextlib.contextmanager
