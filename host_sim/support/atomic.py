@@ -19,14 +19,14 @@ from pathlib import Path
 from typing import IO, Any
 
 
-def _create_beside(path: Path) -> tuple[int, Path]:
-    """A new temporary file beside path, created as open() creates files: mode 0666, less the
-    umask (the kernel applies it), exclusive; the descriptor and its name."""
+def _create_beside(path: Path, mode: int = 0o666) -> tuple[int, Path]:
+    """A new temporary file beside path, created as open() creates files: mode (0666), less
+    the umask (the kernel applies it), exclusive; the descriptor and its name."""
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_CLOEXEC", 0)
     for _ in range(100):
         tmp = path.parent / f".{path.name}.{secrets.token_hex(4)}.part"
         try:
-            return os.open(tmp, flags, 0o666), tmp
+            return os.open(tmp, flags, mode), tmp
         except FileExistsError:
             continue
     raise FileExistsError(f"{path.parent}: no free temporary name beside {path.name}")
@@ -52,9 +52,9 @@ def atomic_open(path: Path, mode: str = "w", encoding: str | None = "utf-8") -> 
         raise ValueError(f"{path}: is a directory; name a file to write")
     if not path.parent.is_dir():
         raise ValueError(f"{path.parent}: no such folder (or not a folder)")
-    fd, tmp = _create_beside(path)
+    keep = _existing_mode(path)  # the temporary file is never wider than the final one
+    fd, tmp = _create_beside(path, 0o666 if keep is None else keep)
     try:
-        keep = _existing_mode(path)
         if keep is not None:
             os.fchmod(fd, keep)
         with os.fdopen(fd, mode, encoding=None if "b" in mode else encoding) as f:

@@ -101,3 +101,30 @@ def test_a_command_output_under_umask_022(tmp_path) -> None:
     assert any(p.suffix == ".csv" for p in written), written
     for p in written:
         assert _mode(p) == 0o644, f"{p.name}: {oct(_mode(p))}"
+
+
+def test_the_temporary_file_of_a_private_file_is_never_wider(tmp_path, umask,
+                                                             monkeypatch) -> None:
+    """An existing 0600 file, overwritten under umask 022: the temporary file beside it is
+    created 0600 (not created 0644 and narrowed after: in between another user could open
+    it and read what comes), and stays so while the new content is written."""
+    umask(0o022)
+    p = tmp_path / "secret.json"
+    p.write_text("old")
+    os.chmod(p, 0o600)
+    real_open = os.open
+    created: list[int] = []
+
+    def recording_open(path: object, flags: int, mode: int = 0o777) -> int:
+        fd = real_open(path, flags, mode)  # type: ignore[arg-type]
+        if str(path).endswith(".part"):
+            created.append(stat.S_IMODE(os.fstat(fd).st_mode))
+        return fd
+
+    monkeypatch.setattr(atomic.os, "open", recording_open)
+    with atomic.atomic_open(p) as f:
+        f.write("new")
+        temps = [q for q in tmp_path.iterdir() if q.name.endswith(".part")]
+        assert len(temps) == 1 and _mode(temps[0]) == 0o600
+    assert created == [0o600]
+    assert _mode(p) == 0o600 and p.read_text() == "new"
