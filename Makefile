@@ -437,7 +437,8 @@ test-hil: all
 # The emulated kernel's own behaviour (Ctrl-C reaching the command inside, its output), from
 # this machine: only where the HIL goes through it, i.e. this kernel has no vcan0.
 test-vm: all
-	@if ip link show vcan0 >/dev/null 2>&1; then \
+	@if ip link show vcan0 >/dev/null 2>&1 || \
+	    { ip link add dev vcan0 type vcan && ip link set up vcan0; } >/dev/null 2>&1; then \
 	  echo "test-vm: skipped: this kernel has vcan0, so the HIL does not use the emulated kernel"; \
 	else $(PY) -m pytest -q --color=no -p no:cacheprovider tests/vm; fi
 
