@@ -177,3 +177,30 @@ def test_sigterm_to_with_bus_alone_reaches_the_command_and_its_status_comes_back
     assert "partial result written on SIGTERM" in out, (out, err)
     assert wb.returncode == 143, err
     assert "frames forwarded" in err  # the hub it started was stopped and reported
+
+
+JOIN = ('import socket; s = socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW); '
+        's.bind(("vcan0",)); print("joined")')
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root to act as another user (setpriv)")
+def test_another_users_bus_of_the_same_name_is_another_bus(tmp_path) -> None:
+    """A named bus is its user's own: with this user's hub on bus NAME, a process of another
+    user (nobody) asking for NAME finds no hub (ENODEV, as a missing interface) instead of
+    joining silently; this user's own process joins."""
+    bus = f"test-uid-{os.getpid()}"
+    hub = subprocess.Popen([str(HUB), "--bus", bus], stdout=subprocess.PIPE, text=True)
+    try:
+        assert hub.stdout is not None
+        assert hub.stdout.readline().startswith(f"canshim_hub: ready on bus {bus}")
+        env = {**os.environ, "CANSHIM_BUS": bus, "LD_PRELOAD": str(SHIM)}
+        mine = subprocess.run(["/usr/bin/python3", "-c", JOIN], env=env, capture_output=True,
+                              text=True, timeout=30, cwd=tmp_path)
+        other = subprocess.run(["setpriv", "--reuid=65534", "--regid=65534", "--clear-groups",
+                                "/usr/bin/python3", "-c", JOIN], env=env, capture_output=True,
+                               text=True, timeout=30, cwd="/")
+    finally:
+        hub.terminate()
+        hub.wait(timeout=10)
+    assert mine.stdout.strip() == "joined", mine.stderr
+    assert other.returncode != 0 and "No such device" in other.stderr, other.stderr

@@ -13,6 +13,8 @@
 #include <string.h>
 #include <sys/socket.h>
 #include <sys/un.h>
+#include <stdio.h>
+#include <unistd.h>
 
 #define CANSHIM_HUB "\0rbfctl-canshim-hub"
 #define CANSHIM_BUS_MAX 64U /* the longest bus name */
@@ -61,7 +63,9 @@ static inline int canshim_bus_ok(const char *name)
 }
 
 /** The hub's address for bus name (NULL or "": the unnamed bus); its length. The caller has
- *  checked name with canshim_bus_ok. */
+ *  checked name with canshim_bus_ok. A named bus is the user's own: its address holds the
+ *  real user id, so that another user's `--bus demo` on this machine is another bus, never
+ *  the same one joined silently. */
 static inline socklen_t canshim_hub_address(struct sockaddr_un *a, const char *name)
 {
     memset(a, 0, sizeof *a);
@@ -69,6 +73,12 @@ static inline socklen_t canshim_hub_address(struct sockaddr_un *a, const char *n
     size_t n = sizeof CANSHIM_HUB - 1U; /* abstract: leading NUL, no trailing one */
     memcpy(a->sun_path, CANSHIM_HUB, n);
     if ((name != NULL) && (name[0] != '\0')) {
+        char uid[16];
+        const int u = snprintf(uid, sizeof uid, "/%u", (unsigned)getuid());
+        if ((u > 0) && ((size_t)u < sizeof uid)) {
+            memcpy(&a->sun_path[n], uid, (size_t)u);
+            n += (size_t)u;
+        }
         a->sun_path[n] = '/';
         n++;
         memcpy(&a->sun_path[n], name, strlen(name));
