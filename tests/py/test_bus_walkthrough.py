@@ -120,8 +120,18 @@ class Background:
 
 
 def _run(body: str, timeout: float) -> subprocess.CompletedProcess:
-    return subprocess.run(["bash", "-ec", body], cwd=REPO, env=_env(), text=True,
-                          capture_output=True, timeout=timeout)
+    """body in bash, in a session of its own: on a time-out the whole session goes (its
+    with-bus, hub, monitor and browser too), not bash alone."""
+    proc = subprocess.Popen(["bash", "-ec", body], cwd=REPO, env=_env(), text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            start_new_session=True)
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
 @pytest.mark.skipif(_skip_reason() is not None, reason=str(_skip_reason()))
