@@ -170,7 +170,9 @@ static void forward(hub_t *h, unsigned from, const unsigned char *buf, size_t le
             }
             continue;
         }
-        j->behind = 0;
+        if (j->count < (CANSHIM_RING / 2U)) {
+            j->behind = 0; /* caught up: a next fall behind is said again, once */
+        }
         const unsigned t = (j->head + j->count) % CANSHIM_RING;
         memcpy(j->frames[t], buf, len);
         j->lens[t] = (unsigned char)len;
@@ -264,7 +266,10 @@ static void gather(hub_t *h, unsigned i, uint64_t until)
         if ((len < 0) && would_block(errno)) {
             return;
         }
-        if (len <= 0) {
+        if (len == 0) {
+            continue; /* an empty datagram: not a frame, and no end (datagrams have none) */
+        }
+        if (len < 0) {
             m->dead = 1;
             return;
         }
@@ -312,9 +317,13 @@ static int by_time(const void *a, const void *b)
 static void round_trip(hub_t *h)
 {
     const uint64_t until = now_ns();
-    for (unsigned i = 0U; i < h->n; i++) {
-        gather(h, i, until);
+    /* the first member read changes every round: one that floods the held frames cannot
+     * keep the others' frames waiting round after round */
+    static unsigned first;
+    for (unsigned k = 0U; k < h->n; k++) {
+        gather(h, (first + k) % h->n, until);
     }
+    first++;
     qsort(h->held, h->n_held, sizeof h->held[0], by_time);
     unsigned k = 0U;
     for (unsigned i = 0U; i < h->n_held; i++) {
