@@ -73,6 +73,17 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
+
+def _die_with_parent() -> None:
+    """In the browser's process before it starts: SIGKILL when the thread that started it
+    ends (PR_SET_PDEATHSIG), so that a monitor ended by a signal, whose screenshot thread
+    dies without its clean-up, leaves no browser behind."""
+    import ctypes
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, 9, 0, 0, 0)  # PR_SET_PDEATHSIG, SIGKILL
+    except (OSError, AttributeError):
+        pass
+
 async def _devtools(port: int, deadline: float) -> str:
     """The page target's websocket address, once Chromium's DevTools answer."""
     while time.monotonic() < deadline:
@@ -99,7 +110,8 @@ async def _shot(url: str, column: str | None, timeout_s: float,
                                  "--disable-gpu", f"--remote-debugging-port={port}",
                                  f"--user-data-dir={profile}",
                                  f"--window-size={size[0]},{size[1]}", "about:blank"],
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env,
+                                preexec_fn=_die_with_parent)
         try:
             deadline = time.monotonic() + timeout_s
             ws = await websocket_connect(await _devtools(port, deadline),
