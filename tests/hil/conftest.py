@@ -38,10 +38,16 @@ def _work() -> float:
     return time.perf_counter() - t
 
 
+_PACE: list[float] = []
+
+
 def pace() -> float:
-    """How many times slower than an unloaded native core this machine runs Python now (at
-    least 1): the factor the HIL tests' time-outs are multiplied by."""
-    return max(1.0, min(_work() for _ in range(3)) / PACE_REF_S)
+    """How many times slower than an unloaded native core this machine runs Python (at
+    least 1): the factor the HIL tests' time-outs are multiplied by. Measured once per test
+    session (best of 3: about 7 s of the emulated kernel's time, each rig paid it)."""
+    if not _PACE:
+        _PACE.append(max(1.0, min(_work() for _ in range(3)) / PACE_REF_S))
+    return _PACE[0]
 
 
 def _channel_exists(name: str) -> bool:
@@ -104,10 +110,13 @@ class Rig:
             self.bus.send(f)
         return counter
 
-    def answer(self, counter: int, timeout: float = 3.0) -> protocol.Actuator | None:
+    def answer(self, counter: int, timeout: float = 3.0,
+               scaled: bool = True) -> protocol.Actuator | None:
         """The FW_ACTUATOR echoing counter, or None if none comes within timeout native
-        seconds (times the rig's pace: a "none comes" test stays as strict as it was)."""
-        end = time.monotonic() + timeout * self.pace
+        seconds, times the rig's pace (scaled=False: timeout as it is, for a wait that
+        expects none: at the emulated kernel's pace 0.5 s grew to 30 s each; the counts
+        at the run's end say whether a refused sample was controlled after all)."""
+        end = time.monotonic() + timeout * (self.pace if scaled else 1.0)
         while time.monotonic() < end:
             msg = self.bus.recv(timeout=max(end - time.monotonic(), 0.0))
             act = protocol.decode_actuator(msg) if msg is not None else None

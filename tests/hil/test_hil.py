@@ -133,14 +133,14 @@ def test_bad_frames_are_rejected_and_counted(rig) -> None:
     rig.bus.send(frames[0])
     rig.send_raw(frames[1].arbitration_id, bytes(bad))
     rig.bus.send(frames[2])
-    assert rig.answer(c, timeout=0.5) is None
+    assert rig.answer(c, timeout=0.5, scaled=False) is None
     # wrong length (7 bytes) and an unknown id in the plant's block
     rig.send_raw(0x101, bytes(7))
     rig.send_raw(0x105, bytes(8))
     # NaN, +Inf, -Inf (the DBC's range is the float's: any finite value is one)
     for bad_x in (math.nan, math.inf, -math.inf):
         c = rig.sample((bad_x, 0.0))
-        assert rig.answer(c, timeout=0.5) is None
+        assert rig.answer(c, timeout=0.5, scaled=False) is None
     # a good sample, then the same counter again (repeated), then an older one (stale)
     c = rig.sample((0.0, 0.0))
     assert rig.answer(c) is not None
