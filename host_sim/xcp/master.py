@@ -142,11 +142,20 @@ class Session:
         from host_sim.bus.channel import open_bus
         check_timeout(timeout)
         self.objects = a2l.objects(elf)
-        open_bus(channel, interface).shutdown()  # a missing bus: say how to make one
+        # Our own bus, handed to pyxcp: a bus pyxcp opens itself is bound before python-can
+        # sets its kernel filter, and in between any frame on the bus is queued and read as
+        # an answer or a DAQ packet (a stray firmware frame under load crashed pyxcp). With a
+        # bus of ours pyxcp also filters in software, which catches those frames.
+        self.bus = open_bus(channel, interface)  # a missing bus: say how to make one
         self.secret = secret
         self.where = (channel, cmd_id, res_id, timeout)
         cfg = _master_config(channel, interface, cmd_id, res_id, timeout, secret)
-        self.master = Master("can", config=cfg, policy=policy)
+        try:
+            self.master = Master("can", config=cfg, policy=policy,
+                                 transport_layer_interface=self.bus)
+        except BaseException:
+            self.bus.shutdown()
+            raise
 
     def __enter__(self) -> Session:
         from pyxcp.types import XcpTimeoutError
@@ -158,6 +167,7 @@ class Session:
                 raise XcpNoAnswer(no_answer("CONNECT", *self.where)) from None
         except BaseException:
             self.master.__exit__(None, None, None)  # close the transport and its listener
+            self.bus.shutdown()
             raise
         return self
 
@@ -166,7 +176,10 @@ class Session:
             self.master.disconnect()
         except Exception:  # noqa: BLE001 - the slave may have ended the session itself
             pass
-        self.master.__exit__(None, None, None)
+        try:
+            self.master.__exit__(None, None, None)
+        finally:
+            self.bus.shutdown()  # pyxcp leaves a bus it did not open to its owner
 
     def call(self, fn: Any, *args: Any) -> Any:
         """fn(*args), a pyxcp master's command: the slave's refusal is an XcpError, no answer
@@ -249,10 +262,24 @@ class DaqCollector:
                  timestamps: bool = False, name: str = "rbfctl") -> None:
         _pyxcp()
         from pyxcp.daq_stim import DaqList, DaqOnlinePolicy
+        from pyxcp.recorder import FrameCategory
 
         outer = self
 
         class _Policy(DaqOnlinePolicy):
+            # pyxcp's C++ on-line policy dereferences its DAQ layout on every DAQ frame: one
+            # fed before setup() has given it one (set_parameters) ends the process with a
+            # segfault (pyxcp 0.29). Such a frame is not ours to decode: count it, drop it.
+            def set_parameters(self, params: Any) -> None:
+                super().set_parameters(params)
+                outer.laid_out = True
+
+            def feed(self, category: Any, counter: int, timestamp: int, payload: bytes) -> None:
+                if category == FrameCategory.DAQ and not outer.laid_out:
+                    outer.early += 1
+                    return
+                super().feed(category, counter, timestamp, payload)
+
             def initialize(self) -> None:
                 pass
 
@@ -279,6 +306,8 @@ class DaqCollector:
         self.t_us: list[int] = []
         self.rows: list[list[float]] = []
         self.lost = 0
+        self.laid_out = False  # the policy knows the list's layout (after setup())
+        self.early = 0         # DAQ frames that came before it did, dropped
         self.bus_load = float("nan")  # run_daq: the firmware's bus load while the list ran
         self.overload = 0             # run_daq: DAQ packets the firmware could not queue
         self._tick = self.names.index("ticks") if "ticks" in self.names else None
