@@ -57,30 +57,30 @@ def _stop_qemus(before: set[int]) -> None:
             pass
 
 
-def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
-    """SIGINT to run-in-vm.sh's process group (as a terminal sends it) after the command
-    printed its first line: exit 130, the partial file written inside, the command's output
-    shown, no 'reboot: Power down', no qemu left."""
+def _interrupt(argv: list[str], marker: str, watch: str) -> tuple[int, str, str]:
+    """Run `run-in-vm.sh -- argv` in a session of its own; when a line of its `watch` stream
+    ("stdout" or "stderr") holds marker, SIGINT to its process group (as a terminal sends it).
+    Returns the exit status, the watched stream and everything it printed. The VM is killed
+    and no qemu is left whatever happens."""
     before = _qemus()
-    prog = tmp_path / "prog.py"
-    prog.write_text(PROGRAM)
-    result = tmp_path / "result"
-    proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", sys.executable,
-                             str(prog), str(result)], cwd=REPO, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+    proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", *argv],
+                            cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True,
                             env={**os.environ, "HIL_TIMEOUT": "600"})
-    err: list[str] = []
-    reader = threading.Thread(target=lambda: err.extend(proc.stderr or []), daemon=True)
+    watched = proc.stdout if watch == "stdout" else proc.stderr
+    other = proc.stderr if watch == "stdout" else proc.stdout
+    assert watched is not None and other is not None
+    rest: list[str] = []
+    reader = threading.Thread(target=lambda: rest.extend(other), daemon=True)
     reader.start()
-    assert proc.stdout is not None
-    lines = []
+    lines: list[str] = []
     try:
-        for line in proc.stdout:
+        for line in watched:
             lines.append(line)
-            if "command: started" in line:
+            if marker in line:
                 os.killpg(proc.pid, signal.SIGINT)
                 break
-        lines += proc.stdout.readlines()
+        lines += watched.readlines()
         rc = proc.wait(timeout=900)
     finally:
         if proc.poll() is None:
@@ -88,16 +88,29 @@ def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
             proc.wait()
         _stop_qemus(before)
     reader.join(timeout=60)
-    text = "".join(lines) + "".join(err)
-    assert rc == 130, text
-    assert "command: interrupted, partial result written" in "".join(lines), text
-    assert (result.parent / "result.partial").read_text().startswith("stopped by SIGINT")
-    assert "Power down" not in text and "reboot:" not in text, text
-    assert "stopped without running" not in text, text
     end = time.monotonic() + 30  # qemu is reaped by the script before it exits
     while _qemus() - before and time.monotonic() < end:
         time.sleep(0.2)
-    assert not _qemus() - before, "a qemu was left running"
+    left = _qemus() - before
+    _stop_qemus(before)
+    assert not left, "a qemu was left running"
+    return rc, "".join(lines), "".join(lines) + "".join(rest)
+
+
+def test_ctrl_c_reaches_the_command_in_the_vm(tmp_path: Path) -> None:
+    """SIGINT to run-in-vm.sh's process group after the command printed its first line:
+    exit 130, the partial file written inside, the command's output shown, no 'reboot: Power
+    down', no qemu left."""
+    prog = tmp_path / "prog.py"
+    prog.write_text(PROGRAM)
+    result = tmp_path / "result"
+    rc, out, text = _interrupt([sys.executable, str(prog), str(result)], "command: started",
+                               "stdout")
+    assert rc == 130, text
+    assert "command: interrupted, partial result written" in out, text
+    assert (result.parent / "result.partial").read_text().startswith("stopped by SIGINT")
+    assert "Power down" not in text and "reboot:" not in text, text
+    assert "stopped without running" not in text, text
 
 
 def test_ctrl_c_to_a_hil_run_in_the_vm_keeps_its_partial_result(tmp_path: Path) -> None:
@@ -105,34 +118,10 @@ def test_ctrl_c_to_a_hil_run_in_the_vm_keeps_its_partial_result(tmp_path: Path) 
     `make hil` does there) once its progress shows: the run writes its partial result
     (adapt_sw_lockstep.partial.csv and .partial.json inside the VM, on this machine's disk
     over 9p), says where it stopped, and run-in-vm.sh exits 130."""
-    before = _qemus()
     out = tmp_path / "hil"
-    proc = subprocess.Popen([str(REPO / "tools" / "vm" / "run-in-vm.sh"), "--", sys.executable,
-                             "-m", "host_sim", "hil", "--mode", "lockstep", "--steps", "20000",
-                             "--no-bus-log", "--out", str(out)], cwd=REPO,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True,
-                            env={**os.environ, "HIL_TIMEOUT": "600"})
-    out_lines: list[str] = []
-    reader = threading.Thread(target=lambda: out_lines.extend(proc.stdout or []), daemon=True)
-    reader.start()
-    assert proc.stderr is not None
-    err = []
-    try:
-        for line in proc.stderr:  # the progress lines go to stderr
-            err.append(line)
-            if "hil lockstep adapt_sw: 10%" in line:
-                os.killpg(proc.pid, signal.SIGINT)
-                break
-        err += proc.stderr.readlines()
-        rc = proc.wait(timeout=900)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-        _stop_qemus(before)
-    reader.join(timeout=60)
-    text = "".join(out_lines) + "".join(err)
+    rc, _, text = _interrupt([sys.executable, "-m", "host_sim", "hil", "--mode", "lockstep",
+                              "--steps", "20000", "--no-bus-log", "--out", str(out)],
+                             "hil lockstep adapt_sw: 10%", "stderr")  # progress: stderr
     assert rc == 130, text
     partial = out / "adapt_sw_lockstep.partial.json"
     assert partial.exists(), text
