@@ -1,7 +1,5 @@
 /** @file test_app.c @brief The application tick: control, stale fault, restarts, telemetry. */
-#include "test_common.h"
-
-#include "app.h"
+#include "test_app_common.h"
 
 static app_config_t cfg;
 static app_t app;
@@ -9,13 +7,7 @@ static app_t app;
 static int setup(void **state)
 {
     (void)state;
-    memset(&cfg, 0, sizeof cfg);
-    test_params_paper(&cfg.ctl);
-    cfg.ref.n_sines = 1U;
-    cfg.ref.amplitude[0] = 0.5f;
-    cfg.ref.omega_rad_s[0] = 1.0f;
-    cfg.stale_periods = 3U;
-    cfg.telemetry_divider = 4U;
+    test_app_config(&cfg, 4U);
     return (app_init(&app, &cfg) == CTL_OK) ? 0 : -1;
 }
 
@@ -33,10 +25,7 @@ static void feed(uint8_t counter, uint32_t t_us, float x1, float x2, uint8_t fla
 static proto_frame_t actuator_of_tick(void)
 {
     proto_frame_t out[APP_MAX_TX];
-    app_tick(&app);
-    const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
-    assert_true(n >= 1U);
-    assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
+    (void)test_app_tick(&app, out);
     return out[0];
 }
 

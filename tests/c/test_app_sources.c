@@ -1,8 +1,6 @@
 /** @file test_app_sources.c @brief The two-sources fault (app.h, APP_SOURCES_WINDOW): two
  *  producers of samples are named; one plant that starts, restarts and loses frames is not. */
-#include "test_common.h"
-
-#include "app.h"
+#include "test_app_common.h"
 
 static app_config_t cfg;
 static app_t app;
@@ -10,13 +8,7 @@ static app_t app;
 static int setup(void **state)
 {
     (void)state;
-    memset(&cfg, 0, sizeof cfg);
-    test_params_paper(&cfg.ctl);
-    cfg.ref.n_sines = 1U;
-    cfg.ref.amplitude[0] = 0.5f;
-    cfg.ref.omega_rad_s[0] = 1.0f;
-    cfg.stale_periods = 3U;
-    cfg.telemetry_divider = 1U;
+    test_app_config(&cfg, 1U);
     return (app_init(&app, &cfg) == CTL_OK) ? 0 : -1;
 }
 
@@ -45,10 +37,7 @@ static void feed(uint8_t counter, uint32_t t_us, uint8_t flags)
 static proto_frame_t tick(unsigned *fault_state)
 {
     proto_frame_t out[APP_MAX_TX];
-    app_tick(&app);
-    const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
-    assert_true(n >= 1U);
-    assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
+    const unsigned n = test_app_tick(&app, out);
     for (unsigned i = 0U; i < n; i++) {
         if (out[i].id == PROTO_ID_TLM_FIRST + 5U) {
             *fault_state = out[i].data[0];

@@ -10,11 +10,10 @@
  * The calibration goes the way app_xcp_apply() takes it (the working page app_t.cal, marked
  * pending, applied at the start of the next tick), and once through XCP frames (DOWNLOAD).
  */
-#include "test_common.h"
+#include "test_app_common.h"
 
 #include <stddef.h>
 
-#include "app.h"
 #include "app_xcp.h"
 #include "tuning.h"
 
@@ -74,10 +73,7 @@ static int setup_xcp(void **state)
 static float tick(uint8_t *status)
 {
     proto_frame_t out[APP_MAX_TX];
-    app_tick(&app);
-    const unsigned n = app_take_tx(&app, out, APP_MAX_TX);
-    assert_true(n >= 1U);
-    assert_int_equal(out[0].id, PROTO_ID_ACTUATOR);
+    (void)test_app_tick(&app, out);
     float u;
     memcpy(&u, &out[0].data[2], sizeof u);
     assert_near(u, app.u, 0.0f);

@@ -1,11 +1,10 @@
 /** @file test_reentry.c @brief Bumpless re-entry (reentry.c): the blend starts at the error
  *  and its derivatives, decays and ends; in the application, the first command after a stale
  *  fault moves at the slew limit and |S| stays near what it was before the fault. */
-#include "test_common.h"
+#include "test_app_common.h"
 
 #include <stdio.h>
 
-#include "app.h"
 #include "reentry.h"
 
 static void the_blend_starts_at_the_error_and_its_derivatives(void **state)
@@ -54,14 +53,8 @@ static void a_stale_fault_is_left_without_a_jump(void **state)
     (void)state;
     static app_t app;
     app_config_t cfg;
-    memset(&cfg, 0, sizeof cfg);
-    test_params_paper(&cfg.ctl);
+    test_app_config(&cfg, 1000U);
     cfg.ctl.slew_per_s = 2000.0f; /* 2 N per period */
-    cfg.ref.n_sines = 1U;
-    cfg.ref.amplitude[0] = 0.5f;
-    cfg.ref.omega_rad_s[0] = 1.0f;
-    cfg.stale_periods = 3U;
-    cfg.telemetry_divider = 1000U;
     assert_int_equal(app_init(&app, &cfg), CTL_OK);
     double x1 = 0.0;
     double x2 = 0.5;
