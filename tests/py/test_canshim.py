@@ -17,6 +17,15 @@ SHIM = REPO / "build" / "host" / "canshim.so"
 HUB = REPO / "build" / "host" / "canshim_hub"
 
 pytestmark = pytest.mark.skipif(not (SHIM.exists() and HUB.exists()), reason="needs make all")
+def _on_a_hub(body: str, hub_log: str = "/dev/null", before: str = "",
+              after: str = "") -> str:
+    """A sh script for a private network namespace: `before`, a hub (its output to hub_log),
+    body, the hub stopped, `after`; the script exits with body's status. A member started
+    before its hub is bound waits for it, so nothing sleeps."""
+    return f"{before}{HUB} > {hub_log} & hub=$!; {body}; rc=$?; kill $hub; wait $hub; " \
+           f"{after}exit $rc"
+
+
 needs_ns = pytest.mark.skipif(
     not can_unshare(), reason="needs root allowed to make a network namespace (unshare -n)")
 
@@ -52,8 +61,8 @@ SCRIPT = textwrap.dedent("""
 def test_frames_filters_and_python_can_over_the_shim(tmp_path) -> None:
     script = tmp_path / "s.py"
     script.write_text(SCRIPT)
-    sh = (f"{HUB} > {tmp_path}/hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} "
-          f"timeout 30 {sys.executable} {script}; rc=$?; kill $hub; wait $hub; exit $rc")
+    sh = _on_a_hub(f"LD_PRELOAD={SHIM} timeout 30 {sys.executable} {script}",
+                   f"{tmp_path}/hub.log")
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -71,8 +80,8 @@ def test_the_firmware_runs_over_the_shim(tmp_path) -> None:
     """The firmware opens its socket, filters and all, and stops cleanly on SIGINT."""
     params = REPO / "host_sim" / "scenarios" / "paper_params.json"
     fw = REPO / "build" / "host" / "firmware"
-    sh = (f"{HUB} >/dev/null & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} {fw} -c vcan0 --params "
-          f"{params} --duration 0.3 --no-rt; rc=$?; kill $hub; wait $hub; exit $rc")
+    sh = _on_a_hub(f"LD_PRELOAD={SHIM} {fw} -c vcan0 --params {params} --duration 0.3 "
+                   "--no-rt")
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=60)
     assert proc.returncode == 0, proc.stderr
@@ -89,10 +98,9 @@ def test_the_firmware_pinned_and_spinning(tmp_path) -> None:
     out = {}
     for name, extra in (("spin", "--cpu 0 --spin-us 300"), ("plain", "")):
         summary = tmp_path / f"{name}.json"
-        sh = (f"{HUB} >/dev/null & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} {fw} -c vcan0 "
-              f"--params {params} --duration 1 --no-rt --summary {summary} {extra} & fw=$!; "
-              "sleep 0.5; grep Cpus_allowed_list /proc/$fw/status; wait $fw; rc=$?; "
-              "kill $hub; wait $hub; exit $rc")
+        sh = _on_a_hub(f"LD_PRELOAD={SHIM} {fw} -c vcan0 --params {params} --duration 1 "
+                       f"--no-rt --summary {summary} {extra} & fw=$!; sleep 0.5; "
+                       "grep Cpus_allowed_list /proc/$fw/status; wait $fw")
         proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True,
                               text=True, timeout=60)
         assert proc.returncode == 0, proc.stderr
@@ -153,10 +161,9 @@ def test_hil_exits_5_when_the_plant_leaves_its_region(tmp_path) -> None:
             .replace('params = "msd_params.json"', f'params = "{params}"'))
     hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil --mode lockstep "
            "--case design --steps 300 -q --no-bus-log")
-    sh = (f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; "
-          f"{hil} {tmp_path}/narrow_sc.toml --out {tmp_path}/narrow; echo narrow=$?; "
-          f"{hil} {tmp_path}/wide_sc.toml --out {tmp_path}/wide; echo wide=$?; "
-          "kill $hub; wait $hub")
+    sh = _on_a_hub(f"{hil} {tmp_path}/narrow_sc.toml --out {tmp_path}/narrow; echo narrow=$?; "
+                   f"{hil} {tmp_path}/wide_sc.toml --out {tmp_path}/wide; echo wide=$?",
+                   before="ip link set lo up; ")
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=180, cwd=REPO)
     assert "narrow=5" in proc.stdout and "wide=0" in proc.stdout, proc.stdout + proc.stderr
@@ -183,8 +190,7 @@ def test_a_real_time_run_is_controlled_from_its_first_sample(tmp_path) -> None:
     hil = (f"LD_PRELOAD={SHIM} RBFCTL_TRANSPORT=canshim {py} -m host_sim hil {scenario} "
            f"--case design --mode realtime --rate 250 --steps 400 -q --no-bus-log "
            f"--out {tmp_path}")  # 250 Hz: the same run, slowed down, robust to a busy CPU
-    sh = f"ip link set lo up; {HUB} >/dev/null & hub=$!; sleep 0.2; {hil}; rc=$?; " \
-         "kill $hub; wait $hub; exit $rc"
+    sh = _on_a_hub(hil, before="ip link set lo up; ")
     proc = subprocess.run(["unshare", "-n", "sh", "-c", sh], capture_output=True, text=True,
                           timeout=180, cwd=REPO)
     import numpy as np
@@ -274,8 +280,8 @@ def test_a_late_reader_loses_nothing_and_no_sysctl_is_written(tmp_path) -> None:
     queue length is 10 before and after."""
     (tmp_path / "late.py").write_text(LATE)
     q = "cat /proc/sys/net/unix/max_dgram_qlen"
-    sh = (f"{q}; {HUB} > hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} timeout 60 "
-          f"{sys.executable} late.py 2000; kill $hub; wait $hub; {q}")
+    sh = _on_a_hub(f"LD_PRELOAD={SHIM} timeout 60 {sys.executable} late.py 2000", "hub.log",
+                   before=f"{q}; ", after=f"{q}; ")
     proc = _in_ns(sh, tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == ["10", "got 2000 in order", "10"]
@@ -350,8 +356,7 @@ def test_the_bus_keeps_the_order_of_sending_and_filters_at_the_hub(tmp_path) -> 
     only 0x7F1 and reads late gets it after 20,000 other frames, which the hub never queued
     for it (the kernel's CAN_RAW filters before a socket's queue too)."""
     (tmp_path / "of.py").write_text(ORDER_AND_FILTER)
-    sh = (f"{HUB} > hub.log & hub=$!; sleep 0.2; LD_PRELOAD={SHIM} timeout 60 "
-          f"{sys.executable} of.py; kill $hub; wait $hub")
+    sh = _on_a_hub(f"LD_PRELOAD={SHIM} timeout 60 {sys.executable} of.py", "hub.log")
     proc = _in_ns(sh, tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines() == ["in the order sent", "filtered member got 0x7f1"]
