@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from host_sim.cli.common import can_id
-from host_sim.xcp import a2l, key, master
+from host_sim.xcp import a2l, daq, key, master
 
 
 def seconds(text: str) -> float:
@@ -175,7 +175,7 @@ def _ping(a: argparse.Namespace) -> int:
 def _daq(a: argparse.Namespace, secret: bytes | None) -> int:
     if secret is None:
         raise ValueError("DAQ is locked until UNLOCK: give --secret-file")
-    col = master.run_daq(a.channel, a.names, a.seconds, secret, a.elf, a.period_us, a.prescaler,
+    col = daq.run_daq(a.channel, a.names, a.seconds, secret, a.elf, a.period_us, a.prescaler,
                       a.timestamps, a.interface, a.cmd_id, a.res_id, a.timeout)
     print(f"daq: {len(col.rows)} records of {len(col.names)} signals in {col.odts()} ODTs, "
           f"{col.lost} records lost, {col.overload} packets the firmware could not queue, "

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from conftest import CHANNEL, REPO, Rig
-from host_sim.xcp import a2l, master
+from host_sim.xcp import a2l, daq, master
 
 SECRET = bytes.fromhex("8f14e45fceea167a5a36dedd4bea2543")
 ELF = REPO / "build" / "host" / "firmware"
@@ -131,7 +131,7 @@ def test_an_invalid_set_is_refused_and_a_valid_one_changes_the_command(paper, tm
 def test_daq_in_lockstep_gives_one_record_per_tick_and_loses_none(xrig) -> None:
     """A DAQ list (S and the tick counter: two ODTs, 98 % of 1 Mbit/s with the control
     traffic) on the control period's event: each lockstep tick is one record, in order."""
-    col = master.DaqCollector([a2l.objects(ELF)[n] for n in ("S", "ticks")], 1000)
+    col = daq.DaqCollector([a2l.objects(ELF)[n] for n in ("S", "ticks")], 1000)
     with _session(secret=SECRET, policy=col.policy) as s:
         s.unlock()
         col.policy.setup()
@@ -167,10 +167,10 @@ def test_daq_in_real_time_loses_no_odt(paper, tmp_path, secret_file) -> None:
                      "--xcp-max-load", "100"])
     try:
         period_us = int(1e6 / float(rate))
-        col = master.run_daq(CHANNEL, ["S", "ticks"], 3.0, SECRET, ELF, period_us=period_us)
+        col = daq.run_daq(CHANNEL, ["S", "ticks"], 3.0, SECRET, ELF, period_us=period_us)
         assert len(col.rows) > 0 and col.lost == 0
         big = ["S", "S_Delta", "u", "u_c", "u_sw", "f_hat", "den", "theta_g_0"]
         with pytest.raises(master.XcpError, match="would add"):
-            master.run_daq(CHANNEL, big, 0.5, SECRET, ELF, period_us=1000)
+            daq.run_daq(CHANNEL, big, 0.5, SECRET, ELF, period_us=1000)
     finally:
         rig.stop()

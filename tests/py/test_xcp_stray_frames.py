@@ -36,8 +36,8 @@ needs_shim = pytest.mark.skipif(not (SHIM.exists() and can_unshare()),
 
 EARLY = textwrap.dedent("""
     from pyxcp.recorder import FrameCategory
-    from host_sim.xcp import a2l, master
-    col = master.DaqCollector([a2l.objects(master.DEFAULT_ELF)[n] for n in ("S", "ticks")],
+    from host_sim.xcp import a2l, daq, master
+    col = daq.DaqCollector([a2l.objects(master.DEFAULT_ELF)[n] for n in ("S", "ticks")],
                               1000)
     for k in range(3):
         col.policy.feed(FrameCategory.DAQ, k, 0, bytes([0x12, 1, 2, 3, 4, 5, 6, 7]))
@@ -56,7 +56,7 @@ CLIENT = textwrap.dedent("""
     import json, sys, threading, time
     import can
     from can.interfaces.socketcan import SocketcanBus
-    from host_sim.xcp import a2l, master
+    from host_sim.xcp import a2l, daq, master
 
     flood = can.Bus(interface="socketcan", channel="vcan0")  # before the patch: unfiltered
     # The window, held open: python-can believes the kernel filters (so it does not filter
@@ -78,7 +78,7 @@ CLIENT = textwrap.dedent("""
     th = threading.Thread(target=flooding, daemon=True)
     th.start()
     time.sleep(0.2)
-    col = master.DaqCollector([a2l.objects(master.DEFAULT_ELF)[n] for n in ("S", "ticks")],
+    col = daq.DaqCollector([a2l.objects(master.DEFAULT_ELF)[n] for n in ("S", "ticks")],
                               1000)
     out = {}
     with master.Session("vcan0", secret=bytes.fromhex(sys.argv[1]), policy=col.policy) as s:
