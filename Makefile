@@ -240,7 +240,8 @@ $(BUILD)/libctl.a: $(FW_OBJ)
 	$(AR) rcs $@ $^
 $(BUILD)/ctl_replay: $(BUILD)/tools/ctl_replay.o $(BUILD)/tools/replay.o $(HOST_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@
-$(BUILD)/libctl_sil.so: $(BUILD)/tools/ctl_sil.o $(BUILD)/tools/ctl_batch.o $(HOST_OBJ) $(FW_OBJ)
+$(BUILD)/libctl_sil.so: $(BUILD)/tools/ctl_sil.o $(BUILD)/tools/ctl_batch.o $(BUILD)/tools/ctl_chunk.o \
+                      $(HOST_OBJ) $(FW_OBJ)
 	$(CC) -shared $^ -lcjson $(LDLIBS) -o $@
 $(BUILD)/ctl_bench: $(BUILD)/tools/ctl_bench.o $(HOST_OBJ) $(BUILD)/libctl.a
 	$(CC) $^ -lcjson $(LDLIBS) -o $@

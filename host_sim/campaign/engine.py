@@ -105,12 +105,10 @@ def run_chunk(c: dict[str, Any], start: int, stop: int) -> dict[str, Any]:
                      **metrics.get(i, {**dict.fromkeys(COLUMNS), "passed": False,
                                        "failed_by": "not a plant"})})
     t3 = time.perf_counter()
-    seconds = {"setup": t1 - t0, **(b.seconds if b is not None else
-                                    {"controller": 0.0, "plant": 0.0, "metrics": 0.0}),
-               "rows": t3 - t2}
-    seconds["metrics"] += seconds.pop("rows")
+    seconds = {"setup": t1 - t0, **(b.seconds if b is not None else {}),
+               "metrics": (b.seconds.get("metrics", 0.0) if b is not None else 0.0) + t3 - t2}
     return {"rows": rows, "seconds": seconds, "compute_s": t3 - t0,
-            "peak_rss": _peak_rss_bytes()}
+            "peak_rss": _peak_rss_bytes(), "engine": b.engine if b is not None else None}
 
 
 def chunks(runs: int, workers: int, size: int | None = None) -> list[tuple[int, int]]:
@@ -244,7 +242,8 @@ def _run(c: dict[str, Any], out: Path, workers: int, scheduler: str | None, prog
     memory = _MemorySampler()
     start = time.perf_counter()
     rows: list[dict[str, Any]] = []
-    cost = {"setup": 0.0, "controller": 0.0, "plant": 0.0, "metrics": 0.0}
+    cost: dict[str, float] = {"setup": 0.0}
+    engines: set[str] = set()
     compute = 0.0
     worker_rss: list[int] = []
     n_workers = 0 if scheduler is None else 1
@@ -285,6 +284,8 @@ def _run(c: dict[str, Any], out: Path, workers: int, scheduler: str | None, prog
                         for k, v in res["seconds"].items():
                             cost[k] = cost.get(k, 0.0) + v
                         compute += res["compute_s"]
+                        if res["engine"] is not None:
+                            engines.add(res["engine"].replace(" (cached)", ""))
                         worker_rss.append(res["peak_rss"])
                         passed += sum(1 for r in part if r["passed"])
                         plants += sum(1 for r in part if r["not_a_plant"] is None)
@@ -317,6 +318,7 @@ def _run(c: dict[str, Any], out: Path, workers: int, scheduler: str | None, prog
     _say(progress, f"campaign {name}: writing the report")
     return report(c, rows, out, wall, n_workers, flag, require,
                   {"cost_s": cost, "peak_rss_bytes": peak,
+                   "loop": ", ".join(sorted(engines)) or "none (no run was a plant)",
                    "peak_rss_measured": "this process and its children" +
                    ("" if scheduler is None else " (not the external cluster's)"),
                    "worker_peak_rss_bytes": max(worker_rss, default=0)})

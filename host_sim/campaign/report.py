@@ -252,8 +252,9 @@ def report(c: dict[str, Any], rows: list[dict[str, Any]], out: Path, wall: float
                   f"{agree} of {len(replayed)} give the campaign's peak |S| (to 1e-9)")
     if engine is not None:
         cost = engine["cost_s"]
-        md.append("- where the time went (s, summed over workers): " + ", ".join(
-            f"{k} {v:.1f}" for k, v in cost.items()))
+        md.append(f"- the closed loops ran in {engine.get('loop', 'numpy')}; where the time "
+                  "went (s, summed over workers): " + ", ".join(
+                      f"{k} {v:.1f}" for k, v in cost.items()))
         md.append(f"- peak resident memory {engine['peak_rss_bytes'] / 2**20:.0f} MiB "
                   f"({engine['peak_rss_measured']})")
     if (out / "campaign.png").exists():

@@ -26,8 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from host_sim.plant import compiled
 from host_sim.plant.disturbance import make_disturbance
 from host_sim.plant.plantfile import PlantModel
+from host_sim.sil import chunk
 from host_sim.sil import params as params_mod
 from host_sim.sil.native import COUNTER_NAMES, NativeHandle, load_library
 from host_sim.sil.runner import case_params
@@ -125,6 +127,7 @@ class BatchResult:
     metrics: BatchMetrics
     counters: list[dict[str, int]] = field(default_factory=list)
     seconds: dict[str, float] = field(default_factory=dict)  # controller, plant, metrics
+    engine: str = "numpy"  # "compiled C", or numpy and why
     x: np.ndarray | None = None        # (steps, runs, n) true states
     yd: np.ndarray | None = None       # (steps, runs, n + 1)
     u: np.ndarray | None = None        # (steps, runs)
@@ -251,12 +254,16 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
               values: Sequence[Mapping[str, float]], params: dict[str, Any] | None = None,
               x0: np.ndarray | None = None, noise_seeds: Sequence[int] | None = None,
               dist_scale: np.ndarray | None = None,
-              amplitudes: np.ndarray | None = None, keep: bool = True) -> BatchResult:
+              amplitudes: np.ndarray | None = None, keep: bool = True,
+              engine: str = "auto") -> BatchResult:
     """Run len(values) closed loops of the scenario's case together, run i on the plant file
     with parameter values values[i] (the others nominal), from x0[i] (default: the scenario's
     x0), with its noise drawn from noise_seeds[i] (default: the scenario's seed), its bias,
     sine and pulse amplitudes scaled by dist_scale[i] (default 1) and its reference
-    amplitudes amplitudes[i] (default: the scenario's). keep=False keeps the metrics only."""
+    amplitudes amplitudes[i] (default: the scenario's). keep=False keeps the metrics only,
+    and then runs the whole batch in C (host_sim.sil.chunk) when the plant compiles
+    (engine "auto"; "compiled" insists, "numpy" keeps this module's numpy loop); the
+    result's engine says which ran and why."""
     p = case_params(scenario, case, params)
     n = model.order
     runs = len(values)
@@ -302,10 +309,23 @@ def run_batch(scenario: Scenario, case: Case, model: PlantModel,
     m = out.metrics
     t_ctl = t_plant = t_met = 0.0
     clock = time.perf_counter
+    fg, out.engine = (None, "numpy (trajectories kept)") if keep else (
+        (None, "numpy (asked for)") if engine == "numpy" else compiled.load(model))
+    if fg is None and engine == "compiled":
+        raise ValueError(f"{model.path}: the plant does not compile: {out.engine}")
+    if fg is None and not out.engine.startswith("numpy"):
+        out.engine = f"numpy: {out.engine}"
     with BatchController(p, runs) as ctl, np.errstate(all="ignore"):
         if amplitudes is not None:
             for i, a in enumerate(np.asarray(amplitudes, dtype=float)):
                 ctl.set_amplitudes(i, a)
+        if fg is not None:  # one C call per block of periods: ctl_chunk.c
+            t_ctl = chunk.run(ctl, fg, list(model.spec.parameters), par, X.T.copy(), steps,
+                              ts, ts_us, sub, transient, (u_min, u_max), bias, sines, pulses,
+                              noise, m, NOISE_BLOCK)
+            out.counters = [ctl.counters(i) for i in range(runs)]
+            out.seconds = {"compiled loop": t_ctl}
+            return out
         for k in range(steps):
             t = k * ts
             c0 = clock()

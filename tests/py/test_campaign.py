@@ -104,9 +104,11 @@ def test_the_worst_runs_replay_exactly(one_worker) -> None:
 def test_the_campaign_says_where_time_and_memory_went(one_worker) -> None:
     s = json.loads((one_worker / "summary.json").read_text())
     cost = s["cost_s"]
-    assert set(cost) == {"setup", "controller", "plant", "metrics",
-                         "transfer, scheduling and idle"}
-    assert cost["controller"] > 0 and cost["plant"] > 0
+    # the library's msd plant compiles: controllers and plants run in one C loop (issue 23)
+    assert s["loop"] == "compiled C"
+    assert set(cost) == {"setup", "compiled loop", "metrics", "transfer, scheduling and idle"}
+    assert cost["compiled loop"] > 0
+    assert "the closed loops ran in compiled C" in (one_worker / "report.md").read_text()
     # the embedded cluster's processes are children of this one: more than one interpreter
     assert s["peak_rss_bytes"] > s["worker_peak_rss_bytes"] > 20 * 2**20
     rows = _table(one_worker)

@@ -15,19 +15,9 @@
 #include <stdlib.h>
 
 #include "app.h"
+#include "ctl_batch.h"
 #include "ctl_record.h"
 #include "params_json.h"
-
-typedef struct {
-    ctl_t ctl;
-    reference_t ref;
-} instance_t;
-
-typedef struct {
-    unsigned count;
-    int shared_ref; /* no run has amplitudes of its own: one reference for all */
-    instance_t run[]; /* count instances */
-} batch_t;
 
 void *sil_batch_open(const char *json_text, size_t len, unsigned count, char *err,
                      size_t errlen);
