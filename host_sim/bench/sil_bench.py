@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 from host_sim.sil import scenario
 from host_sim.sil.native import SilController
@@ -49,15 +50,46 @@ def main(scenario_path: Path, repeat: int = 3, campaign_runs: int = 10_000,
     return 0
 
 
+def _draws(c: dict, runs: int) -> tuple[Any, list[dict]]:
+    """The campaign's own draws of its first `runs` runs, and its setup."""
+    from host_sim.campaign import draws
+    sc, case, model, params = draws.setup(c)
+    base_x0 = [float(v) for v in sc.plant.get("x0", [0.0] * model.order)]
+    return (sc, case, model, params), [draws.sample(c, model, base_x0, i) for i in range(runs)]
+
+
+def c_loop_ns(c: dict, runs: int = 200) -> float:
+    """Nanoseconds per run-step of the chunk kernel alone (tools/c/ctl_chunk.c: ctl_step and
+    the compiled plant's RK4, one process, no Dask, no draws): the C loop limit of one core."""
+    import numpy as np
+
+    from host_sim.sil.batch import run_batch
+    (sc, case, model, params), ds = _draws(c, runs)
+    amp = np.asarray(sc.reference.get("amplitude", []), dtype=float)
+    b = run_batch(sc, case, model, [d["values"] for d in ds], params=params,
+                  x0=np.array([d["x0"] for d in ds]), noise_seeds=[d["noise_seed"] or 0
+                                                                   for d in ds],
+                  dist_scale=np.array([d["scale"] for d in ds]),
+                  amplitudes=np.array([amp * d["reference_scale"] for d in ds]), keep=False,
+                  engine="compiled")
+    return b.seconds["compiled loop"] / (runs * b.metrics.steps) * 1e9
+
+
 def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int = 4_000,
                    duration_s: float = 20.0) -> None:
     """The paper campaign at paper length on the embedded cluster: scaling_runs on 1 and on
-    2 workers (the speed-up), then runs on 2 workers (issue 11's goal), each with the cost
-    split and the peak resident memory of all processes."""
+    2 workers (the speed-up), then runs on 2 workers (issue 11's goal), each beside the numba
+    baseline (host_sim.bench.numba_baseline) on the same draws and as many threads, and the
+    C loop limit (c_loop_ns, times the workers); the cost split and peak resident memory."""
     import tempfile
 
+    from host_sim.bench import numba_baseline
     from host_sim.campaign import draws, engine
     c = draws.load(CAMPAIGNS / "paper.toml")
+    c.update(duration_s=duration_s)
+    limit_ns = c_loop_ns(c)
+    print(f"campaign C loop limit: {limit_ns:.0f} ns per run-step on one core (ctl_step and "
+          "the compiled plant's RK4, no Dask)", flush=True)
     rates = {}
     for n_runs, workers in ((scaling_runs, 1), (scaling_runs, 2), (runs, 2)):
         if n_runs <= 0:
@@ -68,10 +100,15 @@ def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int
             s = engine.run(c, Path(tmp), workers=workers, progress=False)
         w = s["wall_s"]
         rates[(n_runs, workers)] = n_runs / w
-        one_run = sil_s_per_sim_s * duration_s * n_runs  # the same runs one by one in SIL
+        (sc, _, _, params), ds = _draws(c, n_runs)
+        _, _, w_nb = numba_baseline.run(params, sc, ds, duration_s, workers)
+        limit = steps * limit_ns * 1e-9 / workers
         print(f"campaign: {n_runs} runs of {duration_s:g} s in {w:.1f} s ({n_runs / w:.1f} "
-              f"runs/s, {steps / w:.3g} controller steps/s), workers {workers}, vs one-run "
-              f"SIL {one_run / w:.1f}x", flush=True)
+              f"runs/s, {steps / w:.3g} controller steps/s), workers {workers}, vs numba "
+              f"{w_nb / w:.1f}x, vs C loop limit {limit / w:.1f}x", flush=True)
+        one_run = sil_s_per_sim_s * duration_s * n_runs  # the same runs one by one in SIL
+        print(f"campaign: numba baseline {w_nb:.1f} s on {workers} threads, the one-run SIL "
+              f"would take {one_run:.0f} s; loops in {s.get('loop', '?')}", flush=True)
         print("campaign cost split (s, summed over the workers): " + ", ".join(
             f"{k} {v:.1f}" for k, v in s["cost_s"].items()), flush=True)
         print(f"campaign peak resident memory: {s['peak_rss_bytes'] / 2**20:.0f} MiB in all "
