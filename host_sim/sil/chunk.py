@@ -84,8 +84,9 @@ def run(ctl: Any, fg: Any, names: list[str], par: dict[str, np.ndarray], x: np.n
     for k0 in range(0, steps, block):
         mm = min(block, steps - k0)
         noise._refill(k0)  # exactly the periods k0 .. k0 + mm - 1
-        d = np.ascontiguousarray(noise.d[:mm]) if noise.rng else None
-        v = np.ascontiguousarray(noise.v[:mm]) if noise.rng_m else None
+        # run-major, as the C loop reads them
+        d = np.ascontiguousarray(noise.d[:mm].T) if noise.rng else None
+        v = np.ascontiguousarray(noise.v[:mm].transpose(2, 0, 1)) if noise.rng_m else None
         t0 = time.perf_counter()
         after = lib.sil_chunk_advance(ctl._h, ctypes.byref(c), k0, mm, _ptr(d), _ptr(v))
         spent += time.perf_counter() - t0

@@ -64,7 +64,8 @@ def test_a_batch_is_its_runs_one_by_one(paper_scenario, paper_params) -> None:
     assert lean.x is None and lean.u is None
     assert np.array_equal(lean.metrics.peak_s, b.metrics.peak_s)
     assert np.array_equal(lean.metrics.sum_e2, b.metrics.sum_e2)
-    assert set(lean.seconds) == {"controller", "plant", "metrics"}
+    # metrics only: the C chunk loop on the compiled plant (issue 23), the same bits
+    assert set(lean.seconds) == {"compiled loop"} and lean.engine.startswith("compiled C")
 
 
 def test_measurement_noise_is_what_the_controller_sees(paper_scenario, paper_params) -> None:

@@ -85,6 +85,27 @@ static double disturbance(const sil_chunk_t *c, size_t count, size_t r, double t
     return d;
 }
 
+/* d(tt) within one period, the last time's value reused when tt is that time exactly (a
+ * sub-step's end is often bit for bit the next one's start: two thirds of them at Ts = 1 ms,
+ * 4 sub-steps): the numpy batch's cache of d by time, so the same values, fewer sin(). */
+typedef struct {
+    double t;
+    double d;
+    int valid;
+} d_cache_t;
+
+static double d_at(const sil_chunk_t *c, size_t count, size_t r, double tt, double base,
+                   d_cache_t *k)
+{
+    const int same = k->valid && !(k->t < tt) && !(k->t > tt); /* k->t == tt: times are finite */
+    if (!same) {
+        k->d = disturbance(c, count, r, tt, base);
+        k->t = tt;
+        k->valid = 1;
+    }
+    return k->d;
+}
+
 /* x_n' = f + g u + d (and x_j' = x_{j+1}): PhaseVariablePlant.derivative. */
 static void derivative(const sil_chunk_t *c, const double *p, const double *x, double u,
                        double d, double *dx)
@@ -110,10 +131,11 @@ static void period(const sil_chunk_t *c, size_t count, size_t r, double *xs, dou
     const double *p = &c->par[r * c->n_par];
     double k1[CTL_MAX_ORDER], k2[CTL_MAX_ORDER], k3[CTL_MAX_ORDER], k4[CTL_MAX_ORDER];
     double x2[CTL_MAX_ORDER], x3[CTL_MAX_ORDER], x4[CTL_MAX_ORDER];
+    d_cache_t last = {0.0, 0.0, 0};
     for (unsigned i = 0U; i < c->substeps; i++) {
         const double ti = t + (double)i * h;
+        derivative(c, p, xs, u, d_at(c, count, r, ti, base, &last), k1);
         const double dm = disturbance(c, count, r, ti + hh, base);
-        derivative(c, p, xs, u, disturbance(c, count, r, ti, base), k1);
         for (unsigned j = 0U; j < n; j++) {
             x2[j] = xs[j] + hh * k1[j];
         }
@@ -125,7 +147,7 @@ static void period(const sil_chunk_t *c, size_t count, size_t r, double *xs, dou
         for (unsigned j = 0U; j < n; j++) {
             x4[j] = xs[j] + h * k3[j];
         }
-        derivative(c, p, x4, u, disturbance(c, count, r, ti + h, base), k4);
+        derivative(c, p, x4, u, d_at(c, count, r, ti + h, base, &last), k4);
         for (unsigned j = 0U; j < n; j++) {
             xs[j] = xs[j] + h6 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
@@ -133,8 +155,9 @@ static void period(const sil_chunk_t *c, size_t count, size_t r, double *xs, dou
 }
 
 /**
- * Periods k0 .. k0 + m - 1 of every run of the batch h. d: the process noise, m x count
- * (NULL: none); v: the measurement noise, m x n x count (NULL: none). Per period and run:
+ * Periods k0 .. k0 + m - 1 of every run of the batch h. d: the process noise, count x m
+ * (NULL: none); v: the measurement noise, count x m x n (NULL: none): run-major, as the
+ * loop reads them (period-major, each run's values were a cache line apart). Per period and run:
  * the controller steps on the (noisy) state, the metrics take the true state and its
  * output, then the plant advances one period with u held. Returns the periods at
  * t >= transient among these m (the same for every run), or -1 for a bad argument (m
@@ -170,8 +193,7 @@ int sil_chunk_advance(void *h, const sil_chunk_t *c, unsigned long long k0, unsi
             const float *ydf = shared[i];
             ctl_output_t out;
             for (unsigned j = 0U; j < n; j++) {
-                const double meas = (v != NULL) ? xs[j] + v[((size_t)i * n + j) * count + r]
-                                                : xs[j];
+                const double meas = (v != NULL) ? xs[j] + v[(r * m + i) * n + j] : xs[j];
                 xf[j] = (float)meas;
             }
             if (!b->shared_ref) {
@@ -191,7 +213,7 @@ int sil_chunk_advance(void *h, const sil_chunk_t *c, unsigned long long k0, unsi
                 c->sum_e2[r] += e * e;
             }
             c->limited[r] += ((u >= c->u_max) || (u <= c->u_min)) ? 1 : 0;
-            period(c, count, r, xs, u, t, (d != NULL) ? d[(size_t)i * count + r] : 0.0);
+            period(c, count, r, xs, u, t, (d != NULL) ? d[r * m + i] : 0.0);
         }
     }
     return after;
