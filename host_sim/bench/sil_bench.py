@@ -58,21 +58,25 @@ def _draws(c: dict, runs: int) -> tuple[Any, list[dict]]:
     return (sc, case, model, params), [draws.sample(c, model, base_x0, i) for i in range(runs)]
 
 
-def c_loop_ns(c: dict, runs: int = 200) -> float:
+def c_loop_ns(c: dict, runs: int = 200, repeat: int = 3) -> float:
     """Nanoseconds per run-step of the chunk kernel alone (tools/c/ctl_chunk.c: ctl_step and
-    the compiled plant's RK4, one process, no Dask, no draws): the C loop limit of one core."""
+    the compiled plant's RK4, one process, no Dask, no draws), the best of `repeat`: the C
+    loop limit of one core."""
     import numpy as np
 
     from host_sim.sil.batch import run_batch
     (sc, case, model, params), ds = _draws(c, runs)
     amp = np.asarray(sc.reference.get("amplitude", []), dtype=float)
-    b = run_batch(sc, case, model, [d["values"] for d in ds], params=params,
-                  x0=np.array([d["x0"] for d in ds]), noise_seeds=[d["noise_seed"] or 0
-                                                                   for d in ds],
-                  dist_scale=np.array([d["scale"] for d in ds]),
-                  amplitudes=np.array([amp * d["reference_scale"] for d in ds]), keep=False,
-                  engine="compiled")
-    return b.seconds["compiled loop"] / (runs * b.metrics.steps) * 1e9
+    best = float("inf")
+    for _ in range(max(1, repeat)):
+        b = run_batch(sc, case, model, [d["values"] for d in ds], params=params,
+                      x0=np.array([d["x0"] for d in ds]),
+                      noise_seeds=[d["noise_seed"] or 0 for d in ds],
+                      dist_scale=np.array([d["scale"] for d in ds]),
+                      amplitudes=np.array([amp * d["reference_scale"] for d in ds]),
+                      keep=False, engine="compiled")
+        best = min(best, b.seconds["compiled loop"] / (runs * b.metrics.steps) * 1e9)
+    return best
 
 
 def campaign_bench(sil_s_per_sim_s: float, runs: int = 10_000, scaling_runs: int = 4_000,
